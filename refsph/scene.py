@@ -1,0 +1,259 @@
+"""Scene: every physical and numerical parameter of a run, with units, defaults and validation.
+
+Defaults are water/air as in the paper (section 4) and the method notes (section 8): rho 1000/1 kg/m^3,
+mu 1e-3/1e-4 Pa s, sigma 0.072 N/m, g 9.81 m/s^2, gamma 7/1.4, c_l = 10 m/s, c_g from equal
+B = rho c^2/gamma, P_b = 0.1 B_l.  A Scene is validated on construction: an invalid value raises
+`SceneError` naming the field, the value and the allowed range.  Scenes are readable from TOML.
+"""
+from __future__ import annotations
+
+import dataclasses
+import math
+import tomllib
+from dataclasses import dataclass, field, fields
+from pathlib import Path
+
+
+class SceneError(ValueError):
+    """An invalid scene parameter (the message names the field, the value and the allowed range)."""
+
+
+def _f(default, unit, doc, lo=None, hi=None, lo_open=False, hi_open=False, choices=None):
+    return field(default=default, metadata=dict(unit=unit, doc=doc, lo=lo, hi=hi, lo_open=lo_open,
+                                                hi_open=hi_open, choices=choices))
+
+
+@dataclass(frozen=True)
+class Scene:
+    # --- what is built -------------------------------------------------------------------------------
+    kind: str = _f("sessile", "-", "scene builder", choices=("square-drop", "sessile"))
+    name: str = _f("sessile", "-", "run name (output folder under logs/)")
+    boundary: str = _f("box", "-", "'periodic' box (cKDTree boxsize) or closed 'box' with dummy walls",
+                       choices=("periodic", "box"))
+    box_x: float = _f(10e-3, "m", "domain width L_x (fluid region)", lo=0.0, lo_open=True)
+    box_y: float = _f(5e-3, "m", "domain height L_y (fluid region)", lo=0.0, lo_open=True)
+    nx: int = _f(50, "-", "particles across box_x (dx = box_x/nx); '50x25', '100x50', '200x100'", lo=8, hi=4000)
+    lump_x: float = _f(2.6e-3, "m", "liquid lump width l_x", lo=0.0, lo_open=True)
+    lump_y: float = _f(1.3e-3, "m", "liquid lump height l_y", lo=0.0, lo_open=True)
+    lump_offset_x: float = _f(0.0, "m", "lump centre offset from the box centre along x")
+    perturbation: float = _f(0.0, "dx", "random initial position perturbation amplitude (seeded)", lo=0.0, hi=0.3)
+    seed: int = _f(0, "-", "random seed", lo=0)
+    # --- fluids --------------------------------------------------------------------------------------
+    rho_l: float = _f(1000.0, "kg/m^3", "liquid reference density", lo=0.0, lo_open=True)
+    rho_g: float = _f(1.0, "kg/m^3", "gas reference density", lo=0.0, lo_open=True)
+    mu_l: float = _f(1e-3, "Pa s", "liquid dynamic viscosity", lo=0.0)
+    mu_g: float = _f(1e-4, "Pa s", "gas dynamic viscosity", lo=0.0)
+    sigma: float = _f(0.072, "N/m", "liquid-gas surface tension (beta in Eq. 16)", lo=0.0)
+    gravity: float = _f(9.81, "m/s^2", "gravity magnitude, acting along -y (0 switches the term off)", lo=0.0)
+    gamma_l: float = _f(7.0, "-", "EOS exponent, liquid (Eq. 5)", lo=1.0)
+    gamma_g: float = _f(1.4, "-", "EOS exponent, gas (Eq. 5)", lo=1.0)
+    c_l: float = _f(10.0, "m/s", "liquid artificial sound speed", lo=0.0, lo_open=True)
+    c_g: float = _f(0.0, "m/s", "gas sound speed; 0 = equal B: c_l sqrt(rho_l gamma_g/(rho_g gamma_l))", lo=0.0)
+    background_pressure: float = _f(0.1, "B_l", "P_b as a fraction of B_l = rho_l c_l^2/gamma_l (Eq. 5)",
+                                    lo=0.0, hi=5.0)
+    # --- numerics ------------------------------------------------------------------------------------
+    h_factor: float = _f(1.0, "dx", "smoothing length h/dx (paper: 1.0)", lo=0.5, hi=2.0)
+    cfl_c: float = _f(1.0, "-", "CFL_c of Eq. 15 (paper 1.0)", lo=0.0, hi=2.0, lo_open=True)
+    cfl_s: float = _f(0.5, "-", "CFL_s of Eq. 16 (paper 0.5)", lo=0.0, hi=2.0, lo_open=True)
+    cfl_mu: float = _f(0.125, "-", "CFL_mu of Eq. 17 (paper 0.125)", lo=0.0, hi=1.0, lo_open=True)
+    integrator: str = _f("kdk", "-", "'kdk' (one force evaluation a step) or 'pc' (midpoint predictor-corrector)",
+                         choices=("kdk", "pc"))
+    skin: float = _f(0.3, "h", "Verlet skin; the list is rebuilt once a particle moved more than skin/2",
+                     lo=0.0, hi=3.0)
+    curvature_correction: bool = _f(True, "-", "refer the Eq. 13 curvature to the interface (deviation D7)")
+    viscosity_eta2: float = _f(0.01, "h^2", "eta^2 in Eq. 8 (Morris: 0.01 h^2; paper text (0.01h)^2)", lo=0.0, hi=1.0,
+                               lo_open=True)
+    # --- walls ---------------------------------------------------------------------------------------
+    wall_layers: int = _f(3, "-", "dummy particle layers (>= 3 for the 3h support)", lo=3, hi=8)
+    wall_slip: str = _f("no-slip", "-", "'no-slip' (ghost velocity) or 'free-slip'", choices=("no-slip", "free-slip"))
+    wall_colour: str = _f("none", "-", "fixed colour type of the dummies: 'none' (not in Eqs. 10-14), 'gas', "
+                          "'liquid'", choices=("none", "gas", "liquid"))
+    # --- run -----------------------------------------------------------------------------------------
+    t_end: float = _f(0.01, "s", "physical end time", lo=0.0, lo_open=True)
+    max_steps: int = _f(0, "-", "stop after this many steps (0: no limit)", lo=0)
+    dt_floor: float = _f(1e-3, "dt_0", "stop if dt falls below this fraction of the first dt", lo=0.0, hi=1.0)
+    check_every: int = _f(1, "-", "invariant checks every N steps (0: off)", lo=0)
+
+    # ------------------------------------------------------------------------------------------------
+    def __post_init__(self):
+        for f in fields(self):
+            _check_field(f, getattr(self, f.name))
+        self._check_geometry()
+
+    @property
+    def dx(self) -> float:
+        return self.box_x / self.nx
+
+    @property
+    def ny(self) -> int:
+        return int(round(self.box_y / self.dx))
+
+    @property
+    def h(self) -> float:
+        return self.h_factor * self.dx
+
+    @property
+    def B_l(self) -> float:
+        return self.rho_l * self.c_l ** 2 / self.gamma_l
+
+    @property
+    def c_gas(self) -> float:
+        """Gas sound speed: the given c_g, or from equal B = rho c^2/gamma (method notes, section 8)."""
+        if self.c_g > 0:
+            return self.c_g
+        return self.c_l * math.sqrt(self.rho_l * self.gamma_g / (self.rho_g * self.gamma_l))
+
+    @property
+    def p_b(self) -> float:
+        return self.background_pressure * self.B_l
+
+    def _check_geometry(self):
+        dx = self.dx
+        ny = self.box_y / dx
+        if abs(ny - round(ny)) > 1e-6:
+            raise SceneError(f"box_y = {self.box_y!r} m: must be a whole number of dx = box_x/nx = {dx:.6g} m "
+                             f"(box_y/dx = {ny:.6g})")
+        support = 3.0 * self.h
+        for name in ("lump_x", "lump_y"):
+            v = getattr(self, name)
+            if v < support:
+                raise SceneError(f"{name} = {v!r} m: the lump must be at least the kernel support 3h = "
+                                 f"{support:.6g} m (allowed range [{support:.6g}, box])")
+        half = 0.5 * self.box_x
+        left = half + self.lump_offset_x - 0.5 * self.lump_x
+        right = half + self.lump_offset_x + 0.5 * self.lump_x
+        if left < 0 or right > self.box_x + 1e-12:
+            raise SceneError(f"lump_offset_x = {self.lump_offset_x!r} m with lump_x = {self.lump_x!r} m: the lump "
+                             f"[{left:.6g}, {right:.6g}] m lies outside the box [0, {self.box_x:.6g}] m")
+        if self.lump_y > self.box_y:
+            raise SceneError(f"lump_y = {self.lump_y!r} m: exceeds box_y = {self.box_y!r} m "
+                             f"(allowed range [3h, box_y])")
+        if self.kind == "sessile" and self.boundary != "box":
+            raise SceneError(f"boundary = {self.boundary!r}: the 'sessile' scene needs a floor "
+                             f"(allowed: 'box')")
+
+    # ------------------------------------------------------------------------------------------------
+    def replace(self, **changes) -> "Scene":
+        return dataclasses.replace(self, **changes)
+
+    def to_dict(self) -> dict:
+        return dataclasses.asdict(self)
+
+    @classmethod
+    def field_table(cls) -> list[tuple[str, object, str, str]]:
+        return [(f.name, f.default, f.metadata["unit"], f.metadata["doc"]) for f in fields(cls)]
+
+
+def _check_field(f, value):
+    md = f.metadata
+    name = f.name
+    typ = f.type if isinstance(f.type, type) else {"str": str, "float": float, "int": int, "bool": bool}[f.type]
+    if typ is bool:
+        if not isinstance(value, bool):
+            raise SceneError(f"{name} = {value!r}: must be true or false")
+        return
+    if typ is str:
+        if not isinstance(value, str):
+            raise SceneError(f"{name} = {value!r}: must be a string")
+    elif typ is int:
+        if isinstance(value, bool) or not isinstance(value, int):
+            raise SceneError(f"{name} = {value!r}: must be an integer")
+    elif typ is float:
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            raise SceneError(f"{name} = {value!r}: must be a number ({md['unit']})")
+        if not math.isfinite(value):
+            raise SceneError(f"{name} = {value!r}: must be finite")
+    if md["choices"] is not None and value not in md["choices"]:
+        raise SceneError(f"{name} = {value!r}: allowed values are {', '.join(map(repr, md['choices']))}")
+    lo, hi = md["lo"], md["hi"]
+    if lo is not None or hi is not None:
+        bad = (lo is not None and (value < lo or (md["lo_open"] and value == lo))) or \
+              (hi is not None and (value > hi or (md["hi_open"] and value == hi)))
+        if bad:
+            lb = "(" if md["lo_open"] else "["
+            rb = ")" if md["hi_open"] else "]"
+            rng = f"{lb}{'-inf' if lo is None else lo}, {'inf' if hi is None else hi}{rb}"
+            raise SceneError(f"{name} = {value!r}: allowed range {rng} {md['unit']}")
+
+
+FIELD_TYPES = {f.name: (f.type if isinstance(f.type, type) else
+                        {"str": str, "float": float, "int": int, "bool": bool}[f.type]) for f in fields(Scene)}
+
+
+def parse_value(name: str, text: str):
+    """Parse a command-line `FIELD=VALUE` value to the field's type (error names the field)."""
+    if name not in FIELD_TYPES:
+        raise SceneError(f"unknown scene field {name!r}; known fields: {', '.join(FIELD_TYPES)}")
+    typ = FIELD_TYPES[name]
+    try:
+        if typ is bool:
+            low = text.strip().lower()
+            if low not in ("true", "false", "1", "0", "yes", "no", "on", "off"):
+                raise ValueError
+            return low in ("true", "1", "yes", "on")
+        if typ is int:
+            return int(text)
+        if typ is float:
+            return float(text)
+        return text
+    except ValueError:
+        raise SceneError(f"{name} = {text!r}: must be {typ.__name__}") from None
+
+
+def apply_overrides(scene: Scene, assignments: list[str]) -> Scene:
+    """Apply `FIELD=VALUE` strings; `resolution=NXxNY` is shorthand for nx (and checks NY)."""
+    changes = {}
+    for a in assignments:
+        if "=" not in a:
+            raise SceneError(f"--set {a!r}: expected FIELD=VALUE")
+        k, v = a.split("=", 1)
+        k = k.strip()
+        if k == "resolution":
+            try:
+                nx, ny = (int(s) for s in v.lower().split("x"))
+            except ValueError:
+                raise SceneError(f"resolution = {v!r}: expected NXxNY, e.g. 100x50") from None
+            box_y = changes.get("box_y", scene.box_y)
+            box_x = changes.get("box_x", scene.box_x)
+            if abs(box_y / (box_x / nx) - ny) > 1e-6:
+                raise SceneError(f"resolution = {v!r}: box {box_x:g} x {box_y:g} m gives "
+                                 f"{nx}x{box_y / (box_x / nx):g}, not {nx}x{ny}")
+            changes["nx"] = nx
+        else:
+            changes[k] = parse_value(k, v)
+    return scene.replace(**changes)
+
+
+def load_toml(path: str | Path, base: Scene | None = None) -> Scene:
+    """Read a scene from TOML (top-level keys are Scene fields; optional `base = "sessile"`)."""
+    path = Path(path)
+    try:
+        data = tomllib.loads(path.read_text())
+    except OSError as e:
+        raise SceneError(f"scene file {str(path)!r}: cannot be read ({e.strerror})") from None
+    except tomllib.TOMLDecodeError as e:
+        raise SceneError(f"scene file {str(path)!r}: not valid TOML ({e})") from None
+    from .scenes import builtin_scene
+    if "base" in data:
+        b = data.pop("base")
+        base = builtin_scene(b)
+    base = base or Scene()
+    unknown = [k for k in data if k not in FIELD_TYPES]
+    if unknown:
+        raise SceneError(f"scene file {str(path)!r}: unknown field(s) {', '.join(map(repr, unknown))}")
+    for k, v in data.items():
+        if FIELD_TYPES[k] is float and isinstance(v, int) and not isinstance(v, bool):
+            data[k] = float(v)
+    return base.replace(**data)
+
+
+def dump_toml(scene: Scene) -> str:
+    out = []
+    for k, v in scene.to_dict().items():
+        if isinstance(v, bool):
+            out.append(f"{k} = {'true' if v else 'false'}")
+        elif isinstance(v, str):
+            out.append(f'{k} = "{v}"')
+        else:
+            out.append(f"{k} = {v!r}")
+    return "\n".join(out) + "\n"

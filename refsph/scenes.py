@@ -1,0 +1,61 @@
+"""Built-in scenes (paper cases), kept apart from the solver: particles and walls from a Scene.
+
+  square-drop : a square liquid lump relaxing in gas, g = 0, in a periodic box (or a closed box)
+  sessile     : the paper's 2.6 x 1.3 mm lump resting on the floor of a 10 x 5 mm box (section 4),
+                resolution 50x25 / 100x50 / 200x100 via nx (or --set resolution=100x50)
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from . import GAS, LIQUID, WALL
+from .scene import Scene, SceneError
+from .walls import Walls, box_walls
+
+BUILTIN = {
+    "square-drop": dict(kind="square-drop", name="square-drop", boundary="periodic", box_x=4e-3, box_y=4e-3,
+                        nx=40, lump_x=2e-3, lump_y=2e-3, gravity=0.0, t_end=0.02),
+    "sessile": dict(kind="sessile", name="sessile", boundary="box", box_x=10e-3, box_y=5e-3, nx=50,
+                    lump_x=2.6e-3, lump_y=1.3e-3, t_end=0.02),
+}
+
+
+def builtin_scene(name: str) -> Scene:
+    if name not in BUILTIN:
+        raise SceneError(f"unknown scene {name!r}; built-in scenes: {', '.join(BUILTIN)} (or a .toml file)")
+    return Scene(**BUILTIN[name])
+
+
+COLOUR = {"none": -1, "gas": GAS, "liquid": LIQUID}
+
+
+def build(scene: Scene):
+    """Fluid lattice (cell centres), liquid lump, optional seeded perturbation, and walls.
+
+    Returns (positions (Nf,2), phase (Nf,), walls or None)."""
+    dx = scene.dx
+    nx, ny = scene.nx, scene.ny
+    gx = (np.arange(nx) + 0.5) * dx
+    gy = (np.arange(ny) + 0.5) * dx
+    X, Y = np.meshgrid(gx, gy, indexing="xy")
+    pos = np.stack([X.ravel(), Y.ravel()], 1)
+    cx = 0.5 * scene.box_x + scene.lump_offset_x
+    if scene.kind == "sessile":
+        y0, y1 = 0.0, scene.lump_y                      # resting on the floor
+    else:
+        cy = 0.5 * scene.box_y
+        y0, y1 = cy - 0.5 * scene.lump_y, cy + 0.5 * scene.lump_y
+    x0, x1 = cx - 0.5 * scene.lump_x, cx + 0.5 * scene.lump_x
+    eps = 1e-9 * dx
+    liquid = (pos[:, 0] > x0 - eps) & (pos[:, 0] < x1 + eps) & (pos[:, 1] > y0 - eps) & (pos[:, 1] < y1 + eps)
+    phase = np.where(liquid, LIQUID, GAS).astype(np.int8)
+    if liquid.sum() == 0 or liquid.all():
+        raise SceneError(f"lump_x x lump_y = {scene.lump_x:g} x {scene.lump_y:g} m: gives "
+                         f"{int(liquid.sum())} liquid particles of {len(pos)}; need both phases")
+    if scene.perturbation > 0:
+        rng = np.random.default_rng(scene.seed)
+        pos = pos + rng.uniform(-1, 1, pos.shape) * scene.perturbation * dx
+    walls = None
+    if scene.boundary == "box":
+        walls = box_walls(scene.box_x, scene.box_y, dx, scene.wall_layers, COLOUR[scene.wall_colour])
+    return pos, phase, walls

@@ -1,0 +1,382 @@
+"""The solver: one step is an ordered list of the pure stage functions of `kernel`, `fluid`, `walls`,
+`surface_tension`, `timestep` and `integrator`.  `Simulation.evaluate` is one force evaluation and returns
+every stage's output in an `Evaluation`, which observers (invariant checks, recorder) read.
+
+Stage order of one force evaluation:
+  neighbours (Verlet list, rebuilt past half the skin) -> pair geometry (r_ij, W, F: once, shared)
+  -> number density / density (Eq. 6) -> pressure (Eq. 5) -> wall pressure and ghost velocity (Adami 2012)
+  -> colour gradient (Eqs. 10, 12) -> normals (Eq. 11) -> curvature (Eqs. 13-14) -> surface tension (Eq. 9)
+  -> pressure and viscous pair forces (Eqs. 7, 8) -> gravity -> accelerations
+Stages a scene does not need are not called (no walls: no wall stage; sigma = 0: no colour/curvature;
+g = 0: no gravity term); `Simulation.active_stages` lists what runs.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from . import GAS, LIQUID, WALL
+from .fluid import (equation_of_state, harmonic_mean_viscosity, number_density, pressure_pair_forces,
+                    reference_density, scatter_pair_forces, summation_density, viscous_pair_forces)
+from .kernel import SUPPORT, kernel, kernel_pair_values, lattice_kernel_sum
+from .neighbours import VerletList, spatial_order
+from .scene import Scene
+from .scenes import build
+from .surface_tension import (colour_gradient, colour_pairs, curvature, curvature_at_interface,
+                              interface_distance, interface_particles, other_phase_fraction,
+                              surface_tension_force, unit_normals)
+from .timestep import select_time_step, time_step_criteria
+from .walls import wall_ghost_velocity, wall_pressure
+from .integrator import kick_drift_kick_step, predictor_corrector_step
+
+
+class InstabilityError(RuntimeError):
+    """A run went unstable; the message names the step, the stage, the particle(s) and the values."""
+
+    def __init__(self, message, step=None, stage=None, particles=None):
+        super().__init__(message)
+        self.step, self.stage, self.particles = step, stage, particles
+
+
+@dataclass
+class PairGeometry:
+    """Pair arrays of one force evaluation, shared by all stages (i < j, r_ij = r_i - r_j)."""
+    i: np.ndarray
+    j: np.ndarray
+    rx: np.ndarray
+    ry: np.ndarray
+    r2: np.ndarray
+    W: np.ndarray
+    F: np.ndarray     # grad_i W_ij = F r_ij
+
+
+@dataclass
+class Evaluation:
+    """Every stage output of one force evaluation (arrays over all N particles unless noted)."""
+    pairs: PairGeometry
+    number_density: np.ndarray        # sum_j W_ij (1/m^2)
+    density: np.ndarray               # fluid: Eq. 6; dummies: colour density (rho_l/rho_g) or 0
+    volume: np.ndarray                # V_i (m^2); dummies dx^2
+    pressure: np.ndarray              # fluid: Eq. 5; dummies: Adami extrapolation
+    ghost_velocity: np.ndarray | None  # (Nw, 2) no-slip ghost velocity of dummies
+    grad_c: np.ndarray | None = None   # (N, 2) Eq. 12
+    has_normal: np.ndarray | None = None
+    normals: np.ndarray | None = None  # (N, 2) Eq. 11
+    curvature: np.ndarray | None = None  # Eq. 13 (referred to the interface if curvature_correction)
+    curvature_raw: np.ndarray | None = None  # Eq. 13 as in the paper
+    f_surface: np.ndarray | None = None  # (N, 2) Eq. 9, force per volume
+    f_pair: np.ndarray | None = None     # (N, 2) pressure + viscous force (N/m) from Eqs. 7-8
+    acceleration: np.ndarray | None = None  # (Nf, 2)
+    extra: dict = field(default_factory=dict)
+
+
+class Simulation:
+    """State + walls + neighbour list for one Scene; `step()` advances by one time step."""
+
+    def __init__(self, scene: Scene):
+        self.scene = s = scene
+        pos_f, phase_f, walls = build(s)
+        self.walls = walls
+        nf = len(pos_f)
+        nw = 0 if walls is None else walls.n
+        self.nf, self.nw, self.n = nf, nw, nf + nw
+        self.h = s.h
+        self.dx = s.dx
+        self.periodic = s.boundary == "periodic"
+        self.boxsize = (s.box_x, s.box_y) if self.periodic else None
+        self.gravity_vec = np.array([0.0, -s.gravity]) if s.gravity > 0 else None
+        self.surface_tension_on = s.sigma > 0
+        self.w_self = float(kernel(0.0, self.h))
+        self.lattice_sum = lattice_kernel_sum(self.h, self.dx)
+        liq = phase_f == LIQUID
+        # per-fluid-particle constants (permuted with the particles on spatial sorts)
+        rho_nom = np.where(liq, s.rho_l, s.rho_g)
+        self.c_phase = {LIQUID: s.c_l, GAS: s.c_gas}
+        c = np.where(liq, s.c_l, s.c_gas)
+        gamma = np.where(liq, s.gamma_l, s.gamma_g)
+        rho0 = reference_density(rho_nom, self.dx, self.lattice_sum)   # deviation D4
+        self.fluid_props = dict(
+            mass=rho_nom * self.dx ** 2, rho0=rho0, gamma=gamma, B=c * c * rho0 / gamma,
+            mu=np.where(liq, s.mu_l, s.mu_g), phase=phase_f.astype(np.int8), ids=np.arange(nf))
+        self.x = pos_f.copy()
+        self.u = np.zeros_like(self.x)
+        self.a = None
+        self.time, self.step_count = 0.0, 0
+        self.initial_mass = float(self.fluid_props["mass"].sum())
+        # walls: fixed arrays after the fluid
+        if walls is not None:
+            self.wall_x = walls.positions
+            self.wall_colour = walls.colour.copy()
+            self.wall_rho = np.where(self.wall_colour == LIQUID, s.rho_l,
+                                     np.where(self.wall_colour == GAS, s.rho_g, 0.0))
+        else:
+            self.wall_x = np.zeros((0, 2))
+            self.wall_colour = np.zeros(0, np.int8)
+            self.wall_rho = np.zeros(0)
+        self.c_max = max(s.c_l, s.c_gas)
+        self.rho_min = min(s.rho_l, s.rho_g)
+        mus = [(s.rho_l, s.mu_l), (s.rho_g, s.mu_g)]
+        self.rho_over_mu_min = min((r / m for r, m in mus if m > 0), default=math.inf)
+        self.verlet = VerletList(SUPPORT * self.h, s.skin * self.h, self.boxsize, exclude_from=nf)
+        self._resort_pending = True
+        self.dt0 = None
+        self.last_dt, self.last_criterion, self.last_criteria = None, None, None
+        self.evaluations = 0
+        self.active_stages = self._active_stages()
+
+    # ------------------------------------------------------------------------------------------------
+    def _active_stages(self):
+        st = ["neighbours", "kernel", "density (Eq. 6)", "pressure (Eq. 5)"]
+        if self.walls is not None:
+            st.append("wall pressure (Adami 2012)")
+            if self.scene.wall_slip == "no-slip":
+                st.append("wall ghost velocity (no-slip)")
+        if self.surface_tension_on:
+            st += ["colour gradient (Eqs. 10, 12)", "normals (Eq. 11)", "curvature (Eqs. 13-14)"]
+            if self.scene.curvature_correction:
+                st.append("curvature at interface (D7)")
+            st.append("surface tension (Eq. 9)")
+        st += ["pressure force (Eq. 7)"]
+        if self.scene.mu_l > 0 or self.scene.mu_g > 0:
+            st.append("viscous force (Eq. 8)")
+        if self.gravity_vec is not None:
+            st.append("gravity")
+        st += ["time step (Eqs. 15-17)", f"integrator ({self.scene.integrator})"]
+        return st
+
+    @property
+    def phase(self):
+        return np.concatenate([self.fluid_props["phase"], np.full(self.nw, WALL, np.int8)])
+
+    @property
+    def colour(self):
+        """Colour type per particle for Eqs. 10-14: fluid phase; dummies 0 gas, 1 liquid, -1 none."""
+        return np.concatenate([self.fluid_props["phase"], self.wall_colour])
+
+    def all_positions(self, x=None):
+        return np.concatenate([self.x if x is None else x, self.wall_x])
+
+    # ------------------------------------------------------------------------------------------------
+    def _sort_and_rebuild(self):
+        """Spatially sort the fluid particles (cache locality), wrap periodic positions, rebuild pairs."""
+        if self.periodic:
+            L = np.array(self.boxsize)
+            self.x = np.mod(self.x, L)
+            self.x = np.where(self.x >= L, self.x - L, self.x)
+        order = spatial_order(self.x, (SUPPORT + self.scene.skin) * self.h)
+        self.x, self.u = self.x[order], self.u[order]
+        if self.a is not None:
+            self.a = self.a[order]
+        for k, v in self.fluid_props.items():
+            self.fluid_props[k] = v[order]
+        self._build_pairs(self.all_positions())
+        self._resort_pending = False
+
+    def _build_pairs(self, xall):
+        pl = self.verlet.build(xall)
+        nf = self.nf
+        i, j = pl.i, pl.j
+        mu = np.concatenate([self.fluid_props["mu"], np.zeros(self.nw)])
+        muij = harmonic_mean_viscosity(mu[i], mu[j])
+        wall_pair = j >= nf
+        self.fw = np.nonzero(wall_pair)[0]
+        if self.nw:
+            if self.scene.wall_slip == "no-slip":
+                muij[self.fw] = mu[i[self.fw]]        # the fluid's own viscosity against the wall
+            else:
+                muij[self.fw] = 0.0                   # free-slip: walls drop out of the viscous term
+        self.mu_ij = muij
+        if self.surface_tension_on:
+            col = self.colour
+            ci, cj = col[i], col[j]
+            pot = (ci != cj) & (ci >= 0) & (cj >= 0)
+            band = np.zeros(self.n, bool)
+            band[i[pot]] = True
+            band[j[pot]] = True
+            self.band_pairs = np.nonzero(band[i] & band[j])[0]
+        self.pair_count = len(i)
+
+    def _pairs_for(self, x):
+        xall = self.all_positions(x)
+        if self.verlet.needs_rebuild(xall):
+            self._build_pairs(xall)
+            self._resort_pending = True
+        pl = self.verlet.pairs
+        i, j = pl.i, pl.j
+        rx = xall[i, 0] - xall[j, 0]
+        ry = xall[i, 1] - xall[j, 1]
+        if pl.shift is not None:
+            rx += pl.shift[:, 0]
+            ry += pl.shift[:, 1]
+        r2 = rx * rx + ry * ry
+        W, F = kernel_pair_values(r2, self.h)
+        return PairGeometry(i, j, rx, ry, r2, W, F)
+
+    # ------------------------------------------------------------------------------------------------
+    def evaluate(self, x, u) -> Evaluation:
+        """One force evaluation at fluid positions x and velocities u: every stage, in order."""
+        s, nf, nw, n = self.scene, self.nf, self.nw, self.n
+        fp = self.fluid_props
+        pg = self._pairs_for(x)
+        i, j = pg.i, pg.j
+        # density (Eq. 6) and pressure (Eq. 5)
+        nd = number_density(i, j, pg.W, n, self.w_self)
+        rho_f = summation_density(fp["mass"], nd[:nf])
+        V_f = 1.0 / nd[:nf]
+        P_f = fp["B"] * ((rho_f / fp["rho0"]) ** fp["gamma"] - 1.0) + s.p_b  # Eq. 5 (equation_of_state)
+        P = np.empty(n)
+        P[:nf] = P_f
+        V = np.empty(n)
+        V[:nf] = V_f
+        V[nf:] = self.dx ** 2                                              # V_w = dx^2 (notes 4)
+        rho = np.concatenate([rho_f, self.wall_rho])
+        ghost = None
+        uall = np.empty((n, 2))
+        uall[:nf] = u
+        if nw:
+            fw = self.fw
+            fi, wj, Wfw = i[fw], j[fw], pg.W[fw]
+            Pw, sw = wall_pressure(fi, wj, Wfw, pg.rx[fw], pg.ry[fw], P, rho, self.gravity_vec, nw, nf)
+            P[nf:] = Pw
+            if s.wall_slip == "no-slip":
+                ghost = wall_ghost_velocity(fi, wj, Wfw, uall, sw, nw, nf)
+                uall[nf:] = ghost
+            else:
+                uall[nf:] = 0.0
+        ev = Evaluation(pg, nd, rho, V, P, ghost)
+        # surface tension (Eqs. 9-14) on the interface band only
+        if self.surface_tension_on:
+            self._surface_tension(ev)
+        # pressure (Eq. 7) + viscous (Eq. 8) pair forces, one scatter
+        gx, gy = pressure_pair_forces(i, j, pg.F, pg.rx, pg.ry, P * V * V)
+        vx, vy = viscous_pair_forces(i, j, pg.F, pg.r2, self.mu_ij, V * V, uall[i, 0] - uall[j, 0],
+                                     uall[i, 1] - uall[j, 1], s.viscosity_eta2 * self.h ** 2)
+        gx += vx
+        gy += vy
+        fpair = scatter_pair_forces(i, j, gx, gy, n)
+        acc = fpair[:nf] / fp["mass"][:, None]
+        if ev.f_surface is not None:
+            acc += ev.f_surface[:nf] / rho_f[:, None]
+        if self.gravity_vec is not None:
+            acc += self.gravity_vec
+        ev.f_pair, ev.acceleration = fpair, acc
+        self.evaluations += 1
+        self.last_eval = ev
+        return ev
+
+    def _surface_tension(self, ev: Evaluation):
+        s, n, pg = self.scene, self.n, ev.pairs
+        bp = self.band_pairs
+        i, j = pg.i[bp], pg.j[bp]
+        rx, ry, r2, W, F = pg.rx[bp], pg.ry[bp], pg.r2[bp], pg.W[bp], pg.F[bp]
+        col = self.colour
+        cross = colour_pairs(i, j, W, col)
+        ci, cj = i[cross], j[cross]
+        gradC = colour_gradient(ci, cj, F[cross], rx[cross], ry[cross], ev.density, ev.volume, n)
+        has = interface_particles(i, j, cross, n)
+        normals, _ = unit_normals(gradC, has)
+        use = has[i] & has[j] & (W > 0)
+        kappa = curvature(i[use], j[use], F[use], rx[use], ry[use], r2[use], normals, has, col, ev.volume, n)
+        ev.curvature_raw = kappa
+        if s.curvature_correction:
+            frac = other_phase_fraction(i, j, W, cross, ev.volume, n)
+            kappa = curvature_at_interface(kappa, interface_distance(frac, self.h))
+        fs = surface_tension_force(kappa, gradC, s.sigma, has)
+        fs[self.nf:] = 0.0                       # dummies are fixed: they carry normals, not forces
+        ev.grad_c, ev.has_normal, ev.normals, ev.curvature, ev.f_surface = gradC, has, normals, kappa, fs
+
+    # ------------------------------------------------------------------------------------------------
+    def time_step(self):
+        """Eqs. 15-17 at the current state; returns (dt, limiting criterion, all criteria)."""
+        s = self.scene
+        umax = float(np.sqrt(np.max(np.einsum("ij,ij->i", self.u, self.u), initial=0.0)))
+        crit = time_step_criteria(self.h, self.c_max, umax, self.rho_min, s.sigma, self.rho_over_mu_min,
+                                  s.cfl_c, s.cfl_s, s.cfl_mu)
+        dt, name = select_time_step(crit)
+        return dt, name, crit
+
+    def _acc(self, x, u):
+        return self.evaluate(x, u).acceleration
+
+    def step(self):
+        """Advance one time step with the scene's integrator; check invariants."""
+        if self._resort_pending:
+            self._sort_and_rebuild()
+        dt, name, crit = self.time_step()
+        if self.dt0 is None:
+            self.dt0 = dt
+        if dt < self.scene.dt_floor * self.dt0:
+            raise InstabilityError(f"step {self.step_count}: time step collapsed to {dt:.3e} s "
+                                   f"(< {self.scene.dt_floor:g} x first dt {self.dt0:.3e} s), limited by {name}",
+                                   self.step_count, "time step")
+        if self.scene.integrator == "kdk":
+            if self.a is None:
+                self.a = self._acc(self.x, self.u)
+            self.x, self.u, self.a = kick_drift_kick_step(self.x, self.u, self.a, dt, self._acc)
+        else:
+            self.x, self.u = predictor_corrector_step(self.x, self.u, dt, self._acc)
+        self.time += dt
+        self.step_count += 1
+        self.last_dt, self.last_criterion, self.last_criteria = dt, name, crit
+        ce = self.scene.check_every
+        if ce and self.step_count % ce == 0:
+            self.check_invariants()
+
+    # ------------------------------------------------------------------------------------------------
+    def check_invariants(self):
+        """Finite positions/velocities/density/pressure, fluid inside the box (not in a wall), mass constant."""
+        k = self.step_count
+        ids = self.fluid_props["ids"]
+        for name, arr in (("positions", self.x), ("velocities", self.u)):
+            bad = ~np.isfinite(arr).all(axis=1)
+            if bad.any():
+                p = ids[bad][:5]
+                raise InstabilityError(f"step {k}: non-finite {name} (integrator update) at particle(s) "
+                                       f"{p.tolist()}: {arr[bad][:3].tolist()}", k, "integrator", p)
+        ev = getattr(self, "last_eval", None)
+        if ev is not None:
+            for name, arr in (("density", ev.density[:self.nf]), ("pressure", ev.pressure[:self.nf])):
+                bad = ~np.isfinite(arr)
+                if bad.any():
+                    p = ids[bad][:5]
+                    raise InstabilityError(f"step {k}: non-finite {name} (stage {name}) at particle(s) "
+                                           f"{p.tolist()}", k, name, p)
+        if self.walls is not None:
+            x0, x1, y0, y1 = self.walls.fluid_region
+            bad = (self.x[:, 0] < x0) | (self.x[:, 0] > x1) | (self.x[:, 1] < y0) | (self.x[:, 1] > y1)
+            if bad.any():
+                p = ids[bad][:5]
+                raise InstabilityError(f"step {k}: fluid particle(s) {p.tolist()} crossed a wall (fluid region "
+                                       f"[{x0:g},{x1:g}]x[{y0:g},{y1:g}] m) at {self.x[bad][:3].tolist()}",
+                                       k, "integrator", p)
+        m = float(self.fluid_props["mass"].sum())
+        if abs(m - self.initial_mass) > 1e-12 * self.initial_mass:
+            raise InstabilityError(f"step {k}: total mass changed {self.initial_mass:.12g} -> {m:.12g}", k, "mass")
+
+    # ------------------------------------------------------------------------------------------------
+    def kinetic_energy(self):
+        """Kinetic energy per unit depth (J/m) by phase: {'liquid': ..., 'gas': ...}."""
+        m, ph = self.fluid_props["mass"], self.fluid_props["phase"]
+        e = 0.5 * m * np.einsum("ij,ij->i", self.u, self.u)
+        return {"liquid": float(e[ph == LIQUID].sum()), "gas": float(e[ph == GAS].sum())}
+
+    def state_arrays(self):
+        """Arrays for state.npz, ordered by particle id (see refsph.state)."""
+        ev = self.last_eval if getattr(self, "last_eval", None) is not None else self.evaluate(self.x, self.u)
+        fp = self.fluid_props
+        order = np.argsort(fp["ids"])
+        nf = self.nf
+        pos = np.concatenate([self.x[order], self.wall_x])
+        vel = np.concatenate([self.u[order], np.zeros((self.nw, 2))])
+        phase = np.concatenate([fp["phase"][order], np.full(self.nw, WALL, np.int8)])
+        dens = np.concatenate([ev.density[:nf][order], ev.density[nf:]])
+        pres = np.concatenate([ev.pressure[:nf][order], ev.pressure[nf:]])
+        mass = np.concatenate([fp["mass"][order], np.zeros(self.nw)])
+        colour = np.concatenate([fp["phase"][order], self.wall_colour])
+        out = dict(positions=pos, velocities=vel, phase=phase, density=dens, pressure=pres, mass=mass,
+                   colour=colour.astype(np.int8), time=np.float64(self.time), step=np.int64(self.step_count))
+        if ev.curvature is not None:
+            out["curvature"] = np.concatenate([ev.curvature[:nf][order], ev.curvature[nf:]])
+        return out
