@@ -12,22 +12,17 @@ from __future__ import annotations
 import numpy as np
 
 
-def scatter_pair_sum(i, j, w, n):
-    """sum over pairs of a symmetric pair value w_ij to both members: out_i = sum_j w_ij (self excluded)."""
-    return np.bincount(i, w, n) + np.bincount(j, w, n)
-
-
-def scatter_pair_forces(i, j, gx, gy, n):
-    """Per-particle force from antisymmetric pair forces: F_i = sum_j g_ij, F_j = -g_ij. Returns (n, 2)."""
-    out = np.empty((n, 2))
-    out[:, 0] = np.bincount(i, gx, n) - np.bincount(j, gx, n)
-    out[:, 1] = np.bincount(i, gy, n) - np.bincount(j, gy, n)
+def scatter_pair_forces(pairs, gx, gy):
+    """Per-particle force from antisymmetric pair forces: F_i = sum_j g_ij, F_j -= g_ij. Returns (n, 2)."""
+    out = np.empty((pairs.n, 2))
+    out[:, 0] = pairs.sum_antisym(gx)
+    out[:, 1] = pairs.sum_antisym(gy)
     return out
 
 
-def number_density(i, j, W, n, w_self):
+def number_density(pairs, W, w_self):
     """sum_j W_ij over all neighbours (both phases and wall dummies), self term W(0) included."""
-    return scatter_pair_sum(i, j, W, n) + w_self
+    return pairs.sum_sym(W) + w_self
 
 
 def summation_density(mass, number_dens):
@@ -55,17 +50,35 @@ def density_from_pressure(P, rho0, c, gamma, p_b):
     return rho0 * (1.0 + gamma * (P - p_b) / (c * c * rho0)) ** (1.0 / gamma)
 
 
-def pressure_pair_forces(i, j, F, rx, ry, PV2):
+def pressure_pair_coefficient(pairs, F, PV2):
+    """Eq. (7) pair coefficient s_ij = (P_i V_i^2 + P_j V_j^2) F_ij; the pressure force on i is -s_ij r_ij."""
+    s = pairs.gather_i(PV2)
+    s += pairs.gather_j(PV2)
+    s *= F
+    return s
+
+
+def pressure_pair_forces(pairs, F, rx, ry, PV2):
     """Eq. (7) pressure term as pair forces: m_i du_i/dt = -sum_j (P_i V_i^2 + P_j V_j^2) grad_i W_ij.
 
     PV2 = P V^2 per particle (N m in 2D).  Returns g_ij = -(P_i V_i^2 + P_j V_j^2) F_ij r_ij (force on i).
     Eq. (7) is written per volume; multiplying by V_i removes its 1/V_i.
     """
-    s = (PV2[i] + PV2[j]) * F
+    s = pressure_pair_coefficient(pairs, F, PV2)
     return -s * rx, -s * ry
 
 
-def viscous_pair_forces(i, j, F, r2, mu_ij, V2, ux, uy, eta2):
+def viscous_pair_coefficient(pairs, F, r2, mu_ij, V2, eta2):
+    """Eq. (8) pair coefficient v_ij = mu_ij (V_i^2 + V_j^2) F_ij r^2/(r^2 + eta^2); force on i is v_ij u_ij."""
+    v = pairs.gather_i(V2)
+    v += pairs.gather_j(V2)
+    v *= mu_ij
+    v *= F
+    v *= r2 / (r2 + eta2)
+    return v
+
+
+def viscous_pair_forces(pairs, F, r2, mu_ij, V2, ux, uy, eta2):
     """Eq. (8) viscous term as pair forces:
 
         m_i du_i/dt|_visc = sum_j mu_ij (V_i^2 + V_j^2) (r_ij . grad_i W_ij)/(|r_ij|^2 + eta^2) u_ij
@@ -75,8 +88,18 @@ def viscous_pair_forces(i, j, F, r2, mu_ij, V2, ux, uy, eta2):
     Deviation D3: eta^2 = 0.01 h^2 (Morris 1997); the paper prints (0.01 h)^2.  In Eq. (8) the paper's
     "v_i^2 + v_j^2" are the volumes V_i^2 + V_j^2.
     """
-    v = mu_ij * (V2[i] + V2[j]) * F * (r2 / (r2 + eta2))
+    v = viscous_pair_coefficient(pairs, F, r2, mu_ij, V2, eta2)
     return v * ux, v * uy
+
+
+def pair_velocity_difference(pairs, u):
+    """u_ij = u_i - u_j per pair for a (n, 2) velocity array; returns (ux, uy)."""
+    ux, uy = np.ascontiguousarray(u[:, 0]), np.ascontiguousarray(u[:, 1])
+    dux = pairs.gather_i(ux)
+    dux -= pairs.gather_j(ux)
+    duy = pairs.gather_i(uy)
+    duy -= pairs.gather_j(uy)
+    return dux, duy
 
 
 def harmonic_mean_viscosity(mu_i, mu_j):

@@ -17,17 +17,24 @@ from scipy.spatial import cKDTree
 class PairList:
     i: np.ndarray          # (P,) intp, i < j
     j: np.ndarray          # (P,) intp
-    shift: np.ndarray | None  # (P, 2) image shift added to r_i - r_j (periodic only)
+    shift: np.ndarray | None  # (S, 2) image shift added to r_i - r_j for the pairs `shifted` (periodic only)
+    shifted: np.ndarray | None  # (S,) indices of the pairs that cross a periodic boundary
     radius: float          # search radius used (3h + skin)
 
 
 def find_pairs(positions: np.ndarray, radius: float, boxsize=None, exclude_from: int | None = None) -> PairList:
     """All pairs (i < j) with |r_ij| < radius, sorted by (i, j).
 
-    boxsize: (Lx, Ly) for a periodic box (positions must lie in [0, L)); exclude_from: drop pairs whose
+    boxsize: (Lx, Ly) for a periodic box (positions may lie outside [0, L): they are wrapped); exclude_from: drop pairs whose
     both members have index >= exclude_from (fixed dummies do not interact with each other).
     """
-    tree = cKDTree(positions, boxsize=boxsize)
+    if boxsize is not None:     # the tree needs [0, L); pair shifts below use the unwrapped positions
+        L = np.asarray(boxsize, dtype=np.float64)
+        xt = np.mod(positions, L)
+        xt[xt >= L] = 0.0
+    else:
+        xt = positions
+    tree = cKDTree(xt, boxsize=boxsize)
     pairs = tree.query_pairs(radius, output_type="ndarray")
     if exclude_from is not None and len(pairs):
         pairs = pairs[pairs[:, 0] < exclude_from]
@@ -37,12 +44,14 @@ def find_pairs(positions: np.ndarray, radius: float, boxsize=None, exclude_from:
     i[swap], j[swap] = j[swap], i[swap]
     order = np.lexsort((j, i))
     i, j = i[order], j[order]
-    shift = None
+    shift = shifted = None
     if boxsize is not None:
         L = np.asarray(boxsize, dtype=np.float64)
         d = positions[i] - positions[j]
-        shift = -L * np.round(d / L)
-    return PairList(i, j, shift, radius)
+        sh = -L * np.round(d / L)
+        shifted = np.nonzero(np.any(sh != 0, axis=1))[0]
+        shift = sh[shifted]
+    return PairList(i, j, shift, shifted, radius)
 
 
 def spatial_order(positions: np.ndarray, cell: float) -> np.ndarray:
@@ -74,3 +83,54 @@ class VerletList:
         self.x_build = positions.copy()
         self.builds += 1
         return self.pairs
+
+
+class PairIndex:
+    """Gather/scatter operators of a half pair list (i < j, sorted by i), shared by every stage.
+
+    gather_i(v) = v[i], gather_j(v) = v[j]; sum_sym(w)_k = sum over pairs touching k of w (density-like);
+    sum_antisym(g)_k = sum_{pairs (k, j)} g - sum_{pairs (i, k)} g (pair forces: action = -reaction).
+    With `fast=True` (lists kept for many evaluations) the scatters are sparse +-1 matrix products built once
+    per rebuild (about 2.5x faster than np.bincount pairs); otherwise np.bincount.
+    """
+
+    def __init__(self, i, j, n: int, fast: bool = False):
+        self.i, self.j, self.n = i, j, n
+        self.counts = np.bincount(i, minlength=n)
+        self.sorted_i = bool(np.all(i[1:] >= i[:-1])) if len(i) > 1 else True
+        self._Ds = self._Da = None
+        if fast and len(i):
+            from scipy.sparse import csr_matrix
+            p = len(i)
+            cols = np.concatenate([np.arange(p), np.arange(p)])
+            rows = np.concatenate([i, j])
+            self._Ds = csr_matrix((np.ones(2 * p), (rows, cols)), shape=(n, p))
+            self._Da = csr_matrix((np.concatenate([np.ones(p), -np.ones(p)]), (rows, cols)), shape=(n, p))
+
+    def __len__(self):
+        return len(self.i)
+
+    def gather_i(self, v):
+        return np.repeat(v, self.counts) if self.sorted_i else np.take(v, self.i)
+
+    def gather_j(self, v):
+        return np.take(v, self.j)
+
+    def sum_sym(self, w):
+        if self._Ds is not None:
+            return self._Ds @ w
+        return np.bincount(self.i, w, self.n) + np.bincount(self.j, w, self.n)
+
+    def sum_antisym(self, g):
+        if self._Da is not None:
+            return self._Da @ g
+        return np.bincount(self.i, g, self.n) - np.bincount(self.j, g, self.n)
+
+    def sum_i(self, w):
+        return np.bincount(self.i, w, self.n)
+
+    def sum_j(self, w):
+        return np.bincount(self.j, w, self.n)
+
+    def subset(self, mask_or_index, fast: bool = False) -> "PairIndex":
+        return PairIndex(self.i[mask_or_index], self.j[mask_or_index], self.n, fast)

@@ -60,6 +60,8 @@ class Scene:
                          choices=("kdk", "pc"))
     skin: float = _f(0.3, "h", "Verlet skin; the list is rebuilt once a particle moved more than skin/2",
                      lo=0.0, hi=3.0)
+    curvature_scheme: str = _f("renormalised", "-", "'paper' (Eq. 13 as printed) or 'renormalised' (tensor "
+                               "normalisation, deviation D8)", choices=("paper", "renormalised"))
     curvature_correction: bool = _f(True, "-", "refer the Eq. 13 curvature to the interface (deviation D7)")
     viscosity_eta2: float = _f(0.01, "h^2", "eta^2 in Eq. 8 (Morris: 0.01 h^2; paper text (0.01h)^2)", lo=0.0, hi=1.0,
                                lo_open=True)

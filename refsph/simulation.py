@@ -18,13 +18,15 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from . import GAS, LIQUID, WALL
-from .fluid import (equation_of_state, harmonic_mean_viscosity, number_density, pressure_pair_forces,
-                    reference_density, scatter_pair_forces, summation_density, viscous_pair_forces)
+from .fluid import (equation_of_state, harmonic_mean_viscosity, number_density, pair_velocity_difference,
+                    pressure_pair_coefficient, reference_density, scatter_pair_forces, summation_density,
+                    viscous_pair_coefficient)
 from .kernel import SUPPORT, kernel, kernel_pair_values, lattice_kernel_sum
-from .neighbours import VerletList, spatial_order
+from ._perf import tune_malloc
+from .neighbours import PairIndex, VerletList, spatial_order
 from .scene import Scene
 from .scenes import build
-from .surface_tension import (colour_gradient, colour_pairs, curvature, curvature_at_interface,
+from .surface_tension import (colour_gradient, colour_pairs, curvature, curvature_at_interface, curvature_renormalised,
                               interface_distance, interface_particles, other_phase_fraction,
                               surface_tension_force, unit_normals)
 from .timestep import select_time_step, time_step_criteria
@@ -43,8 +45,7 @@ class InstabilityError(RuntimeError):
 @dataclass
 class PairGeometry:
     """Pair arrays of one force evaluation, shared by all stages (i < j, r_ij = r_i - r_j)."""
-    i: np.ndarray
-    j: np.ndarray
+    index: PairIndex
     rx: np.ndarray
     ry: np.ndarray
     r2: np.ndarray
@@ -77,6 +78,7 @@ class Simulation:
 
     def __init__(self, scene: Scene):
         self.scene = s = scene
+        tune_malloc()
         pos_f, phase_f, walls = build(s)
         self.walls = walls
         nf = len(pos_f)
@@ -88,6 +90,7 @@ class Simulation:
         self.boxsize = (s.box_x, s.box_y) if self.periodic else None
         self.gravity_vec = np.array([0.0, -s.gravity]) if s.gravity > 0 else None
         self.surface_tension_on = s.sigma > 0
+        self.viscous_on = s.mu_l > 0 or s.mu_g > 0
         self.w_self = float(kernel(0.0, self.h))
         self.lattice_sum = lattice_kernel_sum(self.h, self.dx)
         liq = phase_f == LIQUID
@@ -134,7 +137,8 @@ class Simulation:
             if self.scene.wall_slip == "no-slip":
                 st.append("wall ghost velocity (no-slip)")
         if self.surface_tension_on:
-            st += ["colour gradient (Eqs. 10, 12)", "normals (Eq. 11)", "curvature (Eqs. 13-14)"]
+            st += ["colour gradient (Eqs. 10, 12)", "normals (Eq. 11)",
+                   "curvature (Eqs. 13-14" + (")" if self.scene.curvature_scheme == "paper" else ", renormalised D8)")]
             if self.scene.curvature_correction:
                 st.append("curvature at interface (D7)")
             st.append("surface tension (Eq. 9)")
@@ -176,12 +180,12 @@ class Simulation:
 
     def _build_pairs(self, xall):
         pl = self.verlet.build(xall)
-        nf = self.nf
+        nf, n = self.nf, self.n
         i, j = pl.i, pl.j
+        self.pair_index = PairIndex(i, j, n, fast=True)
         mu = np.concatenate([self.fluid_props["mu"], np.zeros(self.nw)])
         muij = harmonic_mean_viscosity(mu[i], mu[j])
-        wall_pair = j >= nf
-        self.fw = np.nonzero(wall_pair)[0]
+        self.fw = np.nonzero(j >= nf)[0]            # fluid-wall pairs: i fluid, j dummy (i < j)
         if self.nw:
             if self.scene.wall_slip == "no-slip":
                 muij[self.fw] = mu[i[self.fw]]        # the fluid's own viscosity against the wall
@@ -192,10 +196,11 @@ class Simulation:
             col = self.colour
             ci, cj = col[i], col[j]
             pot = (ci != cj) & (ci >= 0) & (cj >= 0)
-            band = np.zeros(self.n, bool)
+            band = np.zeros(n, bool)
             band[i[pot]] = True
             band[j[pot]] = True
             self.band_pairs = np.nonzero(band[i] & band[j])[0]
+            self.band_index = PairIndex(i[self.band_pairs], j[self.band_pairs], n)
         self.pair_count = len(i)
 
     def _pairs_for(self, x):
@@ -203,16 +208,19 @@ class Simulation:
         if self.verlet.needs_rebuild(xall):
             self._build_pairs(xall)
             self._resort_pending = True
-        pl = self.verlet.pairs
-        i, j = pl.i, pl.j
-        rx = xall[i, 0] - xall[j, 0]
-        ry = xall[i, 1] - xall[j, 1]
+        pl, pi = self.verlet.pairs, self.pair_index
+        xs, ys = np.ascontiguousarray(xall[:, 0]), np.ascontiguousarray(xall[:, 1])
+        rx = pi.gather_i(xs)
+        rx -= pi.gather_j(xs)
+        ry = pi.gather_i(ys)
+        ry -= pi.gather_j(ys)
         if pl.shift is not None:
-            rx += pl.shift[:, 0]
-            ry += pl.shift[:, 1]
-        r2 = rx * rx + ry * ry
+            rx[pl.shifted] += pl.shift[:, 0]
+            ry[pl.shifted] += pl.shift[:, 1]
+        r2 = rx * rx
+        r2 += ry * ry
         W, F = kernel_pair_values(r2, self.h)
-        return PairGeometry(i, j, rx, ry, r2, W, F)
+        return PairGeometry(pi, rx, ry, r2, W, F)
 
     # ------------------------------------------------------------------------------------------------
     def evaluate(self, x, u) -> Evaluation:
@@ -220,9 +228,10 @@ class Simulation:
         s, nf, nw, n = self.scene, self.nf, self.nw, self.n
         fp = self.fluid_props
         pg = self._pairs_for(x)
-        i, j = pg.i, pg.j
+        pi = pg.index
+        i, j = pi.i, pi.j
         # density (Eq. 6) and pressure (Eq. 5)
-        nd = number_density(i, j, pg.W, n, self.w_self)
+        nd = number_density(pi, pg.W, self.w_self)
         rho_f = summation_density(fp["mass"], nd[:nf])
         V_f = 1.0 / nd[:nf]
         P_f = fp["B"] * ((rho_f / fp["rho0"]) ** fp["gamma"] - 1.0) + s.p_b  # Eq. 5 (equation_of_state)
@@ -250,12 +259,18 @@ class Simulation:
         if self.surface_tension_on:
             self._surface_tension(ev)
         # pressure (Eq. 7) + viscous (Eq. 8) pair forces, one scatter
-        gx, gy = pressure_pair_forces(i, j, pg.F, pg.rx, pg.ry, P * V * V)
-        vx, vy = viscous_pair_forces(i, j, pg.F, pg.r2, self.mu_ij, V * V, uall[i, 0] - uall[j, 0],
-                                     uall[i, 1] - uall[j, 1], s.viscosity_eta2 * self.h ** 2)
-        gx += vx
-        gy += vy
-        fpair = scatter_pair_forces(i, j, gx, gy, n)
+        V2 = V * V
+        sp = pressure_pair_coefficient(pi, pg.F, P * V2)            # Eq. 7: g_ij = -s r_ij
+        if self.viscous_on:                                         # Eq. 8: g_ij = v u_ij
+            dux, duy = pair_velocity_difference(pi, uall)
+            vp = viscous_pair_coefficient(pi, pg.F, pg.r2, self.mu_ij, V2, s.viscosity_eta2 * self.h ** 2)
+            gx = vp * dux
+            gx -= sp * pg.rx
+            gy = vp * duy
+            gy -= sp * pg.ry
+        else:
+            gx, gy = -sp * pg.rx, -sp * pg.ry
+        fpair = scatter_pair_forces(pi, gx, gy)
         acc = fpair[:nf] / fp["mass"][:, None]
         if ev.f_surface is not None:
             acc += ev.f_surface[:nf] / rho_f[:, None]
@@ -267,21 +282,23 @@ class Simulation:
         return ev
 
     def _surface_tension(self, ev: Evaluation):
-        s, n, pg = self.scene, self.n, ev.pairs
-        bp = self.band_pairs
-        i, j = pg.i[bp], pg.j[bp]
+        s, pg = self.scene, ev.pairs
+        bp, bi = self.band_pairs, self.band_index
         rx, ry, r2, W, F = pg.rx[bp], pg.ry[bp], pg.r2[bp], pg.W[bp], pg.F[bp]
         col = self.colour
-        cross = colour_pairs(i, j, W, col)
-        ci, cj = i[cross], j[cross]
-        gradC = colour_gradient(ci, cj, F[cross], rx[cross], ry[cross], ev.density, ev.volume, n)
-        has = interface_particles(i, j, cross, n)
+        cross = colour_pairs(bi, W, col)
+        cp = bi.subset(cross)
+        gradC = colour_gradient(cp, F[cross], rx[cross], ry[cross], ev.density, ev.volume)
+        has = interface_particles(bi, cross)
         normals, _ = unit_normals(gradC, has)
-        use = has[i] & has[j] & (W > 0)
-        kappa = curvature(i[use], j[use], F[use], rx[use], ry[use], r2[use], normals, has, col, ev.volume, n)
+        use = bi.gather_i(has) & bi.gather_j(has) & (W > 0)
+        if s.curvature_scheme == "paper":
+            kappa = curvature(bi.subset(use), F[use], rx[use], ry[use], r2[use], normals, has, col, ev.volume)
+        else:
+            kappa = curvature_renormalised(bi.subset(use), F[use], rx[use], ry[use], normals, has, col, ev.volume)
         ev.curvature_raw = kappa
         if s.curvature_correction:
-            frac = other_phase_fraction(i, j, W, cross, ev.volume, n)
+            frac = other_phase_fraction(bi, W, cross, ev.volume)
             kappa = curvature_at_interface(kappa, interface_distance(frac, self.h))
         fs = surface_tension_force(kappa, gradC, s.sigma, has)
         fs[self.nf:] = 0.0                       # dummies are fixed: they carry normals, not forces

@@ -1,0 +1,62 @@
+"""Command line: refsph run [SCENE | scene.toml] [--t-end T | --steps N] [--set FIELD=VALUE ...] [--out DIR]"""
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+from .scene import Scene, SceneError, apply_overrides, load_toml
+
+
+def _scene_help():
+    rows = [f"  {n:<22} {d!r:<12} [{u}] {doc}" for n, d, u, doc in Scene.field_table()]
+    return "scene fields (--set FIELD=VALUE; also 'resolution=NXxNY'):\n" + "\n".join(rows)
+
+
+def main(argv=None):
+    p = argparse.ArgumentParser(prog="refsph", description="Reference 2D multiphase SPH with contact angles")
+    sub = p.add_subparsers(dest="cmd", required=True)
+    r = sub.add_parser("run", help="run a scene", formatter_class=argparse.RawDescriptionHelpFormatter,
+                       epilog=_scene_help())
+    r.add_argument("scene", nargs="?", default="sessile",
+                   help="built-in scene (square-drop, sessile) or a .toml file (default: sessile)")
+    g = r.add_mutually_exclusive_group()
+    g.add_argument("--t-end", type=float, help="physical end time in s (default: the scene's t_end)")
+    g.add_argument("--steps", type=int, help="number of time steps")
+    r.add_argument("--set", action="append", default=[], metavar="FIELD=VALUE", help="override a scene field")
+    r.add_argument("--out", help="output folder (default: logs/<scene name>)")
+    r.add_argument("--no-record", action="store_true", help="do not write the rerun recording")
+    r.add_argument("--log-every", type=int, help="particle fields in the recording every K steps (default: ~200 frames)")
+    r.add_argument("--quiet", action="store_true", help="no progress lines")
+    sub.add_parser("scenes", help="list the built-in scenes and the scene fields")
+    a = p.parse_args(argv)
+    try:
+        if a.cmd == "scenes":
+            from .scenes import BUILTIN
+            print("built-in scenes: " + ", ".join(BUILTIN))
+            print(_scene_help())
+            return 0
+        from .scenes import builtin_scene
+        if a.scene.endswith(".toml"):
+            scene = load_toml(a.scene)
+        else:
+            scene = builtin_scene(a.scene)
+        scene = apply_overrides(scene, a.set)
+        if a.t_end is not None and not a.t_end > 0:
+            raise SceneError(f"--t-end {a.t_end}: must be > 0 s")
+        if a.steps is not None and a.steps < 1:
+            raise SceneError(f"--steps {a.steps}: must be >= 1")
+        if a.log_every is not None and a.log_every < 1:
+            raise SceneError(f"--log-every {a.log_every}: must be >= 1")
+    except SceneError as e:
+        print(f"refsph: error: {e}", file=sys.stderr)
+        return 2
+    from .run import run
+    out = Path(a.out) if a.out else Path("logs") / scene.name
+    res = run(scene, out, t_end=a.t_end, steps=a.steps, record=not a.no_record, log_every=a.log_every,
+              progress=not a.quiet)
+    return 0 if res["status"] == "completed" else (130 if res["status"] == "interrupted" else 1)
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,95 @@
+"""Run a scene: the step loop, progress line, outputs (summary.json, state.npz, recording) and a clean
+stop with a diagnosis on instability or interruption."""
+from __future__ import annotations
+
+import json
+import signal
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+from . import __version__
+from .scene import Scene
+from .simulation import InstabilityError, Simulation
+
+
+def run(scene: Scene, out_dir: str | Path, t_end: float | None = None, steps: int | None = None,
+        record: bool = True, log_every: int | None = None, stages=None, progress: bool = True,
+        observers=()) -> dict:
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    sim = Simulation(scene)
+    t_end = scene.t_end if t_end is None else t_end
+    max_steps = steps if steps is not None else (scene.max_steps or None)
+    if log_every is None:
+        dt0 = sim.time_step()[0]
+        n_est = max_steps or int(t_end / dt0) + 1
+        log_every = max(1, n_est // 200)
+    rec = None
+    if record:
+        from .recording import STAGES, Recorder
+        rec = Recorder(out / "run.rrd", sim, log_every, stages or STAGES)
+    if progress:
+        print(f"refsph {__version__}: scene {scene.name!r} ({scene.kind}), {sim.nf} fluid + {sim.nw} dummy "
+              f"particles, dx = {scene.dx:g} m", flush=True)
+        print("active stages: " + ", ".join(sim.active_stages), flush=True)
+    status, reason = "completed", "reached t_end" if max_steps is None else "reached the step count"
+    interrupted = {"flag": False}
+
+    def on_sigint(signum, frame):
+        interrupted["flag"] = True
+    old = signal.signal(signal.SIGINT, on_sigint) if _main_thread() else None
+    t0 = time.perf_counter()
+    last_print = t0
+    crit_count = {}
+    try:
+        while sim.time < t_end * (1 - 1e-12) and (max_steps is None or sim.step_count < max_steps):
+            sim.step()
+            crit_count[sim.last_criterion] = crit_count.get(sim.last_criterion, 0) + 1
+            if rec is not None:
+                rec.log_step()
+            for ob in observers:
+                ob(sim)
+            if interrupted["flag"]:
+                status, reason = "interrupted", f"SIGINT at step {sim.step_count}"
+                break
+            now = time.perf_counter()
+            if progress and now - last_print > 5.0:
+                ke = sim.kinetic_energy()
+                rate = sim.step_count / (now - t0)
+                print(f"  t = {sim.time:.5f} s  dt = {sim.last_dt:.3e} s  step {sim.step_count}  "
+                      f"{rate:.0f} steps/s  KE = {ke['liquid'] + ke['gas']:.3e} J/m", flush=True)
+                last_print = now
+    except InstabilityError as e:
+        status, reason = "unstable", str(e)
+    finally:
+        if old is not None:
+            signal.signal(signal.SIGINT, old)
+    wall = time.perf_counter() - t0
+    ke = sim.kinetic_energy()
+    mass = float(sim.fluid_props["mass"].sum())
+    summary = dict(
+        refsph=__version__, scene=scene.to_dict(), status=status, reason=reason, steps=sim.step_count,
+        sim_time=sim.time, wall_time=wall, n_fluid=sim.nf, n_dummy=sim.nw,
+        limiting_dt_criterion=sim.last_criterion, limiting_dt_counts=crit_count, last_dt=sim.last_dt,
+        dt_criteria=sim.last_criteria, final_kinetic_energy=ke["liquid"] + ke["gas"], final_kinetic_energy_phase=ke,
+        mass_drift=(mass - sim.initial_mass) / sim.initial_mass, neighbour_builds=sim.verlet.builds,
+        force_evaluations=sim.evaluations, active_stages=sim.active_stages,
+        us_per_particle_step=wall / max(sim.step_count, 1) / sim.n * 1e6,
+    )
+    np.savez(out / "state.npz", **sim.state_arrays())
+    (out / "summary.json").write_text(json.dumps(summary, indent=1, default=float))
+    if rec is not None:
+        rec.close(f"{status}: {reason}")
+    if progress:
+        print(f"{status}: {reason}; {sim.step_count} steps, t = {sim.time:.5f} s, wall {wall:.1f} s; "
+              f"wrote {out}/summary.json, state.npz" + (", run.rrd" if rec else ""), flush=True)
+    summary["simulation"] = sim
+    return summary
+
+
+def _main_thread():
+    import threading
+    return threading.current_thread() is threading.main_thread()

@@ -1,0 +1,54 @@
+import numpy as np
+from hypothesis import given, settings, strategies as hs
+from scipy.integrate import quad
+
+from refsph.kernel import E9, kernel, kernel_gradient_factor, kernel_pair_values, lattice_kernel_sum
+
+
+def test_kernel_integrates_to_one():
+    h = 1e-4
+    val, _ = quad(lambda r: kernel(r, h) * 2 * np.pi * r, 0, 3 * h, epsabs=0, epsrel=1e-13)
+    assert abs(val - 1.0) < 1e-10
+
+
+def test_kernel_vanishes_at_and_beyond_cutoff():
+    h = 2.0
+    assert abs(kernel(3 * h, h)) < 1e-15
+    assert kernel(3.01 * h, h) == 0.0 and kernel_gradient_factor(3.01 * h, h) == 0.0
+
+
+def test_lattice_sum_close_to_one():
+    dx = 1e-4
+    s = lattice_kernel_sum(dx, dx) * dx * dx
+    assert abs(s - 1.0) < 5e-4          # 1.00018 at h = dx (method notes section 1)
+    assert s != 1.0
+
+
+def test_gradient_factor_is_derivative():
+    h = 1.3
+    d = np.linspace(0.05, 2.95, 50) * h
+    eps = 1e-6 * h
+    dWdr = (kernel(d + eps, h) - kernel(d - eps, h)) / (2 * eps)
+    assert np.allclose(kernel_gradient_factor(d, h) * d, dWdr, rtol=1e-6, atol=1e-12)
+
+
+def test_pair_values_match_scalar_functions():
+    h = 1e-4
+    d = np.linspace(0, 3.4, 200) * h
+    W, F = kernel_pair_values(d * d, h)
+    assert np.allclose(W, kernel(d, h), rtol=1e-12, atol=0)
+    assert np.allclose(F, kernel_gradient_factor(d, h), rtol=1e-12, atol=0)
+
+
+@settings(max_examples=50, deadline=None)
+@given(hs.floats(-3, 3), hs.floats(-3, 3))
+def test_gradient_antisymmetric(x, y):
+    h = 1.0
+    rij = np.array([x, y])
+    d = np.hypot(x, y)
+    gi = kernel_gradient_factor(d, h) * rij          # grad_i W_ij
+    gj = kernel_gradient_factor(d, h) * (-rij)       # grad_j W_ji
+    assert np.allclose(gi, -gj, atol=0)
+    # points from i towards j (W decreases with distance)
+    if 1e-3 < d < 3 * h:
+        assert np.dot(gi, rij) < 0

@@ -1,0 +1,33 @@
+import math
+
+import numpy as np
+
+from refsph.scene import Scene
+from refsph.simulation import Simulation
+from refsph import timestep as ts
+
+
+def test_criteria_hand_values():
+    h = 1e-4
+    assert math.isclose(ts.acoustic_time_step(h, 141.42, 0.3, 1.0), 1e-4 / 141.72)
+    assert math.isclose(ts.capillary_time_step(h, 1.0, 0.072, 0.5), 0.5 * math.sqrt(1e-12 / (2 * math.pi * 0.072)))
+    assert math.isclose(ts.viscous_time_step(h, 1.0 / 1e-4, 0.125), 0.125 * 1e4 * 1e-8)
+    assert ts.capillary_time_step(h, 1.0, 0.0) == math.inf
+
+
+def test_select_reports_limiting_criterion():
+    c = ts.time_step_criteria(1e-4, 141.4, 0.0, 1.0, 0.072, 1e4, 1.0, 0.5, 0.125)
+    dt, name = ts.select_time_step(c)
+    assert name == ts.ACOUSTIC and dt == c[ts.ACOUSTIC]
+    c = ts.time_step_criteria(1e-4, 10.0, 0.0, 1.0, 0.072, 1e4, 1.0, 0.5, 0.125)
+    assert ts.select_time_step(c)[1] == ts.CAPILLARY
+
+
+def test_simulation_uses_gas_density_in_eq16():
+    sim = Simulation(Scene(kind="square-drop", boundary="periodic", box_x=4e-3, box_y=4e-3, nx=40, lump_x=2e-3,
+                           lump_y=2e-3, gravity=0.0))
+    dt, name, crit = sim.time_step()
+    assert math.isclose(crit[ts.CAPILLARY], 0.5 * math.sqrt(1.0 * 1e-12 / (2 * math.pi * 0.072)))
+    assert math.isclose(crit[ts.VISCOUS], 0.125 * (1.0 / 1e-4) * 1e-8)      # gas rho/mu is the smaller
+    assert math.isclose(crit[ts.ACOUSTIC], 1e-4 / (10 * math.sqrt(1000 * 1.4 / 7)))
+    assert dt == min(crit.values())
