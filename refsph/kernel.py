@@ -1,7 +1,7 @@
 """Renormalised (shifted) Gaussian kernel, paper section 2.2 (Colagrossi & Landrini 2003), 2D, cutoff 3h.
 
     q = d/h,  A = 1/(pi h^2 (1 - 10 e^-9))
-    W(d)  = A (exp(-q^2) - e^-9)          for q <= 3, else 0
+    W(d)  = A (exp(-q^2) - e^-9)          for q < 3, else 0
     grad_i W_ij = F(d) r_ij,  F(d) = -(2/h^2) A exp(-q^2)   (r_ij = r_i - r_j; F < 0)
 
 The shift by e^-9 makes W vanish at the cutoff; A renormalises so that the integral over the disk is 1.
@@ -12,6 +12,10 @@ import numpy as np
 
 E9 = float(np.exp(-9.0))
 SUPPORT = 3.0  # cutoff radius in units of h
+# Pairs at exactly 3h (every lattice has them) are excluded consistently: W vanishes there but grad W jumps
+# (by about 7e-4 of its peak), and a test at q <= 3 would include or drop them by round-off, breaking the
+# lattice symmetry (a uniform periodic lattice then feels forces).  Cut at q^2 < 9 (1 - 1e-9).
+CUTOFF_Q2 = SUPPORT ** 2 * (1.0 - 1e-9)
 
 
 def kernel_normalisation(h: float) -> float:
@@ -23,14 +27,14 @@ def kernel(d, h: float):
     """W(d) of the shifted renormalised Gaussian (section 2.2) for distances d (any shape)."""
     d = np.asarray(d, dtype=np.float64)
     e = np.exp(-(d / h) ** 2)
-    return kernel_normalisation(h) * np.where(d <= SUPPORT * h, e - E9, 0.0)
+    return kernel_normalisation(h) * np.where(d * d < CUTOFF_Q2 * h * h, e - E9, 0.0)
 
 
 def kernel_gradient_factor(d, h: float):
     """F(d) with grad_i W_ij = F(d) (r_i - r_j); F = (dW/dr)/d = -(2/h^2) A exp(-q^2), 0 beyond 3h."""
     d = np.asarray(d, dtype=np.float64)
     e = np.exp(-(d / h) ** 2)
-    return -2.0 / (h * h) * kernel_normalisation(h) * np.where(d <= SUPPORT * h, e, 0.0)
+    return -2.0 / (h * h) * kernel_normalisation(h) * np.where(d * d < CUTOFF_Q2 * h * h, e, 0.0)
 
 
 def kernel_pair_values(r2, h: float):
@@ -40,7 +44,7 @@ def kernel_pair_values(r2, h: float):
     """
     A = kernel_normalisation(h)
     e = np.exp(r2 * (-1.0 / (h * h)))
-    e *= e > E9              # zero beyond 3h (exp(-q^2) < e^-9 <=> q > 3)
+    e *= r2 < CUTOFF_Q2 * h * h      # zero from 3h on (see CUTOFF_Q2)
     W = A * (e - E9)
     np.maximum(W, 0.0, out=W)
     F = (-2.0 * A / (h * h)) * e

@@ -15,6 +15,9 @@ def test_kernel_vanishes_at_and_beyond_cutoff():
     h = 2.0
     assert abs(kernel(3 * h, h)) < 1e-15
     assert kernel(3.01 * h, h) == 0.0 and kernel_gradient_factor(3.01 * h, h) == 0.0
+    # pairs at exactly 3h are dropped whatever the round-off (lattice symmetry)
+    for d in (3 * h * (1 - 1e-15), 3 * h, 3 * h * (1 + 1e-15)):
+        assert kernel_gradient_factor(d, h) == 0.0
 
 
 def test_lattice_sum_close_to_one():

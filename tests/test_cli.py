@@ -1,0 +1,49 @@
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from refsph.cli import main
+
+
+def test_run_writes_summary_and_state(tmp_path):
+    out = tmp_path / "run"
+    rc = main(["run", "square-drop", "--steps", "5", "--out", str(out), "--no-record", "--quiet",
+               "--set", "nx=24", "--set", "box_x=2.4e-3", "--set", "box_y=2.4e-3", "--set", "lump_x=1.2e-3",
+               "--set", "lump_y=1.2e-3"])
+    assert rc == 0
+    s = json.loads((out / "summary.json").read_text())
+    for k in ("scene", "steps", "sim_time", "wall_time", "limiting_dt_criterion", "final_kinetic_energy", "mass_drift"):
+        assert k in s
+    assert s["steps"] == 5 and abs(s["mass_drift"]) < 1e-14
+    st = np.load(out / "state.npz")
+    n = 24 * 24
+    assert st["positions"].shape == (n, 2) and st["positions"].dtype == np.float64
+    for k in ("velocities", "phase", "density", "pressure", "mass", "time"):
+        assert k in st
+    assert set(np.unique(st["phase"])) == {0, 1}
+    assert np.isclose(st["mass"].sum(), (1000 * 144 + 1 * (576 - 144)) * 1e-8)
+
+
+@pytest.mark.parametrize("args, text", [
+    (["run", "nosuchscene"], "unknown scene"),
+    (["run", "sessile", "--set", "nx=-1"], "nx"),
+    (["run", "sessile", "--set", "rho_g=0"], "rho_g"),
+    (["run", "sessile", "--set", "bogus=1"], "unknown scene field"),
+    (["run", "sessile", "--set", "sigma"], "FIELD=VALUE"),
+    (["run", "sessile", "--steps", "0"], "--steps"),
+    (["run", "missing.toml"], "cannot be read"),
+])
+def test_bad_input_clear_error(args, text, capsys):
+    rc = main(args)
+    assert rc == 2
+    assert text in capsys.readouterr().err
+
+
+def test_help_lists_scene_fields():
+    r = subprocess.run([sys.executable, "-m", "refsph.cli", "run", "--help"], capture_output=True, text=True)
+    assert r.returncode == 0
+    for f in ("--t-end", "--steps", "--set", "--out", "theta" if False else "sigma", "wall_slip", "integrator"):
+        assert f in r.stdout

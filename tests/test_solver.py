@@ -1,0 +1,115 @@
+import numpy as np
+import pytest
+
+from refsph import LIQUID
+from refsph.scene import Scene
+from refsph.scenes import builtin_scene
+from refsph.simulation import InstabilityError, Simulation
+from refsph.neighbours import VerletList, find_pairs
+from refsph.integrator import kick_drift_kick_step, predictor_corrector_step
+
+
+def small_drop(**kw):
+    base = dict(kind="square-drop", name="t", boundary="periodic", box_x=2.4e-3, box_y=2.4e-3, nx=24,
+                lump_x=1.2e-3, lump_y=1.0e-3, gravity=0.0)
+    base.update(kw)
+    return Scene(**base)
+
+
+@pytest.mark.parametrize("integrator", ["kdk", "pc"])
+def test_periodic_run_conserves_momentum(integrator):
+    """Pressure and viscous forces are pairwise antisymmetric (sigma = 0: CSF surface tension is not)."""
+    sim = Simulation(small_drop(integrator=integrator, perturbation=0.1, seed=3, sigma=0.0))
+    for _ in range(60):
+        sim.step()
+    m = sim.fluid_props["mass"][:, None]
+    p = (m * sim.u).sum(axis=0)
+    scale = (m * np.abs(sim.u)).sum()
+    assert scale > 0
+    assert np.all(np.abs(p) < 1e-10 * scale)
+
+
+def test_zero_sigma_skips_surface_tension_and_gravity_stage_listing():
+    sim = Simulation(small_drop(sigma=0.0))
+    assert not any("surface tension" in s for s in sim.active_stages)
+    assert "gravity" not in sim.active_stages
+    ev = sim.evaluate(sim.x, sim.u)
+    assert ev.curvature is None and ev.f_surface is None
+    wall = Simulation(builtin_scene("sessile"))
+    assert "gravity" in wall.active_stages and any("wall" in s for s in wall.active_stages)
+
+
+def test_lattice_at_rest_stays_at_rest_single_phase():
+    """Reference density from the lattice sum (D4): a uniform lattice feels no force."""
+    sim = Simulation(small_drop(rho_g=1000.0, sigma=0.0))
+    a = sim.evaluate(sim.x, sim.u).acceleration
+    assert np.max(np.abs(a)) < 1e-9
+
+
+def test_sessile_short_run_symmetric_and_inside():
+    sim = Simulation(builtin_scene("sessile"))
+    liq = sim.fluid_props["phase"] == LIQUID
+    for _ in range(150):
+        sim.step()
+    liq = sim.fluid_props["phase"] == LIQUID
+    xc = sim.x[liq, 0].mean()
+    assert abs(xc - 0.5 * sim.scene.box_x) < 0.05 * sim.dx
+    x0, x1, y0, y1 = sim.walls.fluid_region
+    assert np.all((sim.x[:, 1] > y0) & (sim.x[:, 0] > x0) & (sim.x[:, 0] < x1))
+
+
+def test_nan_stops_with_diagnosis():
+    sim = Simulation(small_drop())
+    sim.step()
+    k = 17
+    sim.u[k, 0] = np.nan
+    with pytest.raises(InstabilityError) as e:
+        sim.step()
+    msg = str(e.value)
+    assert "step" in msg and "non-finite" in msg
+    assert e.value.particles is not None and len(e.value.particles) >= 1
+
+
+def test_wall_crossing_is_detected():
+    sim = Simulation(builtin_scene("sessile"))
+    sim.step()
+    sim.x[5, 1] = -0.5 * sim.dx
+    with pytest.raises(InstabilityError, match="crossed a wall"):
+        sim.check_invariants()
+
+
+def test_verlet_list_contains_all_close_pairs(rng):
+    h = 1.0
+    x = rng.uniform(0, 20, (600, 2))
+    vl = VerletList(3 * h, 0.4 * h)
+    vl.build(x)
+    moved = x + rng.uniform(-1, 1, x.shape) * 0.14 * h         # < skin/2 per particle
+    assert not vl.needs_rebuild(moved)
+    exact = find_pairs(moved, 3 * h)
+    have = set(zip(vl.pairs.i.tolist(), vl.pairs.j.tolist()))
+    assert set(zip(exact.i.tolist(), exact.j.tolist())) <= have
+    assert vl.needs_rebuild(moved + np.array([[0.21, 0]]) * np.eye(len(x))[:, :1])
+
+
+def test_periodic_pairs_use_minimum_image():
+    x = np.array([[0.05, 0.5], [0.95, 0.5], [0.5, 0.5]])
+    pl = find_pairs(x, 0.2, boxsize=(1.0, 1.0))
+    assert list(zip(pl.i, pl.j)) == [(0, 1)]
+    d = x[0] - x[1] + pl.shift[0]
+    assert np.allclose(d, [0.1, 0.0])
+
+
+@pytest.mark.parametrize("step", ["kdk", "pc"])
+def test_integrators_second_order(step):
+    """Harmonic oscillator a = -x: global error falls as dt^2."""
+    def err(dt):
+        x, u = np.array([[1.0, 0.0]]), np.array([[0.0, 1.0]])
+        a = -x
+        for _ in range(int(round(2.0 / dt))):
+            if step == "kdk":
+                x, u, a = kick_drift_kick_step(x, u, a, dt, lambda x, u: -x)
+            else:
+                x, u = predictor_corrector_step(x, u, dt, lambda x, u: -x)
+        return abs(x[0, 0] - np.cos(2.0))
+    e1, e2 = err(0.02), err(0.01)
+    assert 3.5 < e1 / e2 < 4.5

@@ -1,0 +1,71 @@
+import numpy as np
+import pytest
+
+from refsph.neighbours import find_pairs
+from refsph.kernel import kernel_pair_values
+from refsph.walls import box_walls, surface_normals_tangents, wall_ghost_velocity, wall_pressure
+
+
+def fluid_wall_pairs(nx=20, ny=12, dx=1e-4, layers=3):
+    w = box_walls(nx * dx, ny * dx, dx, layers)
+    g = (np.arange(nx) + 0.5) * dx
+    gy = (np.arange(ny) + 0.5) * dx
+    X, Y = np.meshgrid(g, gy)
+    xf = np.stack([X.ravel(), Y.ravel()], 1)
+    x = np.concatenate([xf, w.positions])
+    nf = len(xf)
+    pl = find_pairs(x, 3 * dx, exclude_from=nf)
+    fw = pl.j >= nf
+    i, j = pl.i[fw], pl.j[fw]
+    rx, ry = x[i, 0] - x[j, 0], x[i, 1] - x[j, 1]
+    W, F = kernel_pair_values(rx * rx + ry * ry, dx)
+    return w, x, nf, i, j, rx, ry, W
+
+
+def test_box_walls_geometry():
+    dx = 1e-4
+    w = box_walls(20 * dx, 10 * dx, dx, 3)
+    assert w.n == (26 * 16 - 200)
+    assert np.all(w.depth > 0) and np.isclose(w.depth.max(), 2.5 * dx)
+    # normals point into the fluid: surface point + n dx/2 lies inside the box
+    inside = w.surface_points + 0.5 * dx * w.surface_normals
+    assert np.all((inside > 0).all(1) & (inside[:, 0] < 20 * dx) & (inside[:, 1] < 10 * dx))
+    assert np.allclose(np.einsum("ij,ij->i", w.surface_normals, w.surface_tangents), 0)
+
+
+def test_hydrostatic_wall_pressure_is_exact_for_linear_field():
+    """Adami 2012 with the body-force term extrapolates a hydrostatic field exactly."""
+    w, x, nf, i, j, rx, ry, W = fluid_wall_pairs()
+    rho, g, P0 = 1000.0, 9.81, 1500.0
+    P = np.zeros(len(x))
+    P[:nf] = P0 - rho * g * x[:nf, 1]
+    dens = np.full(len(x), rho)
+    Pw, sw = wall_pressure(i, j, W, rx, ry, P, dens, np.array([0.0, -g]), w.n, nf)
+    seen = sw > 0
+    assert seen.sum() > 100
+    assert np.allclose(Pw[seen], P0 - rho * g * w.positions[seen, 1], rtol=0, atol=1e-9 * P0)
+    floor = seen & (w.positions[:, 1] < 0)
+    assert np.all(Pw[floor] > P0)            # below the fluid: larger pressure
+
+
+def test_ghost_velocity_no_slip():
+    w, x, nf, i, j, rx, ry, W = fluid_wall_pairs()
+    u = np.zeros((len(x), 2))
+    u[:nf] = [0.3, -0.1]
+    Pw, sw = wall_pressure(i, j, W, rx, ry, np.zeros(len(x)), np.ones(len(x)), None, w.n, nf)
+    gv = wall_ghost_velocity(i, j, W, u, sw, w.n, nf)
+    seen = sw > 0
+    assert np.allclose(gv[seen], [-0.3, 0.1])
+
+
+def test_curve_normals_eq29_30():
+    """Eqs. 29-30 on a sinusoid against the analytic derivative."""
+    L, b = 3.63e-3, 1e-3
+    x = np.linspace(0, L, 400)
+    y = b * (1 - np.cos(2 * np.pi * x / L))
+    n, t = surface_normals_tangents(np.stack([x, y], 1))
+    dy = b * 2 * np.pi / L * np.sin(2 * np.pi * x / L)
+    ta = np.stack([np.ones_like(x), dy], 1) / np.sqrt(1 + dy ** 2)[:, None]
+    assert np.allclose(t[1:-1], ta[1:-1], atol=2e-4)
+    assert np.allclose(n, np.stack([-t[:, 1], t[:, 0]], 1))
+    assert np.all(n[:, 1] > 0)                 # into the fluid above the surface
