@@ -70,6 +70,18 @@ class Scene:
     wall_slip: str = _f("no-slip", "-", "'no-slip' (ghost velocity) or 'free-slip'", choices=("no-slip", "free-slip"))
     wall_colour: str = _f("none", "-", "fixed colour type of the dummies: 'none' (not in Eqs. 10-14), 'gas', "
                           "'liquid'", choices=("none", "gas", "liquid"))
+    # --- contact angle (paper section 3) ---------------------------------------------------------------
+    contact_angle: bool = _f(False, "-", "virtual-interface contact angle on the floor (needs walls)")
+    theta_eq_deg: float = _f(60.0, "deg", "equilibrium contact angle theta_eq", lo=0.0, hi=180.0, lo_open=True,
+                             hi_open=True)
+    delta_theta_deg: float = _f(0.0, "deg", "correction angle of Eq. 27 (theta'_eq = theta_eq + delta)", lo=-30.0,
+                                hi=30.0)
+    adjust_radius: float = _f(3.0, "h", "radius r_v of the adjusting-force region around p' (Eqs. 20-21)", lo=0.5,
+                              hi=6.0)
+    adjust_delta: float = _f(1.0, "sigma", "delta of Eq. 21 in units of sigma (paper: 1)", lo=0.0, hi=10.0)
+    contact_detection: str = _f("first-layer", "-", "how l and g are found: 'first-layer' rule or 'dilts' "
+                                "(arc coverage, section 3.3)", choices=("first-layer", "dilts"))
+    dilts_radius: float = _f(1.5, "h", "coverage radius of the Dilts test (paper: 3h)", lo=0.5, hi=3.0)
     # --- run -----------------------------------------------------------------------------------------
     t_end: float = _f(0.01, "s", "physical end time", lo=0.0, lo_open=True)
     max_steps: int = _f(0, "-", "stop after this many steps (0: no limit)", lo=0)
@@ -130,6 +142,12 @@ class Scene:
         if self.lump_y > self.box_y:
             raise SceneError(f"lump_y = {self.lump_y!r} m: exceeds box_y = {self.box_y!r} m "
                              f"(allowed range [3h, box_y])")
+        th = self.theta_eq_deg + self.delta_theta_deg
+        if not 0.0 < th < 180.0:
+            raise SceneError(f"delta_theta_deg = {self.delta_theta_deg!r}: theta_eq_deg + delta_theta_deg = {th:g} "
+                             f"must lie in (0, 180) deg")
+        if self.contact_angle and self.boundary != "box":
+            raise SceneError(f"contact_angle = true needs a wall: boundary = {self.boundary!r} (allowed: 'box')")
         if self.kind == "sessile" and self.boundary != "box":
             raise SceneError(f"boundary = {self.boundary!r}: the 'sessile' scene needs a floor "
                              f"(allowed: 'box')")

@@ -16,7 +16,7 @@ BUILTIN = {
     "square-drop": dict(kind="square-drop", name="square-drop", boundary="periodic", box_x=4e-3, box_y=4e-3,
                         nx=40, lump_x=2e-3, lump_y=2e-3, gravity=0.0, t_end=0.02),
     "sessile": dict(kind="sessile", name="sessile", boundary="box", box_x=10e-3, box_y=5e-3, nx=50,
-                    lump_x=2.6e-3, lump_y=1.3e-3, t_end=0.02),
+                    lump_x=2.6e-3, lump_y=1.3e-3, t_end=0.05, contact_angle=True, theta_eq_deg=60.0),
 }
 
 

@@ -32,6 +32,7 @@ from .surface_tension import (colour_gradient, colour_pairs, curvature, curvatur
 from .timestep import select_time_step, time_step_criteria
 from .walls import wall_ghost_velocity, wall_pressure
 from .integrator import kick_drift_kick_step, predictor_corrector_step
+from .contact.virtual_interface import adjusting_force, type_dummies
 
 
 class InstabilityError(RuntimeError):
@@ -68,6 +69,7 @@ class Evaluation:
     curvature: np.ndarray | None = None  # Eq. 13 (referred to the interface if curvature_correction)
     curvature_raw: np.ndarray | None = None  # Eq. 13 as in the paper
     f_surface: np.ndarray | None = None  # (N, 2) Eq. 9, force per volume
+    f_adjust: np.ndarray | None = None   # (N, 2) Eq. 21 adjusting force per volume (included in f_surface)
     f_pair: np.ndarray | None = None     # (N, 2) pressure + viscous force (N/m) from Eqs. 7-8
     acceleration: np.ndarray | None = None  # (Nf, 2)
     extra: dict = field(default_factory=dict)
@@ -123,11 +125,31 @@ class Simulation:
         mus = [(s.rho_l, s.mu_l), (s.rho_g, s.mu_g)]
         self.rho_over_mu_min = min((r / m for r, m in mus if m > 0), default=math.inf)
         self.verlet = VerletList(SUPPORT * self.h, s.skin * self.h, self.boxsize, exclude_from=nf)
+        # contact angle (section 3): dummies are re-typed every step and carry normals, so the colour stages
+        # also need the (static) dummy-dummy pairs
+        self.contact_on = bool(s.contact_angle and walls is not None)
+        self.contacts, self.contact_diag = [], {}
+        if self.contact_on:
+            from .neighbours import find_pairs
+            dd = find_pairs(self.wall_x, SUPPORT * self.h)
+            rx = self.wall_x[dd.i, 0] - self.wall_x[dd.j, 0]
+            ry = self.wall_x[dd.i, 1] - self.wall_x[dd.j, 1]
+            r2 = rx * rx + ry * ry
+            W, F = kernel_pair_values(r2, self.h)
+            self.dd_pairs = (dd.i + nf, dd.j + nf, rx, ry, r2, W, F)
+            self.wall_colour[:] = GAS
+            self._set_wall_colour(self.wall_colour)
         self._resort_pending = True
         self.dt0 = None
         self.last_dt, self.last_criterion, self.last_criteria = None, None, None
         self.evaluations = 0
         self.active_stages = self._active_stages()
+
+    def _set_wall_colour(self, colour):
+        """Dummy colour types (0 gas, 1 liquid, -1 none) and their colour densities (Fig. 4)."""
+        s = self.scene
+        self.wall_colour = np.asarray(colour, np.int8)
+        self.wall_rho = np.where(self.wall_colour == LIQUID, s.rho_l, np.where(self.wall_colour == GAS, s.rho_g, 0.0))
 
     # ------------------------------------------------------------------------------------------------
     def _active_stages(self):
@@ -136,12 +158,17 @@ class Simulation:
             st.append("wall pressure (Adami 2012)")
             if self.scene.wall_slip == "no-slip":
                 st.append("wall ghost velocity (no-slip)")
+        if self.contact_on:
+            st += ["boundary particles / triple points (section 3.3, " + self.scene.contact_detection + ")",
+                   "dummy typing (virtual interface, Eq. 27)"]
         if self.surface_tension_on:
             st += ["colour gradient (Eqs. 10, 12)", "normals (Eq. 11)",
                    "curvature (Eqs. 13-14" + (")" if self.scene.curvature_scheme == "paper" else ", renormalised D8)")]
             if self.scene.curvature_correction:
                 st.append("curvature at interface (D7)")
             st.append("surface tension (Eq. 9)")
+            if self.contact_on:
+                st.append("adjusting force (Eq. 21)")
         st += ["pressure force (Eq. 7)"]
         if self.scene.mu_l > 0 or self.scene.mu_g > 0:
             st.append("viscous force (Eq. 8)")
@@ -196,11 +223,18 @@ class Simulation:
             col = self.colour
             ci, cj = col[i], col[j]
             pot = (ci != cj) & (ci >= 0) & (cj >= 0)
+            if self.contact_on:
+                pot |= j >= nf                        # re-typed dummies may take either colour
             band = np.zeros(n, bool)
             band[i[pot]] = True
             band[j[pot]] = True
             self.band_pairs = np.nonzero(band[i] & band[j])[0]
-            self.band_index = PairIndex(i[self.band_pairs], j[self.band_pairs], n)
+            bi, bj = i[self.band_pairs], j[self.band_pairs]
+            if self.contact_on:
+                di, dj = self.dd_pairs[0], self.dd_pairs[1]
+                self.band_dd = np.nonzero(band[di] & band[dj])[0]
+                bi, bj = np.concatenate([bi, di[self.band_dd]]), np.concatenate([bj, dj[self.band_dd]])
+            self.band_index = PairIndex(bi, bj, n)
         self.pair_count = len(i)
 
     def _pairs_for(self, x):
@@ -255,6 +289,7 @@ class Simulation:
             else:
                 uall[nf:] = 0.0
         ev = Evaluation(pg, nd, rho, V, P, ghost)
+        ev.extra["x"] = x
         # surface tension (Eqs. 9-14) on the interface band only
         if self.surface_tension_on:
             self._surface_tension(ev)
@@ -285,6 +320,9 @@ class Simulation:
         s, pg = self.scene, ev.pairs
         bp, bi = self.band_pairs, self.band_index
         rx, ry, r2, W, F = pg.rx[bp], pg.ry[bp], pg.r2[bp], pg.W[bp], pg.F[bp]
+        if self.contact_on:
+            k = self.band_dd
+            rx, ry, r2, W, F = (np.concatenate([a, b[k]]) for a, b in zip((rx, ry, r2, W, F), self.dd_pairs[2:]))
         col = self.colour
         cross = colour_pairs(bi, W, col)
         cp = bi.subset(cross)
@@ -303,6 +341,16 @@ class Simulation:
         fs = surface_tension_force(kappa, gradC, s.sigma, has)
         fs[self.nf:] = 0.0                       # dummies are fixed: they carry normals, not forces
         ev.grad_c, ev.has_normal, ev.normals, ev.curvature, ev.f_surface = gradC, has, normals, kappa, fs
+        if self.contact_on and self.contacts:
+            nf = self.nf
+            liq = np.zeros(self.n, bool)
+            liq[:nf] = self.fluid_props["phase"] == LIQUID
+            xall = self.all_positions(ev.extra["x"])
+            fa, members = adjusting_force(xall, liq, has, kappa, np.linalg.norm(gradC, axis=1), self.contacts,
+                                          s.adjust_radius * self.h, s.adjust_delta * s.sigma)
+            ev.f_adjust = fa
+            ev.extra["adjust_members"] = members
+            ev.f_surface = fs + fa
 
     # ------------------------------------------------------------------------------------------------
     def time_step(self):
@@ -314,6 +362,17 @@ class Simulation:
         dt, name = select_time_step(crit)
         return dt, name, crit
 
+    def update_contact_line(self):
+        """Section 3.3 + Fig. 4, once per step: triple points from the current state, then dummy typing."""
+        s = self.scene
+        ev = self.last_eval if getattr(self, "last_eval", None) is not None else self.evaluate(self.x, self.u)
+        if self.a is None and s.integrator == "kdk":
+            self.a = ev.acceleration
+        self.contacts = self.find_contact_points(ev)
+        theta_in = s.theta_eq_deg + s.delta_theta_deg                 # Eq. 27
+        colour = type_dummies(self.wall_x, self.contacts, theta_in, reach=SUPPORT * self.h + s.wall_layers * self.dx)
+        self._set_wall_colour(colour)
+
     def _acc(self, x, u):
         return self.evaluate(x, u).acceleration
 
@@ -321,6 +380,8 @@ class Simulation:
         """Advance one time step with the scene's integrator; check invariants."""
         if self._resort_pending:
             self._sort_and_rebuild()
+        if self.contact_on:
+            self.update_contact_line()
         dt, name, crit = self.time_step()
         if self.dt0 is None:
             self.dt0 = dt

@@ -1,0 +1,99 @@
+"""Dong's virtual interface (paper section 3.2, Fig. 4, Eqs. 21 and 27) on a wall given by surface points.
+
+At each contact point p' (the projection on the wall of p, the midpoint of the lowest liquid and gas
+interface particles l and g, section 3.3) the desired contact line leaves the wall at the input angle
+theta'_eq = theta_eq + delta_theta (Eq. 27), measured inside the liquid from the wall.  With tau the wall
+tangent at p' pointing from the liquid to the gas and n the wall normal into the fluid,
+
+    t_up = cos(theta') (-tau) + sin(theta') n          (direction of the desired interface above p')
+
+and the same straight line continued into the wall divides the dummies: a dummy at x is liquid-typed iff it
+lies on the liquid side of the line, i.e. cross(t_up, x - p') cross(tau, n) > 0, for the contact points on
+both sides of its drop.  Liquid-typed dummies get the liquid colour density, the others the gas one
+(Fig. 4).  The adjusting force (Eq. 21) f^a_i = -delta kappa_i |gradC_i| tau_w acts on the liquid particles
+with normals within r_v = 3h of p'; with theta > theta_eq the liquid has a re-entrant kink at p' (kappa < 0)
+and f^a points along +tau_w (spreading), with theta < theta_eq it points back (method notes section 7).
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .. import GAS, LIQUID
+
+
+@dataclass
+class ContactPoint:
+    side: int                 # +1: right contact point (liquid on the -x side of a floor), -1: left
+    drop: int                 # index of the drop (pair of contact points) it belongs to
+    l: int                    # index of the lowest liquid interface particle near the wall
+    g: int                    # index of the lowest gas interface particle near the wall
+    p: np.ndarray             # (2,) midpoint of l and g
+    p_wall: np.ndarray        # (2,) p', projection of p on the wall
+    tangent: np.ndarray       # (2,) tau_w at p', from liquid to gas
+    normal: np.ndarray        # (2,) wall normal at p', into the fluid
+
+
+def desired_line_direction(theta_deg: float, tangent, normal):
+    """t_up = cos(theta) (-tau) + sin(theta) n: the desired interface leaving the wall at p' (Fig. 4)."""
+    th = np.deg2rad(theta_deg)
+    return np.cos(th) * (-np.asarray(tangent)) + np.sin(th) * np.asarray(normal)
+
+
+def liquid_side_of_line(points, p_wall, t_up, tangent, normal):
+    """Boolean: points on the liquid side of the straight line through p' along t_up (Fig. 4)."""
+    d = np.asarray(points) - p_wall
+    s = t_up[0] * d[:, 1] - t_up[1] * d[:, 0]
+    ref = tangent[0] * normal[1] - tangent[1] * normal[0]        # cross(tau, n) (= +1 on a floor)
+    return s * ref > 0
+
+
+def type_dummies(dummy_positions, contacts: list[ContactPoint], theta_input_deg: float, reach: float):
+    """Virtual-interface typing of the dummies (section 3.2): colour LIQUID for dummies on the liquid side
+    of the desired lines of both contact points of a drop and within `reach` of the wetted wall segment
+    [p'_left, p'_right]; GAS otherwise.  Returns an int8 colour array."""
+    x = np.asarray(dummy_positions)
+    colour = np.full(len(x), GAS, np.int8)
+    drops = {}
+    for c in contacts:
+        drops.setdefault(c.drop, []).append(c)
+    for cs in drops.values():
+        liquid = np.ones(len(x), bool)
+        for c in cs:
+            t = desired_line_direction(theta_input_deg, c.tangent, c.normal)
+            liquid &= liquid_side_of_line(x, c.p_wall, t, c.tangent, c.normal)
+        if len(cs) == 2:
+            a, b = cs[0].p_wall, cs[1].p_wall
+            ab = b - a
+            s = np.clip(((x - a) @ ab) / max(ab @ ab, 1e-300), 0.0, 1.0)
+            dist = np.linalg.norm(x - (a + s[:, None] * ab), axis=1)
+            liquid &= dist < reach
+        else:
+            liquid &= np.linalg.norm(x - cs[0].p_wall, axis=1) < reach
+        colour[liquid] = LIQUID
+    return colour
+
+
+def adjusting_force(positions, is_liquid, has_normal, kappa, grad_c_mag, contacts: list[ContactPoint],
+                    r_v: float, delta: float):
+    """Eq. (21): f^a_i = -delta kappa_i |gradC_i| tau_w on liquid particles with normals within r_v of p'.
+
+    Force per volume (N/m^3), shape (n, 2); also returns, per contact point, the indices it acts on.
+    A particle within r_v of two contact points receives both contributions.
+    """
+    f = np.zeros((len(positions), 2))
+    members = []
+    base = -delta * kappa * grad_c_mag
+    for c in contacts:
+        near = is_liquid & has_normal & (np.linalg.norm(positions - c.p_wall, axis=1) < r_v)
+        idx = np.nonzero(near)[0]
+        f[idx] += base[idx, None] * c.tangent[None, :]
+        members.append(idx)
+    return f, members
+
+
+def young_force_eq19(sigma: float, theta_eq_deg: float, theta_deg: float) -> float:
+    """Eq. (19): F^a = sigma (cos theta_eq - cos theta), per unit contact-line length (N/m); diagnostic only
+    (Eq. 21, not Eq. 19, is what acts)."""
+    return sigma * (np.cos(np.deg2rad(theta_eq_deg)) - np.cos(np.deg2rad(theta_deg)))

@@ -1,0 +1,80 @@
+"""Step benchmark: microseconds per particle-step (fluid + dummies), pairs per particle and neighbour
+rebuilds per 100 steps, median over timed steps after a warm-up, for the floor-lump scene at about 1.5k,
+6k and 24k particles and the periodic square droplet at 80 x 80 (density ratio 1, a 0.3 x 0.3 lump in a
+1 x 1 box), with both integrators.
+
+    python verification/bench_step.py [--steps 100] [--warmup 20] [--quick]
+
+Machines are shared and noisy: compare ratios measured in one run, not absolute figures across runs.
+"""
+from __future__ import annotations
+
+import argparse
+import os
+import platform
+import time
+
+import numpy as np
+
+from refsph.scene import Scene
+from refsph.scenes import builtin_scene
+from refsph.simulation import Simulation
+
+
+def square_droplet(integrator):
+    return Scene(kind="square-drop", name="square-droplet-80", boundary="periodic", box_x=1.0, box_y=1.0, nx=80,
+                 lump_x=0.3, lump_y=0.3, rho_l=1.0, rho_g=1.0, mu_l=0.05, mu_g=0.05, sigma=1.0, gravity=0.0,
+                 c_l=10.0, integrator=integrator)
+
+
+def floor_lump(nx, integrator):
+    return builtin_scene("sessile").replace(nx=nx, integrator=integrator)
+
+
+def bench(scene, steps, warmup):
+    sim = Simulation(scene)
+    for _ in range(warmup):
+        sim.step()
+    b0 = sim.verlet.builds
+    ts = np.empty(steps)
+    pairs = []
+    for k in range(steps):
+        t = time.perf_counter()
+        sim.step()
+        ts[k] = time.perf_counter() - t
+        pairs.append(sim.pair_count)
+    return dict(n=sim.n, us=float(np.median(ts)) / sim.n * 1e6, us_mean=float(ts.mean()) / sim.n * 1e6,
+                pairs=float(np.mean(pairs)) / sim.n, rebuilds=100.0 * (sim.verlet.builds - b0) / steps,
+                evals=sim.evaluations)
+
+
+def main():
+    p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    p.add_argument("--steps", type=int, default=100)
+    p.add_argument("--warmup", type=int, default=20)
+    p.add_argument("--quick", action="store_true", help="skip the 24k case")
+    a = p.parse_args()
+    print(f"machine: {platform.machine()}, {os.cpu_count()} cores, Python {platform.python_version()}, "
+          f"numpy {np.__version__}; median of {a.steps} steps after {a.warmup} warm-up steps")
+    cases = [("floor lump 50x25", lambda i: floor_lump(50, i)), ("floor lump 100x50", lambda i: floor_lump(100, i))]
+    if not a.quick:
+        cases.append(("floor lump 200x100", lambda i: floor_lump(200, i)))
+    cases.append(("periodic square droplet 80x80", square_droplet))
+    rows = []
+    print(f"| case | integrator | particles | us/particle-step (median) | mean | pairs/particle | rebuilds/100 steps |")
+    print("|---|---|---|---|---|---|---|")
+    for name, mk in cases:
+        for integ in ("kdk", "pc"):
+            r = bench(mk(integ), a.steps, a.warmup)
+            rows.append((name, integ, r))
+            print(f"| {name} | {integ} | {r['n']} | {r['us']:.2f} | {r['us_mean']:.2f} | {r['pairs']:.1f} | "
+                  f"{r['rebuilds']:.1f} |", flush=True)
+    for integ in ("kdk", "pc"):
+        fl = [r for n, i, r in rows if i == integ and n.startswith("floor")]
+        print(f"{integ}: per-particle cost, largest / smallest floor lump = {fl[-1]['us'] / fl[0]['us']:.2f}")
+        sq = [r for n, i, r in rows if i == integ and n.startswith("periodic")][0]
+        print(f"{integ}: floor lump 100x50 / periodic square droplet = {fl[1]['us'] / sq['us']:.2f}")
+
+
+if __name__ == "__main__":
+    main()
