@@ -373,6 +373,35 @@ class Simulation:
         colour = type_dummies(self.wall_x, self.contacts, theta_in, reach=SUPPORT * self.h + s.wall_layers * self.dx)
         self._set_wall_colour(colour)
 
+    def find_contact_points(self, ev):
+        """Section 3.3 on the floor: interface particles (the first-layer rule: an other-colour neighbour, or
+        the Dilts arc test), then l, g, p and p' for every contact point of every drop."""
+        from .contact.boundary import contact_points_flat, dilts_boundary
+        from .contact.virtual_interface import ContactPoint
+        s, nf = self.scene, self.nf
+        phase = self.fluid_props["phase"]
+        if s.contact_detection == "dilts":
+            xall = self.all_positions()
+            pi = ev.pairs.index
+            ph = np.concatenate([phase, np.full(self.nw, WALL, np.int8)])
+            wall = ph == WALL
+            is_int = np.zeros(self.n, bool)
+            for p_ in (LIQUID, GAS):
+                is_int |= dilts_boundary(xall, ph == p_, (ph == p_) | wall, s.dilts_radius * self.h, pi.i, pi.j)
+            is_int = is_int[:nf]
+        else:
+            is_int = ev.has_normal[:nf]
+        y0 = self.walls.fluid_region[2]
+        cps = contact_points_flat(self.x, phase, is_int, y0, self.dx)
+        up = np.array([0.0, 1.0])
+        out = []
+        for c in cps:
+            if c["l"] < 0 or not np.all(np.isfinite(c["p"])):
+                continue
+            out.append(ContactPoint(int(c["side"]), int(c["drop"]), int(c["l"]), int(c["g"]), np.array(c["p"]),
+                                    np.array(c["p_wall"]), np.array([float(c["side"]), 0.0]), up))
+        return out
+
     def _acc(self, x, u):
         return self.evaluate(x, u).acceleration
 

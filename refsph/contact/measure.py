@@ -1,0 +1,150 @@
+"""Contact-angle measurement from a particle state on a flat floor (the observable of paper section 4,
+method notes decision 12b), left and right.
+
+Interface points (`interface_points`): the midpoints of the liquid-gas pairs closer than 1.5h.  On a
+lattice these are the axis (d = dx) and diagonal (d = sqrt(2) dx) liquid-gas neighbours; each midpoint lies
+within dx/2 of the true interface and is unbiased on average over the staircase.  Chosen over a smoothed
+colour C = 0.5 contour because it needs no kernel sums, is exact on the particles near the wall (a Shepard
+colour is one-sided there, its contour bends towards the wall) and does not depend on h/dx.
+
+Angle (`contact_angle_local_fit`, the default): on each side, the points between ymin = 1.5 dx and ymax =
+6 dx above the wall are fitted by a quadratic x(y) (x as a function of the height: the interface of a drop
+with theta > 90 degrees is not a graph y(x) near the wall, but each side of it is a graph x(y)), and the
+fit is extrapolated to the wall: x_c = x(0), tangent (x'(0), 1).  theta is the angle inside the liquid
+between the wall and that tangent, theta = atan2(1, -side x'(0)) (side +1 right, liquid on the left).
+The band starts 1.5 dx above the wall so that the wall-perturbed first layer is not used.
+
+`contact_angle_circle_fit`: an algebraic (Kasa) circle fit of all interface points above ymin; theta =
+arccos(-(yc - y_wall)/R) (centre below the wall -> theta < 90 degrees), the contact points are the circle's
+intersections with the wall.  Exact for a gravity-free (circular) sessile drop, biased for a drop
+flattened by gravity; the local fit does not assume a shape.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from .. import GAS, LIQUID
+from ..neighbours import find_pairs
+
+RIGHT, LEFT = 1, -1
+
+
+def interface_points(positions, phase, pairs_i, pairs_j, h, shift=None, radius=1.5):
+    """Points on the liquid-gas interface: midpoints (r_i + r_j)/2 of the liquid-gas pairs with |r_ij| <
+    radius h (default 1.5h).  `shift` (P, 2) or None: periodic image shift added to r_i - r_j (the midpoint
+    is then taken on i's side).  Returns (M, 2)."""
+    x = np.asarray(positions, dtype=np.float64)
+    phase = np.asarray(phase)
+    pi, pj = phase[pairs_i], phase[pairs_j]
+    cross = ((pi == LIQUID) & (pj == GAS)) | ((pi == GAS) & (pj == LIQUID))
+    i, j = np.asarray(pairs_i)[cross], np.asarray(pairs_j)[cross]
+    r = x[i] - x[j]
+    if shift is not None:
+        r = r + np.asarray(shift, dtype=np.float64)[cross]
+    close = np.einsum("ij,ij->i", r, r) < (radius * h) ** 2
+    return x[i[close]] - 0.5 * r[close]
+
+
+def angle_from_slope(slope_x_per_y, side):
+    """Angle inside the liquid between the wall and the interface tangent (x'(y), 1) leaving the wall, in
+    degrees in (0, 180): theta = atan2(1, -side x'), side +1 for a right contact point (liquid on -x)."""
+    return np.degrees(np.arctan2(1.0, -side * np.asarray(slope_x_per_y, dtype=np.float64)))
+
+
+def side_band(points, side, y_wall, x_split, ymin, ymax):
+    """The interface points of one side (side (x - x_split) > 0) with heights in [ymin, ymax] above the
+    wall."""
+    p = np.asarray(points, dtype=np.float64)
+    y = p[:, 1] - y_wall
+    return p[(y >= ymin) & (y <= ymax) & (side * (p[:, 0] - x_split) > 0)]
+
+
+def contact_angle_local_fit(points, side, y_wall, x_contact_guess, dx, ymin=None, ymax=None, x_split=None,
+                            window=None, degree=2):
+    """Contact angle of one side by a local quadratic fit x(y) of the interface points between ymin and ymax
+    above the wall (defaults 1.5 dx and 6 dx), extrapolated to the wall (module docstring).
+
+    Points used: heights in [ymin, ymax] and on the `side` of `x_split` if given (one drop: its middle),
+    else within `window` (default 10 ymax) of `x_contact_guess` along x.  Returns (theta_deg, x_contact);
+    (nan, nan) with fewer than degree + 2 points.
+    """
+    ymin = 1.5 * dx if ymin is None else ymin
+    ymax = 6.0 * dx if ymax is None else ymax
+    if x_split is None:
+        window = 10.0 * ymax if window is None else window
+        x_split = x_contact_guess - side * window
+        p = side_band(points, side, y_wall, x_split, ymin, ymax)
+        p = p[np.abs(p[:, 0] - x_contact_guess) < window]
+    else:
+        p = side_band(points, side, y_wall, x_split, ymin, ymax)
+    if len(p) < degree + 2:
+        return np.nan, np.nan
+    y = (p[:, 1] - y_wall) / dx                       # scaled for conditioning
+    c = np.polynomial.polynomial.polyfit(y, (p[:, 0] - x_contact_guess) / dx, degree)
+    return float(angle_from_slope(c[1], side)), float(x_contact_guess + c[0] * dx)
+
+
+def kasa_circle(points):
+    """Algebraic (Kasa) circle fit: least squares of x^2 + y^2 + D x + E y + F = 0.  Returns (xc, yc, R)."""
+    p = np.asarray(points, dtype=np.float64)
+    m = p.mean(axis=0)                                 # centred for conditioning
+    q = p - m
+    A = np.column_stack([q[:, 0], q[:, 1], np.ones(len(q))])
+    D, E, F = np.linalg.lstsq(A, -(q[:, 0] ** 2 + q[:, 1] ** 2), rcond=None)[0]
+    xc, yc = -0.5 * D, -0.5 * E
+    return float(xc + m[0]), float(yc + m[1]), float(np.sqrt(xc * xc + yc * yc - F))
+
+
+def contact_angle_circle_fit(points, y_wall, dx, ymin=None):
+    """Contact angle from a Kasa circle fit of the interface points higher than ymin (default 1.5 dx) above
+    the wall: theta = arccos(-(yc - y_wall)/R), the same on both sides; contact points x_c -+ sqrt(R^2 -
+    (yc - y_wall)^2).  Returns dict(left_deg, right_deg, x_left, x_right, xc, yc, R) (nan if < 3 points)."""
+    ymin = 1.5 * dx if ymin is None else ymin
+    p = np.asarray(points, dtype=np.float64)
+    p = p[p[:, 1] - y_wall >= ymin]
+    if len(p) < 3:
+        nan = float("nan")
+        return dict(left_deg=nan, right_deg=nan, x_left=nan, x_right=nan, xc=nan, yc=nan, R=nan)
+    xc, yc, R = kasa_circle(p)
+    c = np.clip(-(yc - y_wall) / R, -1.0, 1.0)
+    theta = float(np.degrees(np.arccos(c)))
+    half = R * np.sqrt(1.0 - c * c)
+    return dict(left_deg=theta, right_deg=theta, x_left=xc - half, x_right=xc + half, xc=xc, yc=yc, R=R)
+
+
+def contact_guesses(positions, phase, y_wall, dx, layer=1.5):
+    """Outermost liquid particles of the first layer (wall distance < layer dx): (x_left, x_right) guesses
+    of the contact points of a single drop (nan, nan if no liquid touches the wall)."""
+    x = np.asarray(positions, dtype=np.float64)
+    near = (np.asarray(phase) == LIQUID) & (x[:, 1] - y_wall < layer * dx)
+    if not near.any():
+        return np.nan, np.nan
+    return float(x[near, 0].min() - 0.5 * dx), float(x[near, 0].max() + 0.5 * dx)
+
+
+def measure_contact_angles(positions, phase, y_wall, h, dx, method="local", ymin=None, ymax=None):
+    """Left and right contact angles (degrees, inside the liquid) of a single drop on a flat floor y = y_wall.
+
+    Interface points: `interface_points` (liquid-gas midpoints, d < 1.5h).  method="local" (default):
+    `contact_angle_local_fit` per side, sides split at the middle of the wetted first layer; method="circle":
+    `contact_angle_circle_fit`.  Returns dict(left_deg, right_deg, x_left, x_right, method).
+    """
+    x = np.asarray(positions, dtype=np.float64)
+    phase = np.asarray(phase)
+    fluid = np.nonzero((phase == LIQUID) | (phase == GAS))[0]
+    pl = find_pairs(x[fluid], 1.5 * h)
+    pts = interface_points(x[fluid], phase[fluid], pl.i, pl.j, h)
+    if method == "circle":
+        r = contact_angle_circle_fit(pts, y_wall, dx, ymin)
+        return dict(left_deg=r["left_deg"], right_deg=r["right_deg"], x_left=r["x_left"],
+                    x_right=r["x_right"], method="circle")
+    if method != "local":
+        raise ValueError(f"unknown method {method!r}")
+    xl, xr = contact_guesses(x, phase, y_wall, dx)
+    if not np.isfinite(xl):
+        nan = float("nan")
+        return dict(left_deg=nan, right_deg=nan, x_left=nan, x_right=nan, method="local")
+    mid = 0.5 * (xl + xr)
+    tl, cl = contact_angle_local_fit(pts, LEFT, y_wall, xl, dx, ymin, ymax, x_split=mid)
+    tr, cr = contact_angle_local_fit(pts, RIGHT, y_wall, xr, dx, ymin, ymax, x_split=mid)
+    return dict(left_deg=tl, right_deg=tr, x_left=cl, x_right=cr, method="local")

@@ -1,0 +1,84 @@
+import numpy as np
+import pytest
+
+from refsph import GAS, LIQUID
+from refsph.contact.virtual_interface import (ContactPoint, desired_line_direction, liquid_side_of_line,
+                                              type_dummies, young_force_eq19)
+from refsph.walls import box_walls
+
+DX = 1e-4
+
+
+def floor_contacts(xl, xr, y=0.0):
+    up = np.array([0.0, 1.0])
+    mk = lambda side, x: ContactPoint(side, 0, -1, -1, np.array([x, y + DX]), np.array([x, y]),
+                                      np.array([float(side), 0.0]), up)
+    return [mk(-1, xl), mk(+1, xr)]
+
+
+def walls():
+    return box_walls(60 * DX, 20 * DX, DX, 3)
+
+
+def test_desired_line_geometry():
+    up = np.array([0.0, 1.0])
+    right = desired_line_direction(60.0, np.array([1.0, 0.0]), up)
+    left = desired_line_direction(60.0, np.array([-1.0, 0.0]), up)
+    assert np.allclose(right, [-0.5, np.sqrt(3) / 2]) and np.allclose(left, [0.5, np.sqrt(3) / 2])
+    # the angle between -tau (into the liquid) and the line is theta
+    for th in (30.0, 90.0, 150.0):
+        t = desired_line_direction(th, np.array([1.0, 0.0]), up)
+        assert np.isclose(np.degrees(np.arccos(t @ np.array([-1.0, 0.0]))), th)
+
+
+@pytest.mark.parametrize("theta", [30.0, 60.0, 90.0, 120.0, 150.0])
+def test_typing_deep_under_drop_liquid_far_outside_gas(theta):
+    w = walls()
+    xl, xr = 20 * DX, 40 * DX
+    col = type_dummies(w.positions, floor_contacts(xl, xr), theta, reach=6 * DX)
+    floor = w.positions[:, 1] < 0
+    under = floor & (np.abs(w.positions[:, 0] - 30 * DX) < 2 * DX)
+    far = floor & ((w.positions[:, 0] < 10 * DX) | (w.positions[:, 0] > 50 * DX))
+    assert np.all(col[under] == LIQUID)
+    assert np.all(col[far] == GAS)
+    assert np.all(col[~floor] == GAS)            # side walls and ceiling stay gas
+
+
+@pytest.mark.parametrize("theta", [40.0, 90.0, 140.0])
+def test_typing_mirror_symmetric(theta):
+    w = walls()
+    c = 30 * DX
+    col = type_dummies(w.positions, floor_contacts(c - 9.3 * DX, c + 9.3 * DX), theta, reach=6 * DX)
+    mirror = np.stack([2 * c - w.positions[:, 0], w.positions[:, 1]], 1)
+    from scipy.spatial import cKDTree
+    d, k = cKDTree(w.positions).query(mirror)
+    ok = d < 1e-9 * DX
+    assert ok.sum() > 0.9 * len(ok)
+    assert np.array_equal(col[ok], col[k[ok]])
+
+
+def test_typing_line_moves_with_theta():
+    """Below the wall, the liquid wedge widens for theta < 90 and narrows for theta > 90."""
+    w = walls()
+    counts = [np.sum(type_dummies(w.positions, floor_contacts(20 * DX, 40 * DX), th, reach=6 * DX) == LIQUID)
+              for th in (30.0, 60.0, 90.0, 120.0, 150.0)]
+    assert all(a > b for a, b in zip(counts, counts[1:]))
+    # at 90 deg the virtual interface is vertical: exactly the dummies between the contact points
+    col = type_dummies(w.positions, floor_contacts(20 * DX, 40 * DX), 90.0, reach=6 * DX)
+    floor = w.positions[:, 1] < 0
+    inside = floor & (w.positions[:, 0] > 20 * DX) & (w.positions[:, 0] < 40 * DX)
+    assert np.array_equal(col[floor] == LIQUID, inside[floor])
+
+
+def test_liquid_side_sign_convention():
+    up = np.array([0.0, 1.0])
+    tau = np.array([1.0, 0.0])          # right contact point: liquid on the -x side
+    t = desired_line_direction(90.0, tau, up)
+    pts = np.array([[-1.0, 0.5], [1.0, 0.5], [-1.0, -0.5], [1.0, -0.5]])
+    assert liquid_side_of_line(pts, np.zeros(2), t, tau, up).tolist() == [True, False, True, False]
+
+
+def test_eq19_sign():
+    # theta > theta_eq: positive (outward) unbalanced Young force
+    assert young_force_eq19(0.072, 60.0, 80.0) > 0 and young_force_eq19(0.072, 60.0, 40.0) < 0
+    assert young_force_eq19(0.072, 60.0, 60.0) == pytest.approx(0.0, abs=1e-15)
