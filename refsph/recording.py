@@ -14,7 +14,7 @@ import numpy as np
 
 from . import GAS, LIQUID, WALL, __version__
 
-STAGES = ("particles", "normals", "surface_tension", "scalars")
+STAGES = ("particles", "normals", "surface_tension", "contact", "scalars")
 
 
 def _blueprint():
@@ -93,11 +93,38 @@ class Recorder:
         if ev.normals is not None and "normals" in self.stages:
             m = ev.has_normal[:nf]
             rec.log("/stages/normals", rr.Arrows2D(origins=sim.x[m], vectors=ev.normals[:nf][m] * sim.dx))
+        if sim.contact_on and "contact" in self.stages:
+            self._log_contact(ev)
         if ev.f_surface is not None and "surface_tension" in self.stages:
             m = ev.has_normal[:nf]
             f = ev.f_surface[:nf][m] / ev.density[:nf][m, None]        # acceleration
             scale = sim.dx / max(float(np.max(np.linalg.norm(f, axis=1), initial=0.0)), 1e-30)
             rec.log("/stages/surface_tension", rr.Arrows2D(origins=sim.x[m], vectors=f * scale))
+
+    def _log_contact(self, ev):
+        rr, rec, sim = self.rr, self.rec, self.sim
+        from .contact.virtual_interface import desired_line_direction
+        typed = np.where(sim.wall_colour == LIQUID, LIQUID, GAS)
+        rec.log("/stages/dummy_typing", rr.Points2D(sim.wall_x, radii=0.3 * sim.dx, class_ids=typed))
+        if not sim.contacts:
+            return
+        th = sim.scene.theta_eq_deg + sim.scene.delta_theta_deg
+        L = 6 * sim.h
+        lines, pts = [], []
+        xall = sim.all_positions()
+        for c in sim.contacts:
+            t = desired_line_direction(th, c.tangent, c.normal)
+            lines.append(np.stack([c.p_wall - 0.5 * L * t, c.p_wall + L * t]))
+            pts += [xall[c.l], xall[c.g] if c.g >= 0 else xall[c.l], c.p, c.p_wall]
+        rec.log("/stages/contact/desired_lines", rr.LineStrips2D(lines))
+        rec.log("/stages/contact/triple_points", rr.Points2D(np.array(pts), radii=0.5 * sim.dx,
+                                                           labels=["l", "g", "p", "p'"] * len(sim.contacts)))
+        if ev.f_adjust is not None:
+            m = np.any(ev.f_adjust != 0, axis=1)
+            if m.any():
+                f = ev.f_adjust[m]
+                scale = 2 * sim.dx / max(float(np.max(np.linalg.norm(f, axis=1))), 1e-30)
+                rec.log("/stages/contact/adjusting_force", rr.Arrows2D(origins=xall[m], vectors=f * scale))
 
     def close(self, reason: str):
         rr, rec = self.rr, self.rec
