@@ -59,11 +59,41 @@ def side_band(points, side, y_wall, x_split, ymin, ymax):
     return p[(y >= ymin) & (y <= ymax) & (side * (p[:, 0] - x_split) > 0)]
 
 
+def _polyfit(u, v, degree):
+    """Least-squares polynomial coefficients c_0..c_degree of v(u) (no rank warnings)."""
+    return np.linalg.lstsq(np.vander(u, degree + 1, increasing=True), v, rcond=None)[0]
+
+
+def _wall_crossing_rotated(p, y_wall, degree):
+    """Quadratic in the interface's own frame: principal axis t of the points (oriented upwards), normal n,
+    w(s) = c0 + c1 s + c2 s^2 with s = (p - pbar) . t, w = (p - pbar) . n; the curve pbar + s t + w(s) n
+    is intersected with y = y_wall (root nearest the linear extrapolation).  Returns (tangent, point)."""
+    m = p.mean(axis=0)
+    q = p - m
+    t = np.linalg.eigh(q.T @ q)[1][:, 1]
+    t = t if t[1] >= 0 else -t
+    n = np.array([-t[1], t[0]])
+    c = np.zeros(3)
+    c[:degree + 1] = _polyfit(q @ t, q @ n, degree)
+    A, B, C = c[2] * n[1], t[1] + c[1] * n[1], m[1] - y_wall + c[0] * n[1]   # y(s) = y_wall
+    s0 = -C / B if B != 0 else 0.0
+    disc = B * B - 4.0 * A * C
+    if A != 0 and disc >= 0:
+        roots = (-B + np.array([1.0, -1.0]) * np.sqrt(disc)) / (2.0 * A)
+        s0 = roots[np.argmin(np.abs(roots - s0))]
+    tangent = t + (c[1] + 2.0 * c[2] * s0) * n
+    return tangent, m + s0 * t + (c[0] + c[1] * s0 + c[2] * s0 * s0) * n
+
+
 def contact_angle_local_fit(points, side, y_wall, x_contact_guess, dx, ymin=None, ymax=None, x_split=None,
-                            window=None, degree=2):
-    """Contact angle of one side by a local quadratic fit x(y) of the interface points between ymin and ymax
+                            window=None, degree=2, frame="rotated"):
+    """Contact angle of one side by a local quadratic fit of the interface points between ymin and ymax
     above the wall (defaults 1.5 dx and 6 dx), extrapolated to the wall (module docstring).
 
+    frame="rotated" (default): quadratic normal offset as a function of the arclength-like coordinate along
+    the points' principal axis, so it is a graph for any angle (non-graph y(x) above 90 degrees included).
+    frame="xy": the literal quadratic x(y); on exact circles (R = 25 dx) it is biased by up to 5 degrees
+    near 30 and 150 degrees, where x(y) curves strongly, so it is kept for comparison only.
     Points used: heights in [ymin, ymax] and on the `side` of `x_split` if given (one drop: its middle),
     else within `window` (default 10 ymax) of `x_contact_guess` along x.  Returns (theta_deg, x_contact);
     (nan, nan) with fewer than degree + 2 points.
@@ -72,16 +102,22 @@ def contact_angle_local_fit(points, side, y_wall, x_contact_guess, dx, ymin=None
     ymax = 6.0 * dx if ymax is None else ymax
     if x_split is None:
         window = 10.0 * ymax if window is None else window
-        x_split = x_contact_guess - side * window
-        p = side_band(points, side, y_wall, x_split, ymin, ymax)
+        p = side_band(points, side, y_wall, x_contact_guess - side * window, ymin, ymax)
         p = p[np.abs(p[:, 0] - x_contact_guess) < window]
     else:
         p = side_band(points, side, y_wall, x_split, ymin, ymax)
     if len(p) < degree + 2:
         return np.nan, np.nan
-    y = (p[:, 1] - y_wall) / dx                       # scaled for conditioning
-    c = np.polynomial.polynomial.polyfit(y, (p[:, 0] - x_contact_guess) / dx, degree)
-    return float(angle_from_slope(c[1], side)), float(x_contact_guess + c[0] * dx)
+    origin = np.array([x_contact_guess, y_wall])
+    q = (p - origin) / dx                                   # dx units, origin at the guess: conditioning
+    if frame == "xy":
+        c = _polyfit(q[:, 1], q[:, 0], degree)
+        return float(angle_from_slope(c[1], side)), float(x_contact_guess + c[0] * dx)
+    if frame != "rotated":
+        raise ValueError(f"unknown frame {frame!r}")
+    tangent, at_wall = _wall_crossing_rotated(q, 0.0, degree)
+    theta = np.degrees(np.arctan2(tangent[1], -side * tangent[0]))
+    return float(theta), float(x_contact_guess + at_wall[0] * dx)
 
 
 def kasa_circle(points):

@@ -1,0 +1,103 @@
+"""Sessile drops with the virtual-interface contact angle (paper section 4.1-4.2, Figs. 9-12).
+
+One case per call; results are appended as JSON lines (history of kinetic energy and contact angles, final
+angles, time to equilibrium, wall time) to --out.
+
+    python verification/sessile/sessile.py --theta 60 --delta 0 --nx 50 --t-end 0.08 [--g 0] [--variant scaled]
+
+Time to equilibrium: the first time after which the kinetic energy stays below 1e-3 of its peak and both
+measured contact angles change by less than 0.5 deg over the following 5 ms (None if not reached).
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+from refsph import LIQUID
+from refsph.contact.measure import measure_contact_angles
+from refsph.scenes import builtin_scene
+from refsph.simulation import InstabilityError, Simulation
+
+
+def sessile_scene(theta, delta=0.0, nx=50, gravity=9.81, **kw):
+    return builtin_scene("sessile").replace(nx=nx, theta_eq_deg=theta, delta_theta_deg=delta, gravity=gravity, **kw)
+
+
+def angles(sim):
+    m = measure_contact_angles(sim.x, sim.fluid_props["phase"], sim.walls.fluid_region[2], sim.h, sim.dx)
+    return m["left_deg"], m["right_deg"]
+
+
+def equilibrium_time(hist, ke_frac=1e-3, dtheta=0.5, window=5e-3):
+    t, ke, tl, tr = hist.T
+    peak = ke.max()
+    for k in range(len(t)):
+        later = t >= t[k]
+        if not np.all(ke[later] < ke_frac * peak):
+            continue
+        win = later & (t <= t[k] + window)
+        if t[-1] < t[k] + window:
+            return None
+        if np.nanmax(tl[win]) - np.nanmin(tl[win]) < dtheta and np.nanmax(tr[win]) - np.nanmin(tr[win]) < dtheta:
+            return float(t[k])
+    return None
+
+
+def run_case(scene, t_end, samples=200):
+    sim = Simulation(scene)
+    t0 = time.perf_counter()
+    hist, status, next_t = [], "completed", 0.0
+    try:
+        while sim.time < t_end:
+            sim.step()
+            if sim.time >= next_t:
+                ke = sim.kinetic_energy()
+                hist.append((sim.time, ke["liquid"] + ke["gas"], *angles(sim)))
+                next_t += t_end / samples
+    except InstabilityError as e:
+        status = f"unstable: {e}"
+    wall = time.perf_counter() - t0
+    hist = np.array(hist, dtype=float)
+    last = hist[hist[:, 0] >= 0.8 * hist[-1, 0]]
+    tl, tr = float(np.nanmean(last[:, 2])), float(np.nanmean(last[:, 3]))
+    liq = sim.fluid_props["phase"] == LIQUID
+    xl = sim.x[liq]
+    return dict(theta_eq=scene.theta_eq_deg, delta=scene.delta_theta_deg, nx=scene.nx, gravity=scene.gravity,
+                variant=scene.adjust_variant if hasattr(scene, "adjust_variant") else "paper",
+                status=status, steps=sim.step_count, sim_time=sim.time, wall_time=wall,
+                theta_left=tl, theta_right=tr, err_left=tl - scene.theta_eq_deg, err_right=tr - scene.theta_eq_deg,
+                asym=tl - tr, t_equilibrium=equilibrium_time(hist),
+                com_x_offset_dx=float((xl[:, 0].mean() - 0.5 * scene.box_x) / scene.dx),
+                height=float(xl[:, 1].max() + 0.5 * scene.dx), history=hist.tolist(),
+                liquid_positions=xl.tolist())
+
+
+def main(argv=None):
+    p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    p.add_argument("--theta", type=float, default=60.0)
+    p.add_argument("--delta", type=float, default=0.0)
+    p.add_argument("--nx", type=int, default=50)
+    p.add_argument("--g", type=float, default=9.81)
+    p.add_argument("--t-end", type=float, default=0.08)
+    p.add_argument("--set", action="append", default=[], metavar="FIELD=VALUE")
+    p.add_argument("--out", default="logs/verification/sessile.jsonl")
+    a = p.parse_args(argv)
+    from refsph.scene import apply_overrides
+    sc = apply_overrides(sessile_scene(a.theta, a.delta, a.nx, a.g), a.set)
+    r = run_case(sc, a.t_end)
+    r["overrides"] = a.set
+    Path(a.out).parent.mkdir(parents=True, exist_ok=True)
+    with open(a.out, "a") as f:
+        f.write(json.dumps(r) + "\n")
+    print(f"theta_eq {a.theta:g} delta {a.delta:g} nx {a.nx} g {a.g:g} {a.set}: left {r['theta_left']:.2f} right "
+          f"{r['theta_right']:.2f} (err {r['err_left']:+.2f}/{r['err_right']:+.2f}) t_eq {r['t_equilibrium']} "
+          f"steps {r['steps']} wall {r['wall_time']:.0f} s {r['status'][:60]}", flush=True)
+
+
+if __name__ == "__main__":
+    sys.exit(main())
