@@ -384,10 +384,11 @@ class Simulation:
             xall = self.all_positions()
             pi = ev.pairs.index
             ph = np.concatenate([phase, np.full(self.nw, WALL, np.int8)])
-            wall = ph == WALL
             is_int = np.zeros(self.n, bool)
-            for p_ in (LIQUID, GAS):
-                is_int |= dilts_boundary(xall, ph == p_, (ph == p_) | wall, s.dilts_radius * self.h, pi.i, pi.j)
+            y0 = self.walls.fluid_region[2]
+            for p_ in (LIQUID, GAS):   # the wall covers as a half-plane (dummies over-cover the contact corner)
+                is_int |= dilts_boundary(xall, ph == p_, ph == p_, s.dilts_radius * self.h, pi.i, pi.j,
+                                         wall_distance=xall[:, 1] - y0)
             is_int = is_int[:nf]
         else:
             is_int = ev.has_normal[:nf]

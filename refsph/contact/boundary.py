@@ -10,7 +10,9 @@ g on lattice states:
 
 * `dilts_boundary`: the exact 2D arc-union test, vectorised (method notes section 6).  The radius is a
   parameter: r = 1.5h reuses the 3h neighbour list (a pair list must hold every pair closer than 2r); the
-  paper's r = 3h needs a 6h list.
+  paper's r = 3h needs a 6h list.  The wall either covers through its dummies' whole circles (method
+  notes) or as a half-plane (`wall_distance`): only the half-plane variant flags the first-layer particles
+  in the contact-line corner, and only it agrees with the first-layer rule (tests/test_boundary.py).
 * `first_layer_interface`: the cheaper rule, particles with an other-phase neighbour in the first fluid
   layer above the wall (wall distance < 1.5 dx).
 
@@ -88,7 +90,8 @@ def uncovered(owner, start, end, n, tol=ARC_TOL):
     """True for particles whose arcs (already split, within [0, 2 pi]) leave a gap wider than `tol`, or
     that have no arc at all (method notes section 6, steps 2-4): lexsort by (owner, start), running max of
     the ends inside each owner group (np.maximum.accumulate with an offset 10 x group rank, larger than
-    2 pi, so that the max never leaks from one group into the next)."""
+    2 pi, so that the max never leaks from one group into the next; the offset's rounding, ~2e-16 x 10 x
+    rank, stays below tol up to ~5e6 particles with arcs)."""
     gap = np.ones(n, dtype=bool)
     if len(owner) == 0:
         return gap
@@ -112,20 +115,49 @@ def uncovered(owner, start, end, n, tol=ARC_TOL):
     return gap
 
 
-def dilts_boundary(positions, phase_of_interest_mask, cover_mask, radius, pairs_i, pairs_j, shift=None):
+def wall_arcs(interest, radius, wall_distance, wall_normal=None):
+    """The wall as a half-plane neighbour: for a particle at distance 0 <= delta < r from the wall surface,
+    the part of its circle beyond the surface is the arc centred on -n (n: wall normal into the fluid) with
+    half-width arccos(delta/r).  Returns (owner, start, end) like `coverage_arcs`."""
+    delta = np.asarray(wall_distance, dtype=np.float64)
+    own = np.nonzero(np.asarray(interest, bool) & (delta < radius))[0]
+    n = np.array([0.0, 1.0]) if wall_normal is None else np.asarray(wall_normal, dtype=np.float64)
+    n = n[own] if n.ndim == 2 else np.broadcast_to(n, (len(own), 2))
+    phi = np.arctan2(-n[:, 1], -n[:, 0])
+    alpha = np.arccos(np.clip(delta[own] / radius, 0.0, 1.0))
+    start = np.mod(phi - alpha, TWO_PI)
+    start[start >= TWO_PI] = 0.0
+    return own, start, start + 2.0 * alpha
+
+
+def dilts_boundary(positions, phase_of_interest_mask, cover_mask, radius, pairs_i, pairs_j, shift=None,
+                   wall_distance=None, wall_normal=None):
     """Dilts (2000) boundary particles, the test of paper section 3.3 step 1 (method notes section 6).
 
     A particle i in `phase_of_interest_mask` is a boundary particle iff the union of the arcs covered on
-    its circle of radius `radius` by the neighbours j in `cover_mask` (same phase as i plus every wall
-    dummy, so that the wall side is covered) at distance 0 < d < 2 radius leaves a gap, or if it has no such
-    neighbour.  `pairs_i`, `pairs_j`: half pair list (i < j) holding every pair closer than 2 radius (both
-    directions are used); `shift` (P, 2) or None: periodic image shift added to r_i - r_j.  Call once per
-    phase (interest = liquid, cover = liquid | wall; then the gas).  Particles not of interest get False.
+    its circle of radius `radius` by the neighbours j in `cover_mask` at distance 0 < d < 2 radius leaves a
+    gap wider than ARC_TOL, or if it has no such neighbour.  `pairs_i`, `pairs_j`: half pair list (i < j)
+    holding every pair closer than 2 radius (both directions are used); `shift` (P, 2) or None: periodic
+    image shift added to r_i - r_j.  Call once per phase.  Particles not of interest get False.
+
+    Walls, two options:
+    * method notes section 6 (default): cover = same phase | wall dummies, the dummies' whole circles cover.
+      In a contact-line corner this over-covers: on lattice states the first-layer particle of the
+      other-phase-facing corner (gas next to l below 90 degrees, liquid l under an overhang above 90) is
+      then interior, because the dummy just below-outside and the same-phase particle diagonally above
+      close its arc (tests/test_boundary.py).
+    * `wall_distance` (N,) (and `wall_normal`, (N, 2) or (2,), into the fluid; default +y, a floor): the
+      wall is a half-plane neighbour that covers only the part of i's circle beyond the wall surface
+      (`wall_arcs`); pass cover = same phase only.  This marks those corner particles, and then l and g
+      agree with the first-layer rule.
     Radius: 1.5h reuses the 3h list (+-19.5 degrees uncovered on a flat lattice surface); the paper's 3h
     needs a 6h list.  Returns an (N,) bool array.
     """
     interest = np.asarray(phase_of_interest_mask, dtype=bool)
     owner, s, e = coverage_arcs(positions, interest, cover_mask, radius, pairs_i, pairs_j, shift)
+    if wall_distance is not None:
+        ow, sw, ew = wall_arcs(interest, radius, wall_distance, wall_normal)
+        owner, s, e = np.concatenate([owner, ow]), np.concatenate([s, sw]), np.concatenate([e, ew])
     owner, s, e = split_wrapping_arcs(owner, s, e)
     return uncovered(owner, s, e, len(interest)) & interest
 
@@ -219,8 +251,10 @@ def contact_points_flat(positions, phase, is_interface, y_wall, dx, layer=1.5, w
 
     The liquid particles of the first layer (wall distance < layer dx) are split into contiguous runs along
     x (a gap > gap dx separates drops); each run is one wetted patch with a left and a right contact point.
-    For each, l and g come from `lowest_interface_particles` restricted to the run's x range (widened by
-    gap/2 dx, so that neighbouring runs never share particles; gas candidates are not restricted), then
+    For each, l and g come from `lowest_interface_particles` with the liquid candidates restricted to the
+    run's x range (widened by gap/2 dx, so that neighbouring runs never share particles) and to within
+    gap dx of the run's end on that side (so that a side without an interface particle near the wall
+    never borrows the other side's); gas candidates are not restricted.  Then
     p = (x_g + x_l)/2 and p' = (p_x, y_wall).  Returns a CONTACT_DTYPE array ordered left to right (left,
     right of the first drop, then the next ones); a contact point without g keeps p = x_l, one without l
     has p = nan.  The loop runs
@@ -241,9 +275,10 @@ def contact_points_flat(positions, phase, is_interface, y_wall, dx, layer=1.5, w
     is_gas = phase == GAS
     for r in range(nrun):
         in_run = (x[:, 0] >= lo[r] - 0.5 * gap * dx) & (x[:, 0] <= hi[r] + 0.5 * gap * dx)
-        for k, side in ((2 * r, LEFT), (2 * r + 1, RIGHT)):
+        for k, side, end in ((2 * r, LEFT, lo[r]), (2 * r + 1, RIGHT, hi[r])):
+            near_end = in_run & (side * (x[:, 0] - end) >= -gap * dx)
             l, g = lowest_interface_particles(x, phase, is_interface, wd, x[:, 0], dx, side,
-                                              candidates=in_run | is_gas, layer=layer, widen=widen)
+                                              candidates=near_end | is_gas, layer=layer, widen=widen)
             if l < 0:
                 p = np.full(2, np.nan)
             else:

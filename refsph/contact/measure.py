@@ -3,21 +3,32 @@ method notes decision 12b), left and right.
 
 Interface points (`interface_points`): the midpoints of the liquid-gas pairs closer than 1.5h.  On a
 lattice these are the axis (d = dx) and diagonal (d = sqrt(2) dx) liquid-gas neighbours; each midpoint lies
-within dx/2 of the true interface and is unbiased on average over the staircase.  Chosen over a smoothed
-colour C = 0.5 contour because it needs no kernel sums, is exact on the particles near the wall (a Shepard
-colour is one-sided there, its contour bends towards the wall) and does not depend on h/dx.
+within dx/sqrt(2) of the true interface and they are unbiased on average over the staircase (tested).
+Chosen over a smoothed-colour C = 0.5 contour because it needs no kernel sums, does not depend on h/dx and
+is not distorted near the wall, where a Shepard-normalised colour sees a one-sided support (a colour
+contour gave no better local fits on lattice caps in a trial).
 
 Angle (`contact_angle_local_fit`, the default): on each side, the points between ymin = 1.5 dx and ymax =
-6 dx above the wall are fitted by a quadratic x(y) (x as a function of the height: the interface of a drop
-with theta > 90 degrees is not a graph y(x) near the wall, but each side of it is a graph x(y)), and the
-fit is extrapolated to the wall: x_c = x(0), tangent (x'(0), 1).  theta is the angle inside the liquid
-between the wall and that tangent, theta = atan2(1, -side x'(0)) (side +1 right, liquid on the left).
-The band starts 1.5 dx above the wall so that the wall-perturbed first layer is not used.
+6 dx above the wall are fitted by a quadratic and the fit is extrapolated to the wall.  The interface of a
+drop with theta > 90 degrees is not a graph y(x) near the wall; each side is a graph x(y), but x(y) curves
+strongly away from 90 degrees (on exact circles of R = 25 dx the quadratic x(y) is off by up to 5 degrees
+near 30 and 150).  So the quadratic is taken in the points' own frame: normal offset as a function of the
+coordinate along their principal axis (frame="rotated"; frame="xy" is the literal x(y) fit).  theta is the
+angle inside the liquid between the wall and the tangent at the wall crossing, theta = atan2(t_y, -side
+t_x) with t the upward tangent (side +1 right, liquid on the left).  The band starts 1.5 dx above the wall
+so that the wall-perturbed first layer is not used.
 
 `contact_angle_circle_fit`: an algebraic (Kasa) circle fit of all interface points above ymin; theta =
 arccos(-(yc - y_wall)/R) (centre below the wall -> theta < 90 degrees), the contact points are the circle's
 intersections with the wall.  Exact for a gravity-free (circular) sessile drop, biased for a drop
 flattened by gravity; the local fit does not assume a shape.
+
+Measured on synthetic caps (tests/test_contact_measure.py; R = 25 dx, or larger so that the cap is 12 dx
+high): circle fit within 1.2 degrees on lattice-cell caps and 0.02 on ring-sampled caps; local fit within
+0.6 degree on ring-sampled caps but not usable on lattice-cell caps (errors up to 50 degrees near 90: the
+staircase inside a 4.5 dx band does not determine the slope, e.g. the 90 and 99 degree caps have the same
+cells there).  The local fit is noise-sensitive: 0.05 dx position noise gives up to 10 degrees with the
+1.5-6 dx band and up to 4 with ymax = 12 dx; average over frames or widen the band for SPH output.
 """
 from __future__ import annotations
 
@@ -94,14 +105,15 @@ def contact_angle_local_fit(points, side, y_wall, x_contact_guess, dx, ymin=None
     the points' principal axis, so it is a graph for any angle (non-graph y(x) above 90 degrees included).
     frame="xy": the literal quadratic x(y); on exact circles (R = 25 dx) it is biased by up to 5 degrees
     near 30 and 150 degrees, where x(y) curves strongly, so it is kept for comparison only.
-    Points used: heights in [ymin, ymax] and on the `side` of `x_split` if given (one drop: its middle),
-    else within `window` (default 10 ymax) of `x_contact_guess` along x.  Returns (theta_deg, x_contact);
+    Points used: heights in [ymin, ymax] and on the `side` of `x_split` if given (one drop: its middle;
+    preferred), else within `window` (default 3 ymax, enough for theta >= 18 degrees) of `x_contact_guess`
+    along x, which can catch the other side of a small or flat drop.  Returns (theta_deg, x_contact);
     (nan, nan) with fewer than degree + 2 points.
     """
     ymin = 1.5 * dx if ymin is None else ymin
     ymax = 6.0 * dx if ymax is None else ymax
     if x_split is None:
-        window = 10.0 * ymax if window is None else window
+        window = 3.0 * ymax if window is None else window
         p = side_band(points, side, y_wall, x_contact_guess - side * window, ymin, ymax)
         p = p[np.abs(p[:, 0] - x_contact_guess) < window]
     else:

@@ -1,0 +1,230 @@
+"""Contact-angle measurement (refsph.contact.measure) on synthetic sessile caps of known angle.
+
+Two samplings of a circular cap of radius R and contact angle theta on the floor y = 0 (centre at
+(xc, -R cos theta)):
+* lattice caps: cells (k + 1/2) dx, liquid inside the circle, gas outside, plus floor dummies (ignored by
+  the measurement).  The interface is a staircase.
+* ring caps: particles on rings concentric with the circle at radii R -+ (m + 1/2) dx (as in
+  tests/conftest.py `ring_disk`), cut at y = 0: the interface lies halfway between two rings, like a
+  relaxed SPH interface.
+
+R = max(25 dx, 12 dx/(1 - cos theta)): the cap is at least 12 dx high (at R = 25 dx a 25-30 degree cap is
+only 2-3 dx high, below the 1.5-6 dx fit band).
+
+Measured accuracy (this file's sweeps): the circle fit is within about 1 degree on lattice caps and 0.02 on
+ring caps; the local fit is within about 0.6 degree on ring caps, but on lattice caps it is not
+identifiable: the staircase inside the 1.5-6 dx band is the same for 90 and 99 degrees
+(test_local_fit_on_a_staircase_is_not_identifiable), so the 3-degree bound is asserted on ring caps only.
+"""
+import numpy as np
+import pytest
+from hypothesis import given, settings, strategies as st
+
+from refsph import GAS, LIQUID, WALL
+from refsph.neighbours import find_pairs
+from refsph.contact.measure import (
+    LEFT, RIGHT, angle_from_slope, contact_angle_circle_fit, contact_angle_local_fit, interface_points,
+    kasa_circle, measure_contact_angles, side_band,
+)
+
+DX = 1e-4
+H = DX
+
+
+def cap_radius(theta):
+    return max(25.0, 12.0 / (1.0 - np.cos(np.radians(theta)))) * DX
+
+
+def lattice_cap(theta, R, x_off=0.0, margin=6, layers=3):
+    """Lattice cells in a box around the cap; centre at x = x_off dx.  Returns (x, phase, xc)."""
+    yc = -R * np.cos(np.radians(theta))
+    half = R * np.sin(np.radians(theta)) if theta <= 90 else R
+    nx = int(np.ceil(half / DX)) + margin
+    ny = int(np.ceil((yc + R) / DX)) + margin
+    X, Y = np.meshgrid((np.arange(-nx, nx) + 0.5) * DX, (np.arange(-layers, ny) + 0.5) * DX)
+    x = np.stack([X.ravel(), Y.ravel()], 1)
+    xc = x_off * DX
+    ph = np.full(len(x), GAS, np.int8)
+    ph[((x[:, 0] - xc) ** 2 + (x[:, 1] - yc) ** 2 < R * R) & (x[:, 1] > 0)] = LIQUID
+    ph[x[:, 1] < 0] = WALL
+    return x, ph, xc
+
+
+def ring_cap(theta, R, phase=0.0, x_off=0.0, margin=8):
+    """Particles on rings concentric with the cap circle (spacing ~dx along each ring, angular phase
+    `phase` in units of the ring spacing; 0 or 1/2 keeps the mirror symmetry), kept above y = 0."""
+    yc = -R * np.cos(np.radians(theta))
+    xc = x_off * DX
+    nin = int(np.floor(R / DX - 0.5))
+    radii = np.concatenate([R - (np.arange(nin) + 0.5) * DX, R + (np.arange(margin) + 0.5) * DX])
+    pts, ph = [], []
+    for r in radii:
+        if yc + r <= 0:
+            continue
+        m = max(1, int(round(2 * np.pi * r / DX)))
+        a = np.pi / 2 + (np.arange(m) + phase) * 2 * np.pi / m
+        p = np.stack([xc + r * np.cos(a), yc + r * np.sin(a)], 1)
+        p = p[p[:, 1] > 0]
+        pts.append(p)
+        ph.append(np.full(len(p), LIQUID if r < R else GAS, np.int8))
+    return np.concatenate(pts), np.concatenate(ph), xc
+
+
+def exact_contacts(theta, R, xc):
+    half = R * np.sin(np.radians(theta))
+    return xc - half, xc + half
+
+
+def points_of(x, ph):
+    pl = find_pairs(x, 1.5 * H)
+    return interface_points(x, ph, pl.i, pl.j, H)
+
+
+# ---------------------------------------------------------------- building blocks
+
+def test_angle_from_slope_convention():
+    """theta = angle inside the liquid between the wall and the tangent (x'(y), 1) leaving the wall."""
+    assert np.isclose(angle_from_slope(0.0, RIGHT), 90.0) and np.isclose(angle_from_slope(0.0, LEFT), 90.0)
+    # right contact point, liquid on the left: interface leaning over the liquid (x decreasing) -> acute
+    assert np.isclose(angle_from_slope(-1.0, RIGHT), 45.0)
+    assert np.isclose(angle_from_slope(+1.0, RIGHT), 135.0)
+    assert np.isclose(angle_from_slope(+1.0, LEFT), 45.0)
+    assert np.isclose(angle_from_slope(-np.sqrt(3.0), LEFT), 150.0)
+
+
+@pytest.mark.parametrize("theta", [30.0, 90.0, 150.0])
+def test_interface_points_lie_on_the_staircase_of_the_circle(theta):
+    """Midpoints of liquid-gas pairs (d < 1.5h) of a lattice cap are within dx/sqrt(2) of the circle and
+    unbiased on average; walls are ignored."""
+    R = cap_radius(theta)
+    x, ph, xc = lattice_cap(theta, R, 0.3)
+    p = points_of(x, ph)
+    yc = -R * np.cos(np.radians(theta))
+    dist = np.hypot(p[:, 0] - xc, p[:, 1] - yc) - R
+    assert len(p) > 50
+    assert np.abs(dist).max() <= DX / np.sqrt(2) + 1e-12
+    assert abs(dist.mean()) < 0.05 * DX
+    assert p[:, 1].min() > 0
+
+
+def test_kasa_circle_exact():
+    a = np.linspace(0.3, 2.0, 40)
+    p = np.stack([1e-3 + 2e-3 * np.cos(a), -5e-4 + 2e-3 * np.sin(a)], 1)
+    assert np.allclose(kasa_circle(p), (1e-3, -5e-4, 2e-3), rtol=0, atol=1e-12)
+
+
+@pytest.mark.parametrize("theta", [30.0, 60.0, 90.0, 120.0, 150.0])
+def test_local_fit_on_exact_circle_points(theta):
+    """Dense points on the circle itself: the rotated-frame quadratic recovers theta within 0.5 degree and
+    the contact x within 0.05 dx on both sides; the literal x(y) quadratic is biased by > 2 degrees at 150
+    (strongly curved x(y)), which is why it is not the default."""
+    R, xc = cap_radius(theta), 0.0
+    yc = -R * np.cos(np.radians(theta))
+    a = np.linspace(0, 2 * np.pi, 20000, endpoint=False)
+    p = np.stack([xc + R * np.cos(a), yc + R * np.sin(a)], 1)
+    p = p[p[:, 1] > 0]
+    xl, xr = exact_contacts(theta, R, xc)
+    for side, xg in ((LEFT, xl + 0.4 * DX), (RIGHT, xr - 0.3 * DX)):
+        t, xcon = contact_angle_local_fit(p, side, 0.0, xg, DX, x_split=xc)
+        assert abs(t - theta) < 0.5
+        assert abs(xcon - (xl if side == LEFT else xr)) < 0.05 * DX
+    t_xy, _ = contact_angle_local_fit(p, RIGHT, 0.0, xr, DX, x_split=xc, frame="xy")
+    if theta == 150.0:
+        assert abs(t_xy - theta) > 2.0
+    # window selection (no x_split, 3 ymax = 18 dx) picks the same points when the other side is far
+    if theta >= 90.0:
+        assert np.isclose(contact_angle_local_fit(p, RIGHT, 0.0, xr, DX)[0],
+                          contact_angle_local_fit(p, RIGHT, 0.0, xr, DX, x_split=xc)[0])
+
+
+def test_side_band_and_too_few_points():
+    p = np.array([[0.0, 2 * DX], [1 * DX, 3 * DX], [-1 * DX, 3 * DX], [2 * DX, 9 * DX]])
+    assert len(side_band(p, RIGHT, 0.0, 0.5 * DX, 1.5 * DX, 6 * DX)) == 1
+    assert np.isnan(contact_angle_local_fit(p, RIGHT, 0.0, 0.0, DX)[0])
+    assert np.isnan(contact_angle_circle_fit(p[:2], 0.0, DX)["left_deg"])
+
+
+# ---------------------------------------------------------------- accuracy sweeps
+
+@settings(max_examples=30, deadline=None)
+@given(theta=st.floats(25.0, 155.0), x_off=st.floats(0.0, 1.0), r_off=st.floats(0.0, 1.0))
+def test_circle_fit_on_lattice_caps(theta, x_off, r_off):
+    """Kasa circle fit of a staircase cap with random sub-dx placement: within 2 degrees, contact points
+    within one dx."""
+    R = cap_radius(theta) + r_off * DX
+    x, ph, xc = lattice_cap(theta, R, x_off)
+    m = measure_contact_angles(x, ph, 0.0, H, DX, method="circle")
+    assert m["method"] == "circle"
+    assert abs(m["left_deg"] - theta) <= 2.0 and abs(m["right_deg"] - theta) <= 2.0
+    xl, xr = exact_contacts(theta, R, xc)
+    assert abs(m["x_left"] - xl) <= DX and abs(m["x_right"] - xr) <= DX
+
+
+@settings(max_examples=30, deadline=None)
+@given(theta=st.floats(25.0, 155.0), x_off=st.floats(0.0, 1.0), r_off=st.floats(0.0, 1.0),
+       phase=st.floats(0.0, 1.0))
+def test_local_and_circle_fit_on_ring_caps(theta, x_off, r_off, phase):
+    """Resolved (ring-sampled) caps: local fit within 3 degrees (measured: 0.6), circle fit within 2
+    (measured: 0.02), contact x within dx/2, on both sides."""
+    R = cap_radius(theta) + r_off * DX
+    x, ph, xc = ring_cap(theta, R, phase, x_off)
+    xl, xr = exact_contacts(theta, R, xc)
+    m = measure_contact_angles(x, ph, 0.0, H, DX)
+    assert m["method"] == "local"
+    assert abs(m["left_deg"] - theta) <= 3.0 and abs(m["right_deg"] - theta) <= 3.0
+    assert abs(m["x_left"] - xl) <= 0.5 * DX and abs(m["x_right"] - xr) <= 0.5 * DX
+    c = measure_contact_angles(x, ph, 0.0, H, DX, method="circle")
+    assert abs(c["left_deg"] - theta) <= 2.0 and abs(c["right_deg"] - theta) <= 2.0
+
+
+@pytest.mark.parametrize("theta", [30.0, 60.0, 90.0, 120.0, 150.0])
+@pytest.mark.parametrize("kind, offset", [("ring", 0.0), ("ring", 0.5), ("lattice", 0.0), ("lattice", 0.5)])
+def test_left_right_symmetry(theta, kind, offset):
+    """Mirror-symmetric placements (ring phase 0 or 1/2; lattice centre on a cell edge or centre): the
+    local fit's left and right angles agree within 0.5 degree and the contact points are mirror images."""
+    R = cap_radius(theta)
+    if kind == "ring":
+        x, ph, xc = ring_cap(theta, R, phase=offset)
+    else:
+        x, ph, xc = lattice_cap(theta, R, x_off=offset)
+    m = measure_contact_angles(x, ph, 0.0, H, DX)
+    assert abs(m["left_deg"] - m["right_deg"]) <= 0.5
+    assert abs((m["x_left"] + m["x_right"]) / 2 - xc) < 1e-3 * DX
+    if kind == "ring":
+        assert abs(m["left_deg"] - theta) <= 3.0
+
+
+def test_local_fit_on_a_staircase_is_not_identifiable():
+    """Why the local-fit bound is asserted on ring caps only: the lattice caps (90 deg, R = 25 dx) and
+    (99 deg, R = 21.75 dx) have the same cells within 7 dx of the floor near their right contact points,
+    so every fit restricted to the 1.5-6 dx band returns the same angle for both: one of them is at least
+    4.5 degrees off, whatever the fit."""
+    xa, pa, ca = lattice_cap(90.0, 25 * DX, 0.3, margin=12)
+    xb, pb, cb = lattice_cap(99.0, 21.75 * DX, 2.95, margin=12)
+    xr = ca + 25 * DX
+
+    def window(x, ph):
+        sel = (x[:, 1] > 0) & (x[:, 1] < 7 * DX) & (np.abs(x[:, 0] - xr) < 6 * DX)
+        k = np.round(x[sel] / DX - 0.5).astype(int)
+        order = np.lexsort((k[:, 0], k[:, 1]))
+        return k[order], ph[sel][order]
+
+    (ka, oa), (kb, ob) = window(xa, pa), window(xb, pb)
+    assert np.array_equal(ka, kb) and np.array_equal(oa, ob)
+    ta = contact_angle_local_fit(points_of(xa, pa), RIGHT, 0.0, xr, DX, x_split=ca)[0]
+    tb = contact_angle_local_fit(points_of(xb, pb), RIGHT, 0.0, xr, DX, x_split=cb)[0]
+    assert ta == pytest.approx(tb, abs=1e-9)
+    assert max(abs(ta - 90.0), abs(tb - 99.0)) >= 4.5
+    # the circle fit, which uses the whole cap, tells them apart
+    assert abs(measure_contact_angles(xa, pa, 0.0, H, DX, method="circle")["right_deg"] - 90.0) < 2.0
+    assert abs(measure_contact_angles(xb, pb, 0.0, H, DX, method="circle")["right_deg"] - 99.0) < 2.0
+
+
+def test_measure_api_edge_cases():
+    x, ph, _ = lattice_cap(60.0, 25 * DX)
+    with pytest.raises(ValueError):
+        measure_contact_angles(x, ph, 0.0, H, DX, method="bogus")
+    gas_only = np.where(ph == LIQUID, GAS, ph).astype(np.int8)
+    m = measure_contact_angles(x, gas_only, 0.0, H, DX)
+    assert set(m) == {"left_deg", "right_deg", "x_left", "x_right", "method"}
+    assert np.isnan(m["left_deg"]) and np.isnan(m["right_deg"])
