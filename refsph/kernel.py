@@ -1,10 +1,15 @@
-"""Renormalised (shifted) Gaussian kernel, paper section 2.2 (Colagrossi & Landrini 2003), 2D, cutoff 3h.
+"""Renormalised Gaussian kernel, paper section 2.2 (Colagrossi & Landrini 2003), 2D, cutoff 3h, truncated so
+that W and its gradient both vanish at the cutoff (deviation D12):
 
-    q = d/h,  A = 1/(pi h^2 (1 - 10 e^-9))
-    W(d)  = A (exp(-q^2) - e^-9)          for q < 3, else 0
-    grad_i W_ij = F(d) r_ij,  F(d) = -(2/h^2) A exp(-q^2)   (r_ij = r_i - r_j; F < 0)
+    q = d/h,  A = 1/(pi h^2 (1 - 50.5 e^-9))
+    W(d)  = A (exp(-q^2) - e^-9 (10 - q^2))        for q < 3, else 0
+    grad_i W_ij = F(d) r_ij,  F(d) = -(2/h^2) A (exp(-q^2) - e^-9)   (r_ij = r_i - r_j; F < 0)
 
-The shift by e^-9 makes W vanish at the cutoff; A renormalises so that the integral over the disk is 1.
+The paper's kernel (shift by e^-9 only, A = 1/(pi h^2 (1 - 10 e^-9))) leaves a jump of grad W at 3h.  A pair
+crossing the cutoff then gets a force jump of 2 P_b V^2 |F(3h)| 3h; at 1000:1 that accelerates a gas particle
+by about 7000 m/s^2, and a uniform gas lattice at rest was measured unstable (perturbations grew as e^(7e4 t)
+whatever the time step; the lattice's (3, 0) neighbours sit on the cutoff).  The extra quadratic term removes
+the jump; it changes W by at most 1.2e-4 A.  A renormalises so that the integral over the disk is 1.
 """
 from __future__ import annotations
 
@@ -19,22 +24,22 @@ CUTOFF_Q2 = SUPPORT ** 2 * (1.0 - 1e-9)
 
 
 def kernel_normalisation(h: float) -> float:
-    """A = 1/(pi h^2 (1 - 10 e^-9)): the integral of W over its 2D support is exactly 1."""
-    return 1.0 / (np.pi * h * h * (1.0 - 10.0 * E9))
+    """A = 1/(pi h^2 (1 - 50.5 e^-9)): the integral of W over its 2D support is exactly 1."""
+    return 1.0 / (np.pi * h * h * (1.0 - 50.5 * E9))
 
 
 def kernel(d, h: float):
-    """W(d) of the shifted renormalised Gaussian (section 2.2) for distances d (any shape)."""
+    """W(d) of the truncated renormalised Gaussian (section 2.2, D12) for distances d (any shape)."""
     d = np.asarray(d, dtype=np.float64)
-    e = np.exp(-(d / h) ** 2)
-    return kernel_normalisation(h) * np.where(d * d < CUTOFF_Q2 * h * h, e - E9, 0.0)
+    q2 = (d / h) ** 2
+    return kernel_normalisation(h) * np.where(q2 < CUTOFF_Q2, np.exp(-q2) - E9 * (10.0 - q2), 0.0)
 
 
 def kernel_gradient_factor(d, h: float):
-    """F(d) with grad_i W_ij = F(d) (r_i - r_j); F = (dW/dr)/d = -(2/h^2) A exp(-q^2), 0 beyond 3h."""
+    """F(d) with grad_i W_ij = F(d) (r_i - r_j); F = (dW/dr)/d = -(2/h^2) A (exp(-q^2) - e^-9), 0 beyond 3h."""
     d = np.asarray(d, dtype=np.float64)
-    e = np.exp(-(d / h) ** 2)
-    return -2.0 / (h * h) * kernel_normalisation(h) * np.where(d * d < CUTOFF_Q2 * h * h, e, 0.0)
+    q2 = (d / h) ** 2
+    return -2.0 / (h * h) * kernel_normalisation(h) * np.where(q2 < CUTOFF_Q2, np.exp(-q2) - E9, 0.0)
 
 
 def kernel_pair_values(r2, h: float):
@@ -43,11 +48,17 @@ def kernel_pair_values(r2, h: float):
     Pairs beyond the cutoff (present in a Verlet list with a skin) get W = F = 0.
     """
     A = kernel_normalisation(h)
-    e = np.exp(r2 * (-1.0 / (h * h)))
-    e *= r2 < CUTOFF_Q2 * h * h      # zero from 3h on (see CUTOFF_Q2)
-    W = A * (e - E9)
-    np.maximum(W, 0.0, out=W)
+    q2 = r2 * (1.0 / (h * h))
+    e = np.exp(-q2)
+    e -= E9                          # exp(-q^2) - e^-9 >= 0 inside 3h
+    inside = q2 < CUTOFF_Q2          # zero from 3h on (see CUTOFF_Q2)
+    e *= inside
     F = (-2.0 * A / (h * h)) * e
+    q2 -= 9.0                        # W = A (e^-q2 - e^-9 - e^-9 (9 - q^2)) = A (e + e^-9 (q^2 - 9))
+    q2 *= E9
+    q2 += e
+    q2 *= inside
+    W = A * q2
     return W, F
 
 

@@ -273,7 +273,8 @@ class Simulation:
         P[:nf] = P_f
         V = np.empty(n)
         V[:nf] = V_f
-        V[nf:] = self.dx ** 2                                              # V_w = dx^2 (notes 4)
+        V[nf:] = 1.0 / self.lattice_sum    # V_w = the lattice volume 1/sum W (not dx^2: a 3.6e-4 mismatch of
+        #                                    P V^2 at P_b pushes near-wall gas; deviation D10)
         rho = np.concatenate([rho_f, self.wall_rho])
         ghost = None
         uall = np.empty((n, 2))
