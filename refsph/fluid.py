@@ -50,10 +50,15 @@ def density_from_pressure(P, rho0, c, gamma, p_b):
     return rho0 * (1.0 + gamma * (P - p_b) / (c * c * rho0)) ** (1.0 / gamma)
 
 
-def pressure_pair_coefficient(pairs, F, PV2):
-    """Eq. (7) pair coefficient s_ij = (P_i V_i^2 + P_j V_j^2) F_ij; the pressure force on i is -s_ij r_ij."""
-    s = pairs.gather_i(PV2)
-    s += pairs.gather_j(PV2)
+def pressure_pair_coefficient(pairs, F, PV2, override=None):
+    """Eq. (7) pair coefficient s_ij = (P_i V_i^2 + P_j V_j^2) F_ij; the pressure force on i is -s_ij r_ij.
+
+    override = (pair indices, values): P_j V_j^2 as seen by i on those pairs (a dummy's per-phase pressure).
+    """
+    s = pairs.gather_j(PV2)
+    if override is not None:
+        s[override[0]] = override[1]
+    s += pairs.gather_i(PV2)
     s *= F
     return s
 
@@ -92,13 +97,19 @@ def viscous_pair_forces(pairs, F, r2, mu_ij, V2, ux, uy, eta2):
     return v * ux, v * uy
 
 
-def pair_velocity_difference(pairs, u):
-    """u_ij = u_i - u_j per pair for a (n, 2) velocity array; returns (ux, uy)."""
+def pair_velocity_difference(pairs, u, override=None):
+    """u_ij = u_i - u_j per pair for a (n, 2) velocity array; returns (ux, uy).
+
+    override = (pair indices, (k, 2) values): u_j as seen by i on those pairs (a dummy's ghost velocity)."""
     ux, uy = np.ascontiguousarray(u[:, 0]), np.ascontiguousarray(u[:, 1])
-    dux = pairs.gather_i(ux)
-    dux -= pairs.gather_j(ux)
-    duy = pairs.gather_i(uy)
-    duy -= pairs.gather_j(uy)
+    dux, duy = pairs.gather_j(ux), pairs.gather_j(uy)
+    if override is not None:
+        dux[override[0]] = override[1][:, 0]
+        duy[override[0]] = override[1][:, 1]
+    dux -= pairs.gather_i(ux)
+    duy -= pairs.gather_i(uy)
+    np.negative(dux, out=dux)
+    np.negative(duy, out=duy)
     return dux, duy
 
 

@@ -30,7 +30,7 @@ from .surface_tension import (colour_gradient, colour_pairs, curvature, curvatur
                               interface_distance, interface_particles, other_phase_fraction,
                               surface_tension_force, unit_normals)
 from .timestep import select_time_step, time_step_criteria
-from .walls import wall_ghost_velocity, wall_pressure
+from .walls import wall_ghost_velocity, wall_pressure_by_phase
 from .integrator import kick_drift_kick_step, predictor_corrector_step
 from .contact.virtual_interface import adjusting_force, type_dummies
 
@@ -155,7 +155,7 @@ class Simulation:
     def _active_stages(self):
         st = ["neighbours", "kernel", "density (Eq. 6)", "pressure (Eq. 5)"]
         if self.walls is not None:
-            st.append("wall pressure (Adami 2012)")
+            st.append("wall pressure (Adami 2012, per phase D14)")
             if self.scene.wall_slip == "no-slip":
                 st.append("wall ghost velocity (no-slip)")
         if self.contact_on:
@@ -279,16 +279,24 @@ class Simulation:
         ghost = None
         uall = np.empty((n, 2))
         uall[:nf] = u
+        p_override = u_override = None
         if nw:
+            # dummies: one pressure (and ghost velocity) per fluid phase, each fluid particle sees its own (D14)
             fw = self.fw
             fi, wj, Wfw = i[fw], j[fw], pg.W[fw]
-            Pw, sw = wall_pressure(fi, wj, Wfw, pg.rx[fw], pg.ry[fw], P, rho, self.gravity_vec, nw, nf)
-            P[nf:] = Pw
+            byp = wall_pressure_by_phase(fi, wj, Wfw, pg.rx[fw], pg.ry[fw], P, rho, self.gravity_vec, nw, nf,
+                                         fp["phase"])
+            k = wj - nf
+            liq_pair = fp["phase"][fi] == LIQUID
+            (Pl, swl), (Pg, swg) = byp[LIQUID], byp[GAS]
+            P[nf:] = np.where(swl > 0, Pl, Pg)                       # reported: the liquid's where it sees liquid
+            p_override = (fw, np.where(liq_pair, Pl[k], Pg[k]) * V[nf] ** 2)
             if s.wall_slip == "no-slip":
-                ghost = wall_ghost_velocity(fi, wj, Wfw, uall, sw, nw, nf)
-                uall[nf:] = ghost
-            else:
-                uall[nf:] = 0.0
+                gl = wall_ghost_velocity(fi[liq_pair], wj[liq_pair], Wfw[liq_pair], uall, swl, nw, nf)
+                gg = wall_ghost_velocity(fi[~liq_pair], wj[~liq_pair], Wfw[~liq_pair], uall, swg, nw, nf)
+                ghost = np.where((swl > 0)[:, None], gl, gg)
+                u_override = (fw, np.where(liq_pair[:, None], gl[k], gg[k]))
+            uall[nf:] = 0.0
         ev = Evaluation(pg, nd, rho, V, P, ghost)
         ev.extra["x"] = x
         # surface tension (Eqs. 9-14) on the interface band only
@@ -296,9 +304,9 @@ class Simulation:
             self._surface_tension(ev)
         # pressure (Eq. 7) + viscous (Eq. 8) pair forces, one scatter
         V2 = V * V
-        sp = pressure_pair_coefficient(pi, pg.F, P * V2)            # Eq. 7: g_ij = -s r_ij
-        if self.viscous_on:                                         # Eq. 8: g_ij = v u_ij
-            dux, duy = pair_velocity_difference(pi, uall)
+        sp = pressure_pair_coefficient(pi, pg.F, P * V2, p_override)    # Eq. 7: g_ij = -s r_ij
+        if self.viscous_on:                                             # Eq. 8: g_ij = v u_ij
+            dux, duy = pair_velocity_difference(pi, uall, u_override)
             vp = viscous_pair_coefficient(pi, pg.F, pg.r2, self.mu_ij, V2, s.viscosity_eta2 * self.h ** 2)
             gx = vp * dux
             gx -= sp * pg.rx
@@ -453,12 +461,16 @@ class Simulation:
                     raise InstabilityError(f"step {k}: non-finite {name} (stage {name}) at particle(s) "
                                            f"{p.tolist()}", k, name, p)
         if self.walls is not None:
+            # through the wall = past the first dummy row (depth dx/2): with dummy walls (Adami 2012) a fluid
+            # particle may come closer than dx/2 to the dummies under load without leaving the fluid
             x0, x1, y0, y1 = self.walls.fluid_region
-            bad = (self.x[:, 0] < x0) | (self.x[:, 0] > x1) | (self.x[:, 1] < y0) | (self.x[:, 1] > y1)
+            t = 0.5 * self.dx
+            bad = (self.x[:, 0] < x0 - t) | (self.x[:, 0] > x1 + t) | (self.x[:, 1] < y0 - t) | (self.x[:, 1] > y1 + t)
             if bad.any():
                 p = ids[bad][:5]
-                raise InstabilityError(f"step {k}: fluid particle(s) {p.tolist()} crossed a wall (fluid region "
-                                       f"[{x0:g},{x1:g}]x[{y0:g},{y1:g}] m) at {self.x[bad][:3].tolist()}",
+                raise InstabilityError(f"step {k}: fluid particle(s) {p.tolist()} crossed a wall (past the first dummy "
+                                       f"row of the fluid region [{x0:g},{x1:g}]x[{y0:g},{y1:g}] m) at "
+                                       f"{self.x[bad][:3].tolist()}",
                                        k, "integrator", p)
         m = float(self.fluid_props["mass"].sum())
         if abs(m - self.initial_mass) > 1e-12 * self.initial_mass:

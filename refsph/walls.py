@@ -90,6 +90,7 @@ def wall_pressure(fluid_idx, wall_idx, W, rx, ry, P, rho, gravity_vec, n_wall, w
     `fluid_idx`, `wall_idx`: per fluid-wall pair; (rx, ry) = r_f - r_w (pair order fluid, wall), so
     r_wf = -(rx, ry).  a_w = 0 (fixed walls).  Dummies with no fluid neighbour get P = 0 (they are outside
     every fluid particle's support, so their value never enters).  Returns (P_w, sum_f W_wf).
+    For two phases call it once per phase (`wall_pressure_by_phase`).
     """
     k = wall_idx - wall_offset
     sw = np.bincount(k, W, n_wall)
@@ -99,6 +100,23 @@ def wall_pressure(fluid_idx, wall_idx, W, rx, ry, P, rho, gravity_vec, n_wall, w
         num += gravity_vec[0] * np.bincount(k, -rx * rw, n_wall) + gravity_vec[1] * np.bincount(k, -ry * rw, n_wall)
     Pw = np.divide(num, sw, out=np.zeros(n_wall), where=sw > 0)
     return Pw, sw
+
+
+def wall_pressure_by_phase(fluid_idx, wall_idx, W, rx, ry, P, rho, gravity_vec, n_wall, wall_offset, fluid_phase,
+                           phases=(0, 1)):
+    """Adami 2012 extrapolation done separately for each fluid phase (deviation D14): a dummy has one
+    pressure per phase, extrapolated from that phase's particles only, and a fluid particle sees the value
+    of its own phase.  With one average over both phases a dummy next to the contact line mixes the liquid's
+    hydrostatic term rho_l g.r into what the gas sees; at 1000:1 a 1 Pa error accelerates the gas by
+    10^4 m/s^2 and a liquid layer at rest under gravity was measured to blow up within 0.01 s.
+    Returns {phase: (P_w, sum_f W_wf)}."""
+    out = {}
+    ph = fluid_phase[fluid_idx]
+    for p_ in phases:
+        m = ph == p_
+        out[p_] = wall_pressure(fluid_idx[m], wall_idx[m], W[m], rx[m], ry[m], P, rho, gravity_vec, n_wall,
+                                wall_offset)
+    return out
 
 
 def wall_ghost_velocity(fluid_idx, wall_idx, W, u, sum_w, n_wall, wall_offset, u_wall=0.0):

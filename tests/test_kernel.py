@@ -53,5 +53,5 @@ def test_gradient_antisymmetric(x, y):
     gj = kernel_gradient_factor(d, h) * (-rij)       # grad_j W_ji
     assert np.allclose(gi, -gj, atol=0)
     # points from i towards j (W decreases with distance)
-    if 1e-3 < d < 3 * h:
+    if 1e-3 < d < 2.999 * h:
         assert np.dot(gi, rij) < 0

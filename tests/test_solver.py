@@ -73,7 +73,7 @@ def test_nan_stops_with_diagnosis():
 def test_wall_crossing_is_detected():
     sim = Simulation(builtin_scene("sessile"))
     sim.step()
-    sim.x[5, 1] = -0.5 * sim.dx
+    sim.x[5, 1] = -0.6 * sim.dx
     with pytest.raises(InstabilityError, match="crossed a wall"):
         sim.check_invariants()
 

@@ -69,3 +69,22 @@ def test_curve_normals_eq29_30():
     assert np.allclose(t[1:-1], ta[1:-1], atol=2e-4)
     assert np.allclose(n, np.stack([-t[:, 1], t[:, 0]], 1))
     assert np.all(n[:, 1] > 0)                 # into the fluid above the surface
+
+
+def test_per_phase_wall_pressure_keeps_phases_apart():
+    """D14: a dummy next to both phases reports each phase's own hydrostatic extrapolation."""
+    from refsph.walls import wall_pressure_by_phase
+    w, x, nf, i, j, rx, ry, W = fluid_wall_pairs()
+    g, P0 = 9.81, 1500.0
+    phase = np.where(x[:nf, 1] < 6e-4, 1, 0)
+    rho = np.where(phase == 1, 1000.0, 1.0)
+    P = np.zeros(len(x))
+    # hydrostatic in each phase, continuous at the interface y = 6e-4
+    P[:nf] = np.where(phase == 1, P0 + 1000 * g * (6e-4 - x[:nf, 1]), P0 + 1.0 * g * (6e-4 - x[:nf, 1]))
+    dens = np.concatenate([rho, np.ones(w.n)])
+    out = wall_pressure_by_phase(i, j, W, rx, ry, P, dens, np.array([0.0, -g]), w.n, nf, phase)
+    for ph, r in ((1, 1000.0), (0, 1.0)):
+        Pw, sw = out[ph]
+        seen = sw > 0
+        assert seen.sum() > 20
+        assert np.allclose(Pw[seen], P0 + r * g * (6e-4 - w.positions[seen, 1]), rtol=0, atol=1e-9 * P0)
