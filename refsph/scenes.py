@@ -1,8 +1,9 @@
 """Built-in scenes (paper cases), kept apart from the solver: particles and walls from a Scene.
 
   square-drop : a square liquid lump relaxing in gas, g = 0, in a periodic box (or a closed box)
-  sessile     : the paper's 2.6 x 1.3 mm lump resting on the floor of a 10 x 5 mm box (section 4),
-                resolution 50x25 / 100x50 / 200x100 via nx (or --set resolution=100x50)
+  sessile     : the paper's 2.6 x 1.3 mm lump resting on the floor of a 10 x 5 mm box (section 4), with the
+                virtual-interface contact angle (theta_eq = 60 deg, Fig. 9), resolution 100x50 (nx = 100;
+                --set resolution=50x25 / 200x100)
 """
 from __future__ import annotations
 
@@ -15,8 +16,10 @@ from .walls import Walls, box_walls
 BUILTIN = {
     "square-drop": dict(kind="square-drop", name="square-drop", boundary="periodic", box_x=4e-3, box_y=4e-3,
                         nx=40, lump_x=2e-3, lump_y=2e-3, gravity=0.0, t_end=0.02),
-    "sessile": dict(kind="sessile", name="sessile", boundary="box", box_x=10e-3, box_y=5e-3, nx=50,
-                    lump_x=2.6e-3, lump_y=1.3e-3, t_end=0.05, contact_angle=True, theta_eq_deg=60.0),
+    # paper Fig. 9 case at the paper's 100x50; 50x25 (lump 13 x 6.5 particles) was measured to tear the drop
+    # apart within 0.03 s (gas pushed through the liquid), so it is not the default
+    "sessile": dict(kind="sessile", name="sessile", boundary="box", box_x=10e-3, box_y=5e-3, nx=100,
+                    lump_x=2.6e-3, lump_y=1.3e-3, t_end=0.01, contact_angle=True, theta_eq_deg=60.0),
 }
 
 
