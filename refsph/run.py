@@ -79,6 +79,17 @@ def run(scene: Scene, out_dir: str | Path, t_end: float | None = None, steps: in
         force_evaluations=sim.evaluations, active_stages=sim.active_stages,
         us_per_particle_step=wall / max(sim.step_count, 1) / sim.n * 1e6,
     )
+    if sim.contact_on:
+        from .contact.measure import measure_contact_angles
+        try:
+            m = measure_contact_angles(sim.x, sim.fluid_props["phase"], sim.walls.fluid_region[2], sim.h, sim.dx)
+            fin = lambda v: float(v) if np.isfinite(v) else None
+            summary["contact_angle_left_deg"], summary["contact_angle_right_deg"] = fin(m["left_deg"]), fin(m["right_deg"])
+            summary["contact_angle_method"] = m.get("method", "local")
+        except (ValueError, IndexError, np.linalg.LinAlgError) as e:   # no drop on the floor any more
+            summary["contact_angle_left_deg"] = summary["contact_angle_right_deg"] = None
+            summary["contact_angle_error"] = str(e)
+        summary["contact_points"] = [dict(side=c.side, drop=c.drop, p_wall=c.p_wall.tolist()) for c in sim.contacts]
     np.savez(out / "state.npz", **sim.state_arrays())
     (out / "summary.json").write_text(json.dumps(summary, indent=1, default=float))
     if rec is not None:

@@ -47,3 +47,18 @@ def test_help_lists_scene_fields():
     assert r.returncode == 0
     for f in ("--t-end", "--steps", "--set", "--out", "theta" if False else "sigma", "wall_slip", "integrator"):
         assert f in r.stdout
+
+
+def test_sessile_summary_has_contact_angles_and_typing(tmp_path):
+    out = tmp_path / "s"
+    rc = main(["run", "sessile", "--steps", "3", "--out", str(out), "--no-record", "--quiet", "--set", "resolution=50x25"])
+    assert rc == 0
+    s = json.loads((out / "summary.json").read_text())
+    # the initial square lump meets the floor at 90 degrees on both sides
+    assert abs(s["contact_angle_left_deg"] - 90) < 3 and abs(s["contact_angle_right_deg"] - 90) < 3
+    assert len(s["contact_points"]) == 2
+    st = np.load(out / "state.npz")
+    dummy = st["phase"] == 2
+    assert set(np.unique(st["colour"][dummy])) == {0, 1}           # liquid-typed dummies under the drop
+    liquid_dummies = st["positions"][dummy & (st["colour"] == 1)]
+    assert np.all(np.abs(liquid_dummies[:, 0] - 5e-3) < 2.5e-3)
