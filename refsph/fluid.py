@@ -33,8 +33,8 @@ def summation_density(mass, number_dens):
 def reference_density(rho_nominal, dx, lattice_sum):
     """Reference density rho_0 of Eq. (5) for a phase: m sum W on the initial lattice = rho_nom dx^2 lattice_sum.
 
-    Deviation D4: the paper takes rho_0 = the nominal density; the kernel's lattice sum (1.00018/dx^2 at
-    h = dx) then puts a spurious pressure jump of B_l(1.00018^7 - 1) - B_g(1.00018^1.4 - 1) (about 14 Pa
+    Deviation D4: the paper takes rho_0 = the nominal density; the kernel's lattice sum (1.00027/dx^2 at
+    h = dx) then puts a spurious pressure jump of B_l(s^7 - 1) - B_g(s^1.4 - 1), s = dx^2 sum W (about 14-20 Pa
     for water/air at c_l = 10 m/s, i.e. 20% of sigma/R at R = 1.1 mm) across a flat interface at rest.
     """
     return rho_nominal * dx * dx * lattice_sum

@@ -65,7 +65,7 @@ def kernel_pair_values(r2, h: float):
 def lattice_kernel_sum(h: float, dx: float) -> float:
     """sum_j W(|r_j|) over an infinite square lattice of spacing dx, self term included (number density).
 
-    Multiplied by dx^2 this is 1.00018 at h = dx; used to set each phase's reference density so that the
+    Multiplied by dx^2 this is 1.00027 at h = dx; used to set each phase's reference density so that the
     initial lattice is exactly at rest (see `refsph.fluid.reference_density`).
     """
     n = int(np.ceil(SUPPORT * h / dx)) + 1
