@@ -366,6 +366,8 @@ class Simulation:
         """Eqs. 15-17 at the current state; returns (dt, limiting criterion, all criteria)."""
         s = self.scene
         umax = float(np.sqrt(np.max(np.einsum("ij,ij->i", self.u, self.u), initial=0.0)))
+        if not np.isfinite(umax):
+            self.check_invariants()          # names the particles with non-finite velocities
         crit = time_step_criteria(self.h, self.c_max, umax, self.rho_min, s.sigma, self.rho_over_mu_min,
                                   s.cfl_c, s.cfl_s, s.cfl_mu)
         dt, name = select_time_step(crit)

@@ -62,3 +62,36 @@ def test_sessile_summary_has_contact_angles_and_typing(tmp_path):
     assert set(np.unique(st["colour"][dummy])) == {0, 1}           # liquid-typed dummies under the drop
     liquid_dummies = st["positions"][dummy & (st["colour"] == 1)]
     assert np.all(np.abs(liquid_dummies[:, 0] - 5e-3) < 2.5e-3)
+
+
+def test_unstable_run_stops_with_diagnosis_and_keeps_outputs(tmp_path):
+    from refsph.run import run
+    from refsph.scenes import builtin_scene
+    sc = builtin_scene("square-drop").replace(nx=24, box_x=2.4e-3, box_y=2.4e-3, lump_x=1.2e-3, lump_y=1.2e-3)
+
+    hit = {}
+
+    def inject(sim):
+        if sim.step_count == 3:
+            sim.u[7, 1] = np.inf
+            hit["id"] = int(sim.fluid_props["ids"][7])
+    res = run(sc, tmp_path / "u", steps=10, record=True, log_every=1, progress=False, observers=[inject])
+    assert res["status"] == "unstable" and "step 3" in res["reason"] and "non-finite velocities" in res["reason"]
+    assert f"particle(s) [{hit['id']}]" in res["reason"]
+    s = json.loads((tmp_path / "u" / "summary.json").read_text())
+    assert s["status"] == "unstable" and s["steps"] == 3
+    assert (tmp_path / "u" / "state.npz").exists()
+    from rerun.chunk import RrdReader
+    store = RrdReader(str(tmp_path / "u" / "run.rrd")).store()
+    assert "/status" in {str(c.entity_path) for c in store.stream().to_chunks()}
+
+
+def test_closed_box_square_drop_runs():
+    from refsph.simulation import Simulation
+    from refsph.scenes import builtin_scene
+    sim = Simulation(builtin_scene("square-drop").replace(boundary="box", nx=24, box_x=2.4e-3, box_y=2.4e-3,
+                                                          lump_x=1.2e-3, lump_y=1.2e-3))
+    assert sim.nw > 0 and not sim.contact_on
+    for _ in range(30):
+        sim.step()
+    assert np.isfinite(sim.u).all()
