@@ -42,7 +42,7 @@ def floor_case(integrator, t_end):
     wall = time.perf_counter() - t0
     h = np.array(hist)
     peak = h[:, 1].max()
-    return dict(case="floor lump 50x25", integrator=integrator, status=status, steps=sim.step_count,
+    return dict(case=f"floor lump {sc.nx}x{sc.ny}", integrator=integrator, status=status, steps=sim.step_count,
                 evaluations=sim.evaluations, wall_time=wall, us_per_particle_step=wall / sim.step_count / sim.n * 1e6,
                 ke_peak=float(peak), ke_end_over_peak=float(h[-1, 1] / peak),
                 ke_last_quarter_mean_over_peak=float(h[h[:, 0] > 0.75 * t_end, 1].mean() / peak),
