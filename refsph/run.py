@@ -85,7 +85,11 @@ def run(scene: Scene, out_dir: str | Path, t_end: float | None = None, steps: in
             m = measure_contact_angles(sim.x, sim.fluid_props["phase"], sim.walls.fluid_region[2], sim.h, sim.dx)
             fin = lambda v: float(v) if np.isfinite(v) else None
             summary["contact_angle_left_deg"], summary["contact_angle_right_deg"] = fin(m["left_deg"]), fin(m["right_deg"])
-            summary["contact_angle_method"] = m.get("method", "local")
+            summary["contact_angle_method"] = m.get("method", "local") + " fit of the interface 1.5-6 dx above the wall"
+            c = measure_contact_angles(sim.x, sim.fluid_props["phase"], sim.walls.fluid_region[2], sim.h, sim.dx,
+                                       method="circle")
+            summary["contact_angle_circle_left_deg"] = fin(c["left_deg"])    # circle fit: small Bond number
+            summary["contact_angle_circle_right_deg"] = fin(c["right_deg"])
         except (ValueError, IndexError, np.linalg.LinAlgError) as e:   # no drop on the floor any more
             summary["contact_angle_left_deg"] = summary["contact_angle_right_deg"] = None
             summary["contact_angle_error"] = str(e)
