@@ -60,7 +60,7 @@ class Evaluation:
     pairs: PairGeometry
     number_density: np.ndarray        # sum_j W_ij (1/m^2)
     density: np.ndarray               # fluid: Eq. 6; dummies: colour density (rho_l/rho_g) or 0
-    volume: np.ndarray                # V_i (m^2); dummies dx^2
+    volume: np.ndarray                # V_i (m^2); dummies 1/(lattice sum of W) (D10)
     pressure: np.ndarray              # fluid: Eq. 5; dummies: Adami extrapolation
     ghost_velocity: np.ndarray | None  # (Nw, 2) no-slip ghost velocity of dummies
     grad_c: np.ndarray | None = None   # (N, 2) Eq. 12
@@ -273,7 +273,7 @@ class Simulation:
         P[:nf] = P_f
         V = np.empty(n)
         V[:nf] = V_f
-        V[nf:] = 1.0 / self.lattice_sum    # V_w = the lattice volume 1/sum W (not dx^2: a 3.6e-4 mismatch of
+        V[nf:] = 1.0 / self.lattice_sum    # V_w = the lattice volume 1/sum W (not dx^2: a 2.7e-4 mismatch of
         #                                    P V^2 at P_b pushes near-wall gas; deviation D10)
         rho = np.concatenate([rho_f, self.wall_rho])
         ghost = None
