@@ -9,9 +9,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from . import GAS, LIQUID, WALL
+from . import GAS, LIQUID
 from .scene import Scene, SceneError
-from .walls import Walls, box_walls
+from .walls import box_walls
 
 BUILTIN = {
     "square-drop": dict(kind="square-drop", name="square-drop", boundary="periodic", box_x=4e-3, box_y=4e-3,

@@ -103,7 +103,7 @@ class Simulation:
         gamma = np.where(liq, s.gamma_l, s.gamma_g)
         rho0 = reference_density(rho_nom, self.dx, self.lattice_sum)   # deviation D4
         self.fluid_props = dict(
-            mass=rho_nom * self.dx ** 2, rho0=rho0, gamma=gamma, B=c * c * rho0 / gamma,
+            mass=rho_nom * self.dx ** 2, rho0=rho0, gamma=gamma, c=c,
             mu=np.where(liq, s.mu_l, s.mu_g), phase=phase_f.astype(np.int8), ids=np.arange(nf))
         self.x = pos_f.copy()
         self.u = np.zeros_like(self.x)
@@ -268,7 +268,7 @@ class Simulation:
         nd = number_density(pi, pg.W, self.w_self)
         rho_f = summation_density(fp["mass"], nd[:nf])
         V_f = 1.0 / nd[:nf]
-        P_f = fp["B"] * ((rho_f / fp["rho0"]) ** fp["gamma"] - 1.0) + s.p_b  # Eq. 5 (equation_of_state)
+        P_f = equation_of_state(rho_f, fp["rho0"], fp["c"], fp["gamma"], s.p_b)      # Eq. 5, per phase
         P = np.empty(n)
         P[:nf] = P_f
         V = np.empty(n)

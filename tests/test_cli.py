@@ -45,7 +45,7 @@ def test_bad_input_clear_error(args, text, capsys):
 def test_help_lists_scene_fields():
     r = subprocess.run([sys.executable, "-m", "refsph.cli", "run", "--help"], capture_output=True, text=True)
     assert r.returncode == 0
-    for f in ("--t-end", "--steps", "--set", "--out", "theta" if False else "sigma", "wall_slip", "integrator"):
+    for f in ("--t-end", "--steps", "--set", "--out", "sigma", "theta_eq_deg", "wall_slip", "integrator"):
         assert f in r.stdout
 
 

@@ -2,7 +2,7 @@ import numpy as np
 from hypothesis import given, settings, strategies as hs
 from scipy.integrate import quad
 
-from refsph.kernel import E9, kernel, kernel_gradient_factor, kernel_pair_values, lattice_kernel_sum
+from refsph.kernel import kernel, kernel_gradient_factor, kernel_pair_values, lattice_kernel_sum
 
 
 def test_kernel_integrates_to_one():

@@ -5,7 +5,6 @@ eigenvalue < 0 is a mode growing as exp(sqrt(-lambda) t).  With the Gaussian ker
 choice) the background pressure makes the lattice unstable (growth ~ sqrt(P_b/rho)/h); at h = 1.5 dx it is
 stable."""
 import numpy as np
-import pytest
 
 from refsph.scene import Scene
 from refsph.simulation import Simulation

@@ -1,7 +1,5 @@
 import math
 
-import numpy as np
-
 from refsph.scene import Scene
 from refsph.simulation import Simulation
 from refsph import timestep as ts

@@ -1,5 +1,4 @@
 import numpy as np
-import pytest
 
 from refsph.neighbours import find_pairs
 from refsph.kernel import kernel_pair_values

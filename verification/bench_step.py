@@ -61,7 +61,7 @@ def main():
         cases.append(("floor lump 200x100", lambda i: floor_lump(200, i)))
     cases.append(("periodic square droplet 80x80", square_droplet))
     rows = []
-    print(f"| case | integrator | particles | us/particle-step (median) | mean | pairs/particle | rebuilds/100 steps |")
+    print("| case | integrator | particles | us/particle-step (median) | mean | pairs/particle | rebuilds/100 steps |")
     print("|---|---|---|---|---|---|---|")
     for name, mk in cases:
         for integ in ("kdk", "pc"):
