@@ -45,6 +45,16 @@ def equation_of_state(rho, rho0, c, gamma, p_b):
     return (c * c * rho0 / gamma) * ((rho / rho0) ** gamma - 1.0) + p_b
 
 
+def tait_internal_energy(n, n0, B, gamma, p_b):
+    """Internal energy per particle (J/m in 2D) of the Eq. (5) law in number-density form,
+    P = B ((n/n0)^gamma - 1) + P_b:   u(n) = int P/n^2 dn = B n0^-gamma n^(gamma-1)/(gamma - 1) + (B - P_b)/n.
+
+    du/dn = P/n^2, so Eq. (7) with V = 1/n is -grad of sum_k u(n_k): with the summation wall (D15) the
+    inviscid system conserves kinetic + internal (+ gravitational) energy; `tests/test_energy.py` checks it.
+    """
+    return B * n0 ** (-gamma) * n ** (gamma - 1.0) / (gamma - 1.0) + (B - p_b) / n
+
+
 def density_from_pressure(P, rho0, c, gamma, p_b):
     """Inverse of Eq. (5): rho = rho_0 (1 + gamma (P - P_b)/(c^2 rho_0))^(1/gamma)."""
     return rho0 * (1.0 + gamma * (P - p_b) / (c * c * rho0)) ** (1.0 / gamma)

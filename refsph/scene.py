@@ -67,6 +67,9 @@ class Scene:
                                lo_open=True)
     # --- walls ---------------------------------------------------------------------------------------
     wall_layers: int = _f(3, "-", "dummy particle layers (>= 3 for the 3h support)", lo=3, hi=8)
+    wall_pressure: str = _f("summation", "-", "dummy pressure: 'summation' (fixed particles with their own "
+                            "summation density and EOS: energy-conserving, deviation D15) or 'adami' (Adami 2012 "
+                            "extrapolation)", choices=("summation", "adami"))
     wall_slip: str = _f("no-slip", "-", "'no-slip' (ghost velocity) or 'free-slip'", choices=("no-slip", "free-slip"))
     wall_colour: str = _f("none", "-", "fixed colour type of the dummies: 'none' (not in Eqs. 10-14), 'gas', "
                           "'liquid'", choices=("none", "gas", "liquid"))
@@ -146,6 +149,11 @@ class Scene:
         if not 0.0 < th < 180.0:
             raise SceneError(f"delta_theta_deg = {self.delta_theta_deg!r}: theta_eq_deg + delta_theta_deg = {th:g} "
                              f"must lie in (0, 180) deg")
+        if self.boundary == "box" and self.wall_layers * dx < 3.0 * self.h * (1 - 1e-9):
+            need = math.ceil(3.0 * self.h / dx - 1e-9)
+            raise SceneError(f"wall_layers = {self.wall_layers!r}: the dummy layers must cover the kernel support "
+                             f"3h = {3.0 * self.h / dx:g} dx (h_factor = {self.h_factor:g}); allowed range "
+                             f"[{need}, 8]")
         if self.contact_angle and self.boundary != "box":
             raise SceneError(f"contact_angle = true needs a wall: boundary = {self.boundary!r} (allowed: 'box')")
         if self.kind == "sessile" and self.boundary != "box":

@@ -18,7 +18,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from . import GAS, LIQUID, WALL
-from .fluid import (equation_of_state, harmonic_mean_viscosity, number_density, pair_velocity_difference,
+from .fluid import (equation_of_state, tait_internal_energy, harmonic_mean_viscosity, number_density, pair_velocity_difference,
                     pressure_pair_coefficient, reference_density, scatter_pair_forces, summation_density,
                     viscous_pair_coefficient)
 from .kernel import SUPPORT, kernel, kernel_pair_values, lattice_kernel_sum
@@ -30,7 +30,7 @@ from .surface_tension import (colour_gradient, colour_pairs, curvature, curvatur
                               interface_distance, interface_particles, other_phase_fraction,
                               surface_tension_force, unit_normals)
 from .timestep import select_time_step, time_step_criteria
-from .walls import wall_ghost_velocity, wall_pressure_by_phase
+from .walls import dummy_pressure, dummy_static_number_density, wall_ghost_velocity, wall_pressure_by_phase
 from .integrator import kick_drift_kick_step, predictor_corrector_step
 from .contact.virtual_interface import adjusting_force, type_dummies
 
@@ -60,8 +60,8 @@ class Evaluation:
     pairs: PairGeometry
     number_density: np.ndarray        # sum_j W_ij (1/m^2)
     density: np.ndarray               # fluid: Eq. 6; dummies: colour density (rho_l/rho_g) or 0
-    volume: np.ndarray                # V_i (m^2); dummies 1/(lattice sum of W) (D10)
-    pressure: np.ndarray              # fluid: Eq. 5; dummies: Adami extrapolation
+    volume: np.ndarray                # V_i = 1/n_i (m^2); dummies: 1/n_w (summation wall, D15) or 1/lattice sum (D10)
+    pressure: np.ndarray              # fluid: Eq. 5; dummies: own Tait law (D15) or Adami extrapolation
     ghost_velocity: np.ndarray | None  # (Nw, 2) no-slip ghost velocity of dummies
     grad_c: np.ndarray | None = None   # (N, 2) Eq. 12
     has_normal: np.ndarray | None = None
@@ -120,6 +120,12 @@ class Simulation:
             self.wall_x = np.zeros((0, 2))
             self.wall_colour = np.zeros(0, np.int8)
             self.wall_rho = np.zeros(0)
+        self.summation_wall = walls is not None and s.wall_pressure == "summation"
+        if self.summation_wall:
+            # deviation D15: dummies are fixed particles with their own number density and Tait law
+            self.wall_nd_static = dummy_static_number_density(self.wall_x, self.h)
+            self.wall_n0 = self._initial_dummy_number_density(pos_f)
+            self.wall_B = s.rho_g * s.c_gas ** 2 / s.gamma_g
         self.c_max = max(s.c_l, s.c_gas)
         self.rho_min = min(s.rho_l, s.rho_g)
         mus = [(s.rho_l, s.mu_l), (s.rho_g, s.mu_g)]
@@ -144,6 +150,15 @@ class Simulation:
         self.last_dt, self.last_criterion, self.last_criteria = None, None, None
         self.evaluations = 0
         self.active_stages = self._active_stages()
+
+    def _initial_dummy_number_density(self, pos_f):
+        """n0_w = sum_j W_wj over the initial fluid lattice and all dummies (the summation wall's reference)."""
+        from scipy.spatial import cKDTree
+        nw = len(self.wall_x)
+        tf = cKDTree(pos_f)
+        sp = cKDTree(self.wall_x).sparse_distance_matrix(tf, SUPPORT * self.h, output_type="coo_matrix")
+        W, _ = kernel_pair_values(sp.data ** 2, self.h)
+        return self.wall_nd_static + self.w_self + np.bincount(sp.row, W, nw)
 
     def _set_wall_colour(self, colour):
         """Dummy colour types (0 gas, 1 liquid, -1 none) and their colour densities (Fig. 4)."""
@@ -280,7 +295,24 @@ class Simulation:
         uall = np.empty((n, 2))
         uall[:nf] = u
         p_override = u_override = None
-        if nw:
+        if nw and self.summation_wall:
+            # dummies: fixed particles with their own number density and Tait law (D15)
+            n_w = nd[nf:] + self.wall_nd_static
+            P[nf:] = dummy_pressure(n_w, self.wall_n0, self.wall_B, s.gamma_g, s.p_b)
+            V[nf:] = 1.0 / n_w
+            if s.wall_slip == "no-slip":
+                fw = self.fw
+                fi, wj, Wfw = i[fw], j[fw], pg.W[fw]
+                k = wj - nf
+                liq_pair = fp["phase"][fi] == LIQUID
+                swl = np.bincount(k[liq_pair], Wfw[liq_pair], nw)
+                swg = np.bincount(k[~liq_pair], Wfw[~liq_pair], nw)
+                gl = wall_ghost_velocity(fi[liq_pair], wj[liq_pair], Wfw[liq_pair], uall, swl, nw, nf)
+                gg = wall_ghost_velocity(fi[~liq_pair], wj[~liq_pair], Wfw[~liq_pair], uall, swg, nw, nf)
+                ghost = np.where((swl > 0)[:, None], gl, gg)
+                u_override = (fw, np.where(liq_pair[:, None], gl[k], gg[k]))
+            uall[nf:] = 0.0
+        elif nw:
             # dummies: one pressure (and ghost velocity) per fluid phase, each fluid particle sees its own (D14)
             fw = self.fw
             fi, wj, Wfw = i[fw], j[fw], pg.W[fw]
@@ -299,6 +331,8 @@ class Simulation:
             uall[nf:] = 0.0
         ev = Evaluation(pg, nd, rho, V, P, ghost)
         ev.extra["x"] = x
+        if self.summation_wall:
+            ev.extra["wall_number_density"] = nd[nf:] + self.wall_nd_static
         # surface tension (Eqs. 9-14) on the interface band only
         if self.surface_tension_on:
             self._surface_tension(ev)
@@ -484,6 +518,26 @@ class Simulation:
         m, ph = self.fluid_props["mass"], self.fluid_props["phase"]
         e = 0.5 * m * np.einsum("ij,ij->i", self.u, self.u)
         return {"liquid": float(e[ph == LIQUID].sum()), "gas": float(e[ph == GAS].sum())}
+
+    def energy(self):
+        """Energy per unit depth (J/m) at the current state: kinetic, internal (Tait law of every fluid particle
+        and, with the summation wall, every dummy), gravitational (m g y).  Surface energy is not included.
+        Without viscosity, surface tension and contact forces the sum is conserved up to the integrator's
+        O(dt^2) error when the walls are 'summation' (D15); the Adami extrapolation does not conserve it."""
+        ev = self.evaluate(self.x, self.u)
+        s, fp, nf = self.scene, self.fluid_props, self.nf
+        n_f = ev.number_density[:nf]
+        n0_f = fp["rho0"] / fp["mass"]
+        B_f = fp["c"] ** 2 * fp["rho0"] / fp["gamma"]
+        internal = float(tait_internal_energy(n_f, n0_f, B_f, fp["gamma"], s.p_b).sum())
+        wall = 0.0
+        if self.summation_wall:
+            wall = float(tait_internal_energy(ev.extra["wall_number_density"], self.wall_n0, self.wall_B,
+                                              s.gamma_g, s.p_b).sum())
+        ke = self.kinetic_energy()
+        grav = float((fp["mass"] * s.gravity * self.x[:, 1]).sum()) if self.gravity_vec is not None else 0.0
+        kin = ke["liquid"] + ke["gas"]
+        return dict(kinetic=kin, internal=internal, wall=wall, gravity=grav, total=kin + internal + wall + grav)
 
     def state_arrays(self):
         """Arrays for state.npz, ordered by particle id (see refsph.state)."""

@@ -126,3 +126,30 @@ def wall_ghost_velocity(fluid_idx, wall_idx, W, u, sum_w, n_wall, wall_offset, u
     uy = np.bincount(k, u[fluid_idx, 1] * W, n_wall)
     inv = np.divide(1.0, sum_w, out=np.zeros(n_wall), where=sum_w > 0)
     return np.stack([2.0 * u_wall - ux * inv, 2.0 * u_wall - uy * inv], axis=1)
+
+
+def dummy_static_number_density(wall_positions, h):
+    """sum_{w' != w} W_ww' over the other dummies (fixed, so computed once); the fluid part is added per step."""
+    from scipy.spatial import cKDTree
+    from .kernel import SUPPORT, kernel_pair_values
+    pairs = cKDTree(wall_positions).query_pairs(SUPPORT * h, output_type="ndarray")
+    out = np.zeros(len(wall_positions))
+    if len(pairs):
+        d = wall_positions[pairs[:, 0]] - wall_positions[pairs[:, 1]]
+        W, _ = kernel_pair_values((d * d).sum(1), h)
+        out += np.bincount(pairs[:, 0], W, len(out)) + np.bincount(pairs[:, 1], W, len(out))
+    return out
+
+
+def dummy_pressure(n_w, n0_w, B_w, gamma_w, p_b):
+    """Dummy pressure of the summation wall (deviation D15): the dummies are fixed particles of the Hu-Adams
+    system with their own number density n_w = sum_j W_wj (fluid and dummies) and a Tait law of the Eq. (5)
+    form, P_w = B_w ((n_w/n0_w)^gamma_w - 1) + P_b, n0_w = n_w in the initial state (so P_w = P_b at t = 0).
+
+    With V_w = 1/n_w the fluid-dummy terms of Eq. (7) then derive from the energy
+    sum_k u(n_k), du/dn = P/n^2, over fluid and dummies: the walls do no net work and the inviscid system
+    conserves energy exactly in time-continuous form.  The extrapolated Adami (2012) pressure does not; it was
+    measured to pump energy into a liquid layer resting on the floor at density ratio 1000 (growth about
+    350-650 /s, with or without gravity).  B_w, gamma_w: the gas's (the softest phase), so the wall is no
+    stiffer than the gas the time step is set for."""
+    return B_w * ((n_w / n0_w) ** gamma_w - 1.0) + p_b

@@ -59,6 +59,9 @@ def run_case(scene, t_end, samples=200):
                 ke = sim.kinetic_energy()
                 hist.append((sim.time, ke["liquid"] + ke["gas"], *angles(sim)))
                 next_t += t_end / samples
+                if len(hist) % 10 == 0:
+                    print(f"  t = {sim.time:.4f} s  KE = {hist[-1][1]:.3e} J/m  theta L/R = {hist[-1][2]:.1f} / "
+                          f"{hist[-1][3]:.1f} deg", flush=True)
     except InstabilityError as e:
         status = f"unstable: {e}"
     wall = time.perf_counter() - t0
