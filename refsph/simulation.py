@@ -202,6 +202,9 @@ class Simulation:
             self.a = self.a[order]
         for k, v in self.fluid_props.items():
             self.fluid_props[k] = v[order]
+        # the last evaluation's arrays are in the old order: drop it, so that the contact-line stage (which
+        # reads its interface flags and pairs) re-evaluates in the new order instead of mixing the two
+        self.last_eval = None
         self._build_pairs(self.all_positions())
         self._resort_pending = False
 
