@@ -117,3 +117,17 @@ def harmonic_mean_viscosity(mu_i, mu_j):
     """mu_ij = 2 mu_i mu_j/(mu_i + mu_j) (Eq. 8); 0 when both are 0."""
     s = mu_i + mu_j
     return np.divide(2.0 * mu_i * mu_j, s, out=np.zeros_like(s, dtype=np.float64), where=s > 0)
+
+
+def accelerations(f_pair, mass, f_surface=None, rho=None, gravity=None):
+    """Eq. (7) solved for du_i/dt: a_i = F_i/m_i + f^S_i/rho_i + g.
+
+    f_pair (n, 2): pressure + viscous pair force per particle (N/m, per unit depth); f_surface (n, 2): surface
+    tension (+ adjusting) force per volume (N/m^3, deviation D2) or None; gravity (2,) m/s^2 or None.
+    """
+    acc = f_pair / mass[:, None]
+    if f_surface is not None:
+        acc += f_surface / rho[:, None]
+    if gravity is not None:
+        acc += gravity
+    return acc

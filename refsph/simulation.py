@@ -21,6 +21,7 @@ from . import GAS, LIQUID, WALL
 from .fluid import (equation_of_state, harmonic_mean_viscosity, number_density, pair_velocity_difference,
                     pressure_pair_coefficient, reference_density, scatter_pair_forces, summation_density,
                     viscous_pair_coefficient)
+from .fluid import accelerations
 from .kernel import SUPPORT, kernel, kernel_pair_values, lattice_kernel_sum
 from ._perf import tune_malloc
 from .neighbours import PairIndex, VerletList, spatial_order
@@ -72,16 +73,19 @@ class Evaluation:
     f_adjust: np.ndarray | None = None   # (N, 2) Eq. 21 adjusting force per volume (included in f_surface)
     f_pair: np.ndarray | None = None     # (N, 2) pressure + viscous force (N/m) from Eqs. 7-8
     acceleration: np.ndarray | None = None  # (Nf, 2)
-    extra: dict = field(default_factory=dict)
+    extra: dict = field(default_factory=dict)  # x, u (the evaluation's inputs) and intermediate stage outputs kept
+    #                                             for observers (port kit: refsph.golden)
 
 
 class Simulation:
     """State + walls + neighbour list for one Scene; `step()` advances by one time step."""
 
-    def __init__(self, scene: Scene):
+    def __init__(self, scene: Scene, particles=None):
+        """`particles` = (fluid positions, fluid phases, Walls or None) replaces the scene builder's lattice
+        (e.g. a disk instead of the square lump); None builds them from the scene."""
         self.scene = s = scene
         tune_malloc()
-        pos_f, phase_f, walls = build(s)
+        pos_f, phase_f, walls = build(s) if particles is None else particles
         self.walls = walls
         nf = len(pos_f)
         nw = 0 if walls is None else walls.n
@@ -283,6 +287,7 @@ class Simulation:
         uall = np.empty((n, 2))
         uall[:nf] = u
         p_override = u_override = None
+        kept = {}                            # intermediate stage outputs kept for observers (port kit)
         if nw:
             # dummies: one pressure (and ghost velocity) per fluid phase, each fluid particle sees its own (D14)
             fw = self.fw
@@ -293,15 +298,19 @@ class Simulation:
             liq_pair = fp["phase"][fi] == LIQUID
             (Pl, swl), (Pg, swg) = byp[LIQUID], byp[GAS]
             P[nf:] = np.where(swl > 0, Pl, Pg)                       # reported: the liquid's where it sees liquid
+            kept["wall_pressure_by_phase"] = byp
             p_override = (fw, np.where(liq_pair, Pl[k], Pg[k]) * V[nf] ** 2)
             if s.wall_slip == "no-slip":
                 gl = wall_ghost_velocity(fi[liq_pair], wj[liq_pair], Wfw[liq_pair], uall, swl, nw, nf)
                 gg = wall_ghost_velocity(fi[~liq_pair], wj[~liq_pair], Wfw[~liq_pair], uall, swg, nw, nf)
                 ghost = np.where((swl > 0)[:, None], gl, gg)
+                kept["ghost_velocity_by_phase"] = {LIQUID: gl, GAS: gg}
                 u_override = (fw, np.where(liq_pair[:, None], gl[k], gg[k]))
             uall[nf:] = 0.0
         ev = Evaluation(pg, nd, rho, V, P, ghost)
         ev.extra["x"] = x
+        ev.extra["u"] = u
+        ev.extra.update(kept)
         # surface tension (Eqs. 9-14) on the interface band only
         if self.surface_tension_on:
             self._surface_tension(ev)
@@ -315,14 +324,13 @@ class Simulation:
             gx -= sp * pg.rx
             gy = vp * duy
             gy -= sp * pg.ry
+            ev.extra["viscous_coefficient"] = vp
         else:
             gx, gy = -sp * pg.rx, -sp * pg.ry
+        ev.extra["pressure_coefficient"] = sp
         fpair = scatter_pair_forces(pi, gx, gy)
-        acc = fpair[:nf] / fp["mass"][:, None]
-        if ev.f_surface is not None:
-            acc += ev.f_surface[:nf] / rho_f[:, None]
-        if self.gravity_vec is not None:
-            acc += self.gravity_vec
+        acc = accelerations(fpair[:nf], fp["mass"], None if ev.f_surface is None else ev.f_surface[:nf], rho_f,
+                            self.gravity_vec)
         ev.f_pair, ev.acceleration = fpair, acc
         self.evaluations += 1
         self.last_eval = ev
@@ -349,9 +357,12 @@ class Simulation:
         ev.curvature_raw = kappa
         if s.curvature_correction:
             frac = other_phase_fraction(bi, W, cross, ev.volume)
-            kappa = curvature_at_interface(kappa, interface_distance(frac, self.h))
+            dist = interface_distance(frac, self.h)
+            ev.extra["other_phase_fraction"], ev.extra["interface_distance"] = frac, dist
+            kappa = curvature_at_interface(kappa, dist)
         fs = surface_tension_force(kappa, gradC, s.sigma, has)
         fs[self.nf:] = 0.0                       # dummies are fixed: they carry normals, not forces
+        ev.extra["f_tension"] = fs               # Eq. 9 alone (f_surface adds the adjusting force)
         ev.grad_c, ev.has_normal, ev.normals, ev.curvature, ev.f_surface = gradC, has, normals, kappa, fs
         if self.contact_on and self.contacts:
             nf = self.nf
@@ -406,6 +417,7 @@ class Simulation:
             is_int = is_int[:nf]
         else:
             is_int = ev.has_normal[:nf]
+        self.contact_diag["interface"] = is_int
         y0 = self.walls.fluid_region[2]
         cps = contact_points_flat(self.x, phase, is_int, y0, self.dx)
         up = np.array([0.0, 1.0])
