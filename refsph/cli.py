@@ -1,4 +1,5 @@
-"""Command line: refsph run [SCENE | scene.toml] [--t-end T | --steps N] [--set FIELD=VALUE ...] [--out DIR]"""
+"""Command line: refsph run [SCENE | scene.toml] [--t-end T | --steps N] [--set FIELD=VALUE ...] [--out DIR]
+refsph golden OUT_DIR; refsph compare GOLDEN_DIR PORT_DIR (port conformance kit, see PORTING.md)"""
 from __future__ import annotations
 
 import argparse
@@ -29,7 +30,11 @@ def main(argv=None):
     r.add_argument("--log-every", type=int, help="particle fields in the recording every K steps (default: ~200 frames)")
     r.add_argument("--quiet", action="store_true", help="no progress lines")
     sub.add_parser("scenes", help="list the built-in scenes and the scene fields")
+    from .golden import add_subcommands, compare_main, golden_main
+    add_subcommands(sub)                      # refsph golden / refsph compare (port conformance kit)
     a = p.parse_args(argv)
+    if a.cmd in ("golden", "compare"):
+        return golden_main(a) if a.cmd == "golden" else compare_main(a)
     try:
         if a.cmd == "scenes":
             from .scenes import BUILTIN
