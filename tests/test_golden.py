@@ -1,0 +1,387 @@
+"""Port conformance kit: golden data, comparator, and an independent loop-based "port" checked through it."""
+import copy
+import dataclasses
+import inspect
+import json
+import shutil
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import refsph
+from refsph import golden, simulation
+from refsph.cli import main
+from refsph.golden import CASES, CASE_BY_NAME, compare, first_failure, format_report, load_manifest, write_golden
+from refsph.scenes import builtin_scene
+from refsph.simulation import Simulation
+from refsph.stages import STAGE_BY_NAME, STAGE_ORDER, STEP, stage_active
+
+import loop_reference as loops
+
+CONTACT_STAGES = ("boundary_particles", "triple_points", "dummy_typing")   # not re-implemented by the loops
+
+
+def _active(case):
+    sim = Simulation(case.scene, None if case.particles is None else case.particles(case.scene))
+    return [s.name for s in STEP if stage_active(s, sim)]
+
+
+ACTIVE = {c.name: _active(c) for c in CASES}
+PERTURB = [(c, s, a.name) for c in ACTIVE for s in ACTIVE[c] for a in STAGE_BY_NAME[s].arrays
+           if a.name not in ("pair_i", "pair_j")]
+
+
+@pytest.fixture(scope="module")
+def gold(tmp_path_factory):
+    d = tmp_path_factory.mktemp("golden")
+    write_golden(d)
+    return d
+
+
+@pytest.fixture(scope="module")
+def loop_port(gold, tmp_path_factory):
+    """The loop re-implementation run on every canonical case, written in the port layout."""
+    d = tmp_path_factory.mktemp("loops")
+    m = load_manifest(gold)
+    for case, c in m["cases"].items():
+        loops.write_port(loops.run_step(*_loop_inputs(gold, case, c)), d, case)
+    return d
+
+
+def _loop_inputs(gdir, case, c):
+    inp = dict(np.load(Path(gdir) / case / "input.npz"))
+    contact = None
+    if "triple_points" in c["stages"]:     # upstream golden outputs of the stages the loops do not re-implement
+        contact = dict(wall_colour=np.load(Path(gdir) / case / "dummy_typing.npz")["wall_colour"].tolist(),
+                       triple_points={k: v.tolist() for k, v in np.load(Path(gdir) / case / "triple_points.npz").items()})
+    return inp, c["scene"], contact
+
+
+def _copy(src, dst):
+    shutil.copytree(src, dst)
+    return Path(dst)
+
+
+def _rewrite(path, **changes):
+    d = dict(np.load(path))
+    d.update(changes)
+    np.savez(path, **d)
+
+
+# ------------------------------------------------------------------------------------------------------------
+def test_manifest_lists_stages_arrays_units_and_small_files(gold):
+    m = load_manifest(gold)
+    assert m["stage_order"] == list(STAGE_ORDER)
+    for name, st in m["stages"].items():
+        assert st["equation"] and st["functions"]
+        for a, spec in st["arrays"].items():
+            assert spec["unit"] and spec["shape"].startswith("(") and spec["dtype"]
+    for case, c in m["cases"].items():
+        assert c["stages"] == ACTIVE[case]                   # every stage the solver runs is in the golden data
+        assert 300 <= c["n_fluid"] + c["n_dummy"] <= 5000
+        assert c["evaluations_in_step"] == 1                 # KDK: one force evaluation in the captured step
+        for sname, f in c["files"].items():
+            assert f["bytes"] < 400_000
+            stage = STAGE_BY_NAME[sname]
+            assert set(f["arrays"]) <= set(stage.array_names)
+            for a, meta in f["arrays"].items():
+                spec = m["stages"][sname]["arrays"][a]
+                rows = {"particle": c["n_fluid"] + c["n_dummy"], "fluid": c["n_fluid"], "dummy": c["n_dummy"],
+                        "pair": None, "contact": c["n_contacts"], "scalar": None}[spec["kind"]]
+                if rows is not None:
+                    assert meta["shape"][0] == rows, (sname, a)
+                if spec["kind"] == "pair" and sname in ("neighbours", "kernel", "pair_forces"):
+                    assert meta["shape"][0] == c["n_pairs"]
+    total = sum(p.stat().st_size for p in Path(gold).rglob("*") if p.is_file())
+    assert total < 3_000_000
+    sess = m["cases"]["sessile-mid"]
+    assert sess["n_contacts"] == 2 and min(sess["contact_angle_circle_deg"]) > 75    # far from theta_eq = 60
+
+
+def test_pairs_canonical_original_ids_and_consistent_with_positions(gold):
+    """Pairs sorted by (i, j), i < j, original ids: r_ij recomputed from the golden positions (by id) matches."""
+    for case in CASE_BY_NAME:
+        nb = np.load(Path(gold) / case / "neighbours.npz")
+        i, j = nb["pair_i"], nb["pair_j"]
+        assert np.all(i < j)
+        key = i * 10 ** 6 + j
+        assert np.all(np.diff(key) > 0)
+        drift = np.load(Path(gold) / case / "integrator_drift.npz")
+        x = np.concatenate([drift["x_new"], np.load(Path(gold) / case / "input.npz")["positions"][len(drift["x_new"]):]])
+        r = x[i] - x[j]
+        sc = load_manifest(gold)["cases"][case]["scene"]
+        if sc["boundary"] == "periodic":
+            L = np.array([sc["box_x"], sc["box_y"]])
+            r -= L * np.round(r / L)
+        assert np.allclose(r[:, 0], nb["rx"], rtol=0, atol=1e-15) and np.allclose(r[:, 1], nb["ry"], rtol=0, atol=1e-15)
+        q2 = nb["r2"] / (sc["h_factor"] * sc["box_x"] / sc["nx"]) ** 2
+        assert q2.max() < 9.0
+
+
+def test_golden_regenerates_bit_identically(gold, tmp_path):
+    write_golden(tmp_path)
+    m1, m2 = load_manifest(gold), load_manifest(tmp_path)
+    for m in (m1, m2):
+        for c in m["cases"].values():
+            c.pop("tolerance_file_bytes")
+            for f in c["files"].values():
+                f.pop("bytes")
+    assert m1 == m2                                           # includes every array's sha256
+    files = sorted(p.relative_to(gold) for p in Path(gold).rglob("*.npz"))
+    assert files == sorted(p.relative_to(tmp_path) for p in Path(tmp_path).rglob("*.npz"))
+    for f in files:
+        a, b = np.load(Path(gold) / f), np.load(tmp_path / f)
+        assert sorted(a.files) == sorted(b.files)
+        for k in a.files:
+            assert a[k].dtype == b[k].dtype and np.array_equal(a[k], b[k]), (f, k)
+
+
+def test_capture_is_an_observer():
+    """A run with a captured step is bit-identical to a plain run (the kit reads the solver, does not steer it)."""
+    case = CASE_BY_NAME["sessile-mid"]
+    case = dataclasses.replace(case, steps=30)
+    a = golden.case_simulation(case)
+    golden.capture_step(a)
+    for _ in range(3):
+        a.step()
+    b = golden.case_simulation(dataclasses.replace(case, steps=34))
+    oa, ob = np.argsort(a.fluid_props["ids"]), np.argsort(b.fluid_props["ids"])
+    assert np.array_equal(a.x[oa], b.x[ob]) and np.array_equal(a.u[oa], b.u[ob])
+
+
+def test_stage_functions_exist_and_are_the_solvers():
+    """Every function the stage table names exists, and the solver (or another function of the same stage)
+    calls it: the kit documents the solver's own functions, not a second implementation."""
+    src = inspect.getsource(simulation)
+    for st in STEP:
+        for fn in st.functions:
+            parts = fn.split(".")
+            if parts[0] == "Simulation":
+                obj = getattr(Simulation, parts[1])
+            else:
+                mod = __import__("refsph." + ".".join(parts[:-1]), fromlist=[parts[-1]])
+                obj = getattr(mod, parts[-1])
+            assert callable(obj) or inspect.isclass(obj), fn
+            others = "".join(inspect.getsource(_resolve(f)) for f in st.functions if f != fn)
+            assert parts[-1] in src or parts[-1] in others, f"{st.name}: {fn} is not called by the solver"
+
+
+def _resolve(fn):
+    parts = fn.split(".")
+    if parts[0] == "Simulation":
+        return getattr(Simulation, parts[1])
+    return getattr(__import__("refsph." + ".".join(parts[:-1]), fromlist=[parts[-1]]), parts[-1])
+
+
+# ------------------------------------------------------------------------------------------------------------
+def test_compare_reference_against_itself_passes(gold, capsys):
+    res = compare(gold, gold)
+    assert len(res) == sum(len(v) for v in ACTIVE.values()) and all(r.ok for r in res)
+    assert all(r.max_abs == 0 for r in res)
+    assert main(["compare", str(gold), str(gold)]) == 0
+    assert "PASS" in capsys.readouterr().out
+
+
+@pytest.mark.parametrize("case, stage, array", PERTURB)
+def test_compare_names_the_perturbed_stage(gold, tmp_path, case, stage, array):
+    m = load_manifest(gold)
+    c = m["cases"][case]
+    meta = c["files"][stage]["arrays"][array]      # KeyError: a stage array the golden data lacks
+    port = tmp_path / "port"
+    (port / case).mkdir(parents=True)
+    for f in (Path(gold) / case).iterdir():        # the golden files as the port's, one of them perturbed
+        (port / case / f.name).symlink_to(f)
+    path = port / c["files"][stage]["file"]
+    d = dict(np.load(path))
+    path.unlink()
+    v = d[array].copy()
+    flat = v.reshape(-1)
+    if v.dtype == bool:
+        flat[0] = ~flat[0]
+    elif v.dtype.kind in "iu":
+        flat[0] = flat[0] + 1 if flat[0] != 1 else 0
+    else:
+        k = int(np.argmax(np.abs(flat)))
+        atol = meta["atol"]
+        if isinstance(atol, str):
+            with np.load(Path(gold) / c["tolerance_file"]) as tz:
+                rows = tz[f"{stage}.{array}"]
+            atol = np.repeat(rows, v.shape[1])[k] if v.ndim == 2 else rows[k]
+        tol = atol + meta["rtol"] * abs(flat[k])
+        assert tol > 0
+        flat[k] += 10 * tol
+    d[array] = v
+    np.savez(path, **d)
+    res = compare(gold, port, cases=[case])
+    f = first_failure(res, case)
+    assert f is not None and f.stage == stage and f.worst_array == array, format_report(res)
+    assert [r.stage for r in res if not r.ok] == [stage]
+
+
+def test_compare_tolerance_boundary(gold, tmp_path):
+    """Half the tolerance passes, twice fails, on a per-array (pressure) and a per-row (acceleration) tolerance."""
+    m = load_manifest(gold)
+    c = m["cases"]["sessile-mid"]
+    with np.load(Path(gold) / c["tolerance_file"]) as tz:
+        row = tz["acceleration.acceleration"]
+    for factor, ok in ((0.5, True), (2.0, False)):
+        port = _copy(gold, tmp_path / f"p{factor}")
+        p = dict(np.load(port / "sessile-mid/pressure.npz"))["pressure"]
+        meta = c["files"]["pressure"]["arrays"]["pressure"]
+        p[7] += factor * (meta["atol"] + meta["rtol"] * abs(p[7]))
+        _rewrite(port / "sessile-mid/pressure.npz", pressure=p)
+        a = dict(np.load(port / "sessile-mid/acceleration.npz"))["acceleration"]
+        a[11, 1] += factor * (row[11] + 1e-10 * abs(a[11, 1]))
+        _rewrite(port / "sessile-mid/acceleration.npz", acceleration=a)
+        res = {r.stage: r for r in compare(gold, port, cases=["sessile-mid"])}
+        assert res["pressure"].ok is ok and res["acceleration"].ok is ok
+
+
+def test_compare_pairs_in_any_order_but_complete(gold, tmp_path):
+    case = "disk-periodic"
+    rng = np.random.default_rng(0)
+    port = _copy(gold, tmp_path / "shuffled")
+    for stage in ("neighbours", "kernel", "pair_forces"):
+        path = port / case / f"{stage}.npz"
+        d = dict(np.load(path))
+        P = len(d["pair_i"])
+        perm = rng.permutation(P)
+        swap = rng.random(P) < 0.5
+        odd = [a.name for a in STAGE_BY_NAME[stage].arrays if a.parity == "odd"]
+        for k in list(d):
+            if len(d[k]) == P:
+                d[k] = d[k][perm]
+        i, j = d["pair_i"].copy(), d["pair_j"].copy()
+        d["pair_i"], d["pair_j"] = np.where(swap, j, i), np.where(swap, i, j)
+        for k in odd:
+            d[k] = np.where(swap, -d[k], d[k])
+        np.savez(path, **d)
+    assert all(r.ok for r in compare(gold, port, cases=[case]))
+    # swapped (j, i) rows without flipping r_ij: neighbours fails on rx
+    d = dict(np.load(port / case / "neighbours.npz"))
+    flip = d["pair_i"] > d["pair_j"]
+    d["rx"] = np.where(flip, -d["rx"], d["rx"])
+    np.savez(port / case / "neighbours.npz", **d)
+    f = first_failure(compare(gold, port, cases=[case]))
+    assert f.stage == "neighbours" and f.worst_array in ("rx",)
+    # a missing pair, an extra pair, a duplicated pair
+    for what in ("missing", "extra", "duplicated"):
+        q = _copy(gold, tmp_path / what)
+        d = dict(np.load(q / case / "kernel.npz"))
+        if what == "missing":
+            d = {k: v[1:] for k, v in d.items()}
+        elif what == "extra":
+            d = {k: np.concatenate([v, v[:1]]) for k, v in d.items()}
+            d["pair_j"][-1] = d["pair_i"][-1] + 450       # a pair farther apart than 3h
+        else:
+            d = {k: np.concatenate([v, v[:1]]) for k, v in d.items()}
+        np.savez(q / case / "kernel.npz", **d)
+        f = first_failure(compare(gold, q, cases=[case]))
+        assert f.stage == "kernel" and what in f.message, f.message
+
+
+def test_compare_clear_errors_for_missing_files_arrays_shapes(gold, tmp_path, capsys):
+    case = "sessile-mid"
+    port = _copy(gold, tmp_path / "p")
+    (port / case / "curvature.npz").unlink()
+    d = dict(np.load(port / case / "density.npz"))
+    d.pop("volume")
+    np.savez(port / case / "density.npz", **d)
+    _rewrite(port / case / "pressure.npz", pressure=np.zeros(5))
+    res = compare(gold, port, cases=[case])
+    bad = {r.stage: r.message for r in res if not r.ok}
+    assert set(bad) == {"density", "pressure", "curvature"}
+    assert "missing array(s) volume" in bad["density"]
+    assert "shape (5,)" in bad["pressure"]
+    assert "missing file" in bad["curvature"]
+    assert first_failure(res).stage == "density"              # step order
+    assert main(["compare", str(gold), str(port)]) == 1
+    out = capsys.readouterr().out
+    assert "first failing stage (in step order): density" in out
+    # restricting to the stages a port has
+    assert main(["compare", str(gold), str(port), "--stages", "kernel,neighbours"]) == 0
+    # unusable directories and names: one-line error, exit 2
+    for args, text in ((["compare", str(tmp_path / "none"), str(port)], "no manifest.json"),
+                       (["compare", str(gold), str(tmp_path / "none")], "does not exist"),
+                       (["compare", str(gold), str(port), "--stages", "nosuch"], "unknown"),
+                       (["compare", str(gold), str(port), "--case", "nosuch"], "not in the golden manifest"),
+                       (["golden", str(tmp_path / "g"), "--case", "nosuch"], "unknown case")):
+        assert main(args) == 2
+        err = capsys.readouterr().err
+        assert text in err and err.count("\n") == 1
+
+
+# ------------------------------------------------------------------------------------------------------------
+def test_loop_reimplementation_passes_compare(gold, loop_port, capsys):
+    """The plain-loop port (tests/loop_reference.py, not importing refsph) reproduces every stage it implements
+    (all but the contact-line detection and typing, whose golden outputs it takes as input) within tolerance."""
+    m = load_manifest(gold)
+    stages = [s for s in STAGE_ORDER if s not in CONTACT_STAGES]
+    res = compare(gold, loop_port, stages=stages)
+    print(format_report(res, m))
+    assert len(res) == sum(len([s for s in v if s in stages]) for v in ACTIVE.values())
+    assert all(r.ok for r in res), format_report(res, m)
+    for r in res:
+        assert r.tol_ratio < 0.05, (r.case, r.stage, r.tol_ratio)    # a margin of at least 20 to the tolerance
+    # the loops are a genuinely different summation: not bit-identical everywhere
+    assert any(r.max_abs > 0 for r in res if r.stage in ("density", "colour_gradient", "curvature", "pair_forces"))
+
+
+def test_loop_paper_curvature_variant(tmp_path):
+    """Eq. 13 as printed (curvature_scheme = 'paper', no D7 correction): a case is one GoldenCase entry."""
+    base = CASE_BY_NAME["disk-periodic"]
+    case = dataclasses.replace(base, name="disk-paper-eq13",
+                               scene=base.scene.replace(curvature_scheme="paper", curvature_correction=False))
+    g = tmp_path / "g"
+    write_golden(g, cases=[case])
+    c = load_manifest(g)["cases"][case.name]
+    assert "other_phase_fraction" not in c["files"]["curvature"]["arrays"]
+    loops.write_port(loops.run_step(*_loop_inputs(g, case.name, c)), tmp_path / "p", case.name)
+    res = compare(g, tmp_path / "p")
+    assert all(r.ok for r in res), format_report(res)
+    # and the kit tells the schemes apart: the loops' D8 curvature against Eq. 13 golden data fails there first
+    inp, sc, contact = _loop_inputs(g, case.name, c)
+    loops.write_port(loops.run_step(inp, dict(sc, curvature_scheme="renormalised"), contact), tmp_path / "q", case.name)
+    f = first_failure(compare(g, tmp_path / "q"))
+    assert f is not None and f.stage == "curvature"
+
+
+# ------------------------------------------------------------------------------------------------------------
+def test_golden_cli_writes_manifest(tmp_path, capsys):
+    assert main(["golden", str(tmp_path / "g"), "--case", "disk-periodic"]) == 0
+    out = capsys.readouterr().out
+    assert "disk-periodic: 900 fluid" in out and "13 stages" in out
+    m = json.loads((tmp_path / "g" / "manifest.json").read_text())
+    assert list(m["cases"]) == ["disk-periodic"]
+
+
+def test_contact_stage_reads_interface_flags_in_the_current_order():
+    """After a neighbour rebuild the step re-sorts the particles; the contact-line stage must then see the
+    interface flags of the new order (it used to read the previous evaluation's, in the old order)."""
+    sc = builtin_scene("sessile").replace(nx=40, box_x=5e-3, box_y=2.5e-3, skin=0.05)
+    sim = Simulation(sc)
+    checked = 0
+    for _ in range(80):
+        if sim._resort_pending and sim.step_count > 0:
+            ref = copy.deepcopy(sim)
+            ref._sort_and_rebuild()
+            expected = ref.evaluate(ref.x, ref.u).has_normal[:sim.nf]
+            stale = sim.last_eval.has_normal[:sim.nf]
+            sim.step()
+            assert np.array_equal(sim.contact_diag["interface"], expected)
+            checked += int(not np.array_equal(stale, expected))
+        else:
+            sim.step()
+    assert checked >= 1          # the old order really differed at least once
+
+
+def test_porting_md_documents_every_stage_and_array():
+    text = (Path(refsph.__file__).parent.parent / "PORTING.md").read_text()
+    for st in (STAGE_BY_NAME["input"],) + STEP:
+        assert f"`{st.name}`" in text, st.name
+        for a in st.arrays:
+            assert f"`{a.name}`" in text, (st.name, a.name)
+    for word in ("out of the particle's own phase", "kappa = +div n", "-sigma kappa_i |gradC_i| n_i",
+                 "from the liquid to the gas", "refsph compare golden/ port/"):
+        assert word in text, word
