@@ -140,8 +140,11 @@ def capture_step(sim) -> tuple[dict, dict]:
     ids = fp["ids"].copy()
     order = np.argsort(ids)
     orig = np.concatenate([ids, np.arange(nf, n)])
-    F = lambda a: np.asarray(a)[:nf][order]                       # noqa: E731  fluid rows by id
-    P = lambda a: np.concatenate([np.asarray(a)[:nf][order], np.asarray(a)[nf:]])   # noqa: E731  all rows
+    def F(a):                                   # fluid rows, by id
+        return np.asarray(a)[:nf][order]
+
+    def P(a):                                   # all rows: fluid by id, then the dummies
+        return np.concatenate([np.asarray(a)[:nf][order], np.asarray(a)[nf:]])
     out = {"input": dict(
         positions=np.concatenate([sim.x[order], sim.wall_x]), velocities=sim.u[order], acceleration=sim.a[order],
         phase=np.concatenate([fp["phase"][order], np.full(nw, 2, np.int8)]).astype(np.int8),
@@ -162,7 +165,9 @@ def capture_step(sim) -> tuple[dict, dict]:
     if sim.contact_on:
         out["boundary_particles"] = dict(is_interface=F(sim.contact_diag["interface"]).astype(bool))
         cs = sim.contacts
-        vec = lambda name: np.array([getattr(c, name) for c in cs], np.float64).reshape(len(cs), 2)  # noqa: E731
+
+        def vec(name):
+            return np.array([getattr(c, name) for c in cs], np.float64).reshape(len(cs), 2)
         out["triple_points"] = dict(
             side=np.array([c.side for c in cs], np.int64), drop=np.array([c.drop for c in cs], np.int64),
             l=np.array([ids[c.l] for c in cs], np.int64),
@@ -492,7 +497,7 @@ def _compare_stage(case, cinfo, sname, stage_doc, golden_dir, port_dir) -> Stage
         if g.shape != r.shape:
             res.ok, res.message = False, f"{name}: shape {g.shape}, golden {tuple(r.shape)}"
             return res
-        rows = lambda flat: flat // (r.shape[1] if r.ndim == 2 else 1)   # noqa: E731
+        ncol = r.shape[1] if r.ndim == 2 else 1     # flat element index -> row
         if spec["dtype"] != "float64":
             if not (np.issubdtype(g.dtype, np.integer) or g.dtype == bool):
                 res.ok, res.message = False, f"{name}: dtype {g.dtype}, expected {spec['dtype']} (exact)"
@@ -500,7 +505,7 @@ def _compare_stage(case, cinfo, sname, stage_doc, golden_dir, port_dir) -> Stage
             bad = np.asarray(g != r).ravel()
             if bad.any():
                 k = int(np.nonzero(bad)[0][0])
-                row = int(rows(k))
+                row = k // ncol
                 res.ok = False
                 res.worst, res.worst_array = _label(spec["kind"], row, nf, keys), name
                 res.message = (f"{name}: {int(bad.sum())} of {bad.size} values differ (exact match required), first "
@@ -532,7 +537,7 @@ def _compare_stage(case, cinfo, sname, stage_doc, golden_dir, port_dir) -> Stage
                 worst_ratio = float(ratio[k])
                 res.tol_ratio = worst_ratio
                 res.max_abs, res.max_rel = float(d.max()), float(rel.max())
-                res.worst, res.worst_array, res.unit = _label(spec["kind"], int(rows(k)), nf, keys), name, spec["unit"]
+                res.worst, res.worst_array, res.unit = _label(spec["kind"], k // ncol, nf, keys), name, spec["unit"]
                 if ratio[k] > 1:
                     res.message = (f"{name}: |err| {d[k]:.3e} {spec['unit']} > tol {tol[k]:.3e} at {res.worst} "
                                    f"(port {gf[k]:.17g}, golden {rf[k]:.17g}; {int((ratio > 1).sum())} value(s) "
@@ -630,7 +635,11 @@ def golden_main(a) -> int:
         print(f"{name}: {c['n_fluid']} fluid + {c['n_dummy']} dummy particles, {c['n_pairs']} pairs, "
               f"{len(c['stages'])} stages, {len(sizes)} files, {sum(sizes) / 1024:.0f} kB "
               f"(largest {max(sizes) / 1024:.0f} kB)", flush=True)
-    write_golden(a.out_dir, cases, progress=show)
+    try:
+        write_golden(a.out_dir, cases, progress=show)
+    except OSError as e:
+        print(f"refsph: error: cannot write golden data to {a.out_dir!r}: {e.strerror or e}", file=sys.stderr)
+        return 2
     print(f"wrote {Path(a.out_dir) / 'manifest.json'}")
     return 0
 

@@ -302,7 +302,9 @@ def test_compare_clear_errors_for_missing_files_arrays_shapes(gold, tmp_path, ca
     # restricting to the stages a port has
     assert main(["compare", str(gold), str(port), "--stages", "kernel,neighbours"]) == 0
     # unusable directories and names: one-line error, exit 2
-    for args, text in ((["compare", str(tmp_path / "none"), str(port)], "no manifest.json"),
+    (tmp_path / "afile").write_text("")
+    for args, text in ((["golden", str(tmp_path / "afile" / "sub")], "cannot write golden data"),
+                       (["compare", str(tmp_path / "none"), str(port)], "no manifest.json"),
                        (["compare", str(gold), str(tmp_path / "none")], "does not exist"),
                        (["compare", str(gold), str(port), "--stages", "nosuch"], "unknown"),
                        (["compare", str(gold), str(port), "--case", "nosuch"], "not in the golden manifest"),
