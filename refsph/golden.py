@@ -77,9 +77,15 @@ CASES: tuple[GoldenCase, ...] = (
         "sessile drop relaxing from the square lump (90 deg) towards theta_eq = 60 deg: 2.6 x 1.3 mm lump in a "
         "5 x 2.5 mm box at 40 x 20 (800 fluid particles, 3 dummy layers), gravity, contact angle on; state after "
         "400 steps (0.35 ms): the contact line has started to move, the angle is still far from theta_eq "
-        "(contact_angle_deg: local fit, contact_angle_circle_deg: circle fit)",
-        builtin_scene("sessile").replace(name="golden-sessile", box_x=5e-3, box_y=2.5e-3, nx=40,
-                                         wall_pressure="adami"),   # summation-wall (D15) case: to add
+        "(contact_angle_deg: local fit, contact_angle_circle_deg: circle fit); default summation wall (D15)",
+        builtin_scene("sessile").replace(name="golden-sessile", box_x=5e-3, box_y=2.5e-3, nx=40),
+        steps=400),
+    GoldenCase(
+        "sessile-adami",
+        "the sessile-mid scene with the Adami wall (wall_pressure = 'adami': extrapolated dummy pressure, D10/D14) "
+        "instead of the summation wall, after the same 400 steps",
+        builtin_scene("sessile").replace(name="golden-sessile-adami", box_x=5e-3, box_y=2.5e-3, nx=40,
+                                         wall_pressure="adami"),
         steps=400),
     # drop in a groove: to be added when curved walls land, as one more entry here (e.g. the groove scene at
     # small resolution, contact angle on, some tens of steps)
@@ -153,6 +159,10 @@ def capture_step(sim) -> tuple[dict, dict]:
         gamma=fp["gamma"][order].astype(np.float64), viscosity=fp["mu"][order].astype(np.float64),
         wall_colour=sim.wall_colour.astype(np.int8).copy(), time=np.float64(sim.time),
         step=np.int64(sim.step_count))}
+    if sim.summation_wall:                      # the dummy Tait law's constants (D15)
+        out["input"].update(wall_n0=np.array(sim.wall_n0, np.float64),
+                            wall_static_number_density=np.array(sim.wall_nd_static, np.float64),
+                            wall_B=np.float64(sim.wall_B))
     evals_before = sim.evaluations
 
     sim.step()
@@ -189,11 +199,16 @@ def capture_step(sim) -> tuple[dict, dict]:
         out["wall_pairs"] = dict(wm.keys(), rx=wm(rx, odd=True), ry=wm(ry, odd=True), r2=wm(r2), W=wm(W), F=wm(Fd))
     out["density"] = dict(number_density=F(ev.number_density), density=P(ev.density), volume=P(ev.volume))
     out["pressure"] = dict(pressure=F(ev.pressure))
-    if nw:
+    gh = ev.extra.get("ghost_velocity_by_phase")
+    if sim.summation_wall:
+        w = dict(wall_number_density=ev.extra["wall_number_density"], pressure=np.asarray(ev.pressure)[nf:])
+        if gh is not None:
+            w.update(ghost_liquid=gh[LIQUID], ghost_gas=gh[GAS])
+        out["wall_summation"] = {k: np.array(v, np.float64) for k, v in w.items()}
+    elif nw:
         byp = ev.extra["wall_pressure_by_phase"]
         w = dict(pressure_liquid=byp[LIQUID][0], pressure_gas=byp[GAS][0], weight_liquid=byp[LIQUID][1],
                  weight_gas=byp[GAS][1], pressure=np.asarray(ev.pressure)[nf:])
-        gh = ev.extra.get("ghost_velocity_by_phase")
         if gh is not None:
             w.update(ghost_liquid=gh[LIQUID], ghost_gas=gh[GAS])
         out["wall_extrapolation"] = {k: np.array(v, np.float64) for k, v in w.items()}

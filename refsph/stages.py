@@ -9,14 +9,15 @@ One step n -> n+1 (KDK, the default integrator), in this order:
 
   at x^n:      boundary particles -> triple points -> dummy typing            (contact angle only)
                time step (Eqs. 15-17) -> integrator drift (u^{n+1/2}, x^{n+1})
-  at x^{n+1}:  neighbours -> kernel -> [wall pairs] -> density (Eq. 6) -> pressure (Eq. 5)
-               -> [wall extrapolation] -> colour gradient (Eqs. 10, 12) -> normals (Eq. 11)
+  at x^{n+1}:  neighbours -> kernel -> [wall pairs] -> [summation wall (D15)] -> density (Eq. 6)
+               -> pressure (Eq. 5) -> [wall extrapolation (Adami)] -> colour gradient (Eqs. 10, 12) -> normals (Eq. 11)
                -> curvature (Eqs. 13-14, D7/D8) -> surface tension (Eq. 9) -> [adjusting force (Eq. 21)]
                -> pair forces (Eqs. 7-8) -> accelerations -> integrator kick (u^{n+1})
 
 Array kinds (rows): "particle" N = Nf + Nw (fluid by id, then dummies), "fluid" Nf, "dummy" Nw,
 "pair" P (one row per pair (i, j), i < j, original ids; keys `pair_i`, `pair_j`), "contact" K (contact
-points, left to right), "scalar" ().  Pair arrays have a parity: "odd" ones (r_ij) change sign when i and j
+points, left to right), "scalar" ().  Walls: exactly one of the two wall stages runs, `wall_summation` (the
+default, wall_pressure = "summation", D15) or `wall_extrapolation` (wall_pressure = "adami", D10/D14).  Pair arrays have a parity: "odd" ones (r_ij) change sign when i and j
 swap, "even" ones do not.
 """
 from __future__ import annotations
@@ -80,7 +81,7 @@ class Stage:
     functions: tuple[str, ...]     # refsph functions the solver calls for this stage
     inputs: tuple[str, ...]        # what it reads: "stage.array" or "scene.field"
     arrays: tuple[Array, ...]
-    when: str = "always"           # always | contact | walls | no-slip | surface_tension | viscous
+    when: str = "always"           # always | contact | walls | summation_wall | adami_wall | surface_tension
     at: str = "x^{n+1}"            # the positions it is evaluated at
     rtol: float = RTOL
     atol_factor: float = ATOL_FACTOR
@@ -112,6 +113,13 @@ INPUT = Stage(
      Array("viscosity", "fluid", "Pa s", "dynamic viscosity mu_i"),
      Array("wall_colour", "dummy", "-", "dummy colour types before this step's typing (0 gas, 1 liquid, -1 none)",
            dtype="int8"),
+     Array("wall_n0", "dummy", "1/m^2", "summation wall only: n0_w, the reference number density of the dummy "
+           "Tait law = n_w of the initial state (t = 0: the scene's unperturbed fluid lattice and all dummies, self "
+           "term included); a constant of the run, not recomputable from x^n"),
+     Array("wall_static_number_density", "dummy", "1/m^2", "summation wall only: sum_{w' != w} W_ww' over the "
+           "other dummies (fixed positions, so a constant; a port may recompute it from the dummy positions)"),
+     Array("wall_B", "scalar", "Pa", "summation wall only: B_w = rho_g c_g^2/gamma_g, the dummy Tait law's "
+           "stiffness (the gas's; c_g = the gas sound speed, derived from c_l when the scene's c_g = 0)"),
      Array("time", "scalar", "s", "t^n"),
      Array("step", "scalar", "-", "n", dtype="int64")),
     at="x^n")
@@ -180,18 +188,35 @@ STEP: tuple[Stage, ...] = (
                     Array("F", "pair", "1/m^4", "F_ij")),
           when="contact", at="static", notes="only the colour stages use them (re-typed dummies carry colour and "
                                              "normals)"),
+    Stage("wall_summation", "summation wall: dummy number density, pressure and ghost velocity",
+          "D15 (dummy Tait law of the Eq. 5 form); ghost velocity Adami, Hu & Adams 2012, per phase (D14)",
+          ("fluid.number_density", "walls.dummy_static_number_density", "walls.dummy_pressure",
+           "walls.wall_ghost_velocity"),
+          ("kernel.W", "input.wall_static_number_density", "input.wall_n0", "input.wall_B", "scene.gamma_g",
+           "scene.background_pressure", "integrator_drift.u_half", "input.phase"),
+          (Array("wall_number_density", "dummy", "1/m^2", "n_w = W(0) + sum_f W_wf + sum_{w' != w} W_ww': over the "
+                 "fluid neighbours (at x^{n+1}) and the other dummies, self term included"),
+           Array("pressure", "dummy", "Pa", "P_w = B_w ((n_w/n0_w)^gamma_g - 1) + P_b (D15; both phases see it)"),
+           Array("ghost_liquid", "dummy", "m/s", "no-slip ghost velocity -sum_f u_f W_wf/sum_f W_wf over liquid f "
+                 "(0 without liquid neighbour)", cols=2),
+           Array("ghost_gas", "dummy", "m/s", "the same over gas f", cols=2)),
+          when="summation_wall",
+          notes="the dummy volume V_w = 1/n_w is in stage density; ghost_* only with wall_slip = 'no-slip'; no "
+                "extrapolation and no gravity term"),
     Stage("density", "number density, density, volume", "Eq. 6",
           ("fluid.number_density", "fluid.summation_density", "kernel.lattice_kernel_sum"),
-          ("kernel.W", "input.mass", "dummy_typing.wall_colour"),
+          ("kernel.W", "input.mass", "dummy_typing.wall_colour", "wall_summation.wall_number_density"),
           (Array("number_density", "fluid", "1/m^2", "sum_j W_ij + W(0) over all neighbours (fluid and dummies)"),
            Array("density", "particle", "kg/m^3", "fluid: rho_i = m_i sum_j W_ij (Eq. 6); dummy: colour density "
                  "(rho_l liquid-typed, rho_g gas-typed, 0 colourless)"),
-           Array("volume", "particle", "m^2", "fluid: V_i = 1/sum_j W_ij; dummy: 1/lattice sum of W (D10)"))),
+           Array("volume", "particle", "m^2", "fluid: V_i = 1/sum_j W_ij; dummy: 1/n_w (summation wall, D15: "
+                 "n_w = wall_summation.wall_number_density) or 1/lattice sum of W (Adami wall, D10)"))),
     Stage("pressure", "equation of state", "Eq. 5",
           ("fluid.equation_of_state", "fluid.reference_density"),
           ("density.density", "input.rho0", "input.sound_speed", "input.gamma", "scene.background_pressure"),
           (Array("pressure", "fluid", "Pa", "P = c^2 rho0/gamma ((rho/rho0)^gamma - 1) + P_b"),)),
-    Stage("wall_extrapolation", "wall pressure and ghost velocity", "Adami, Hu & Adams 2012; D14",
+    Stage("wall_extrapolation", "Adami wall: extrapolated wall pressure and ghost velocity",
+          "Adami, Hu & Adams 2012; D10, D14",
           ("walls.wall_pressure_by_phase", "walls.wall_pressure", "walls.wall_ghost_velocity"),
           ("pressure.pressure", "density.density", "kernel.W", "neighbours.rx", "neighbours.ry", "scene.gravity",
            "integrator_drift.u_half"),
@@ -204,7 +229,7 @@ STEP: tuple[Stage, ...] = (
            Array("ghost_liquid", "dummy", "m/s", "no-slip ghost velocity -sum_f u_f W_wf/sum_f W_wf over liquid f",
                  cols=2),
            Array("ghost_gas", "dummy", "m/s", "the same over gas f", cols=2)),
-          when="walls", notes="ghost_* only with wall_slip = 'no-slip'"),
+          when="adami_wall", notes="wall_pressure = 'adami' only; ghost_* only with wall_slip = 'no-slip'"),
     Stage("colour_gradient", "colour gradient", "Eqs. 10, 12",
           ("surface_tension.colour_pairs", "surface_tension.colour_gradient"),
           ("kernel.F", "neighbours.rx", "neighbours.ry", "density.density", "density.volume",
@@ -251,11 +276,11 @@ STEP: tuple[Stage, ...] = (
     Stage("pair_forces", "pressure and viscous pair forces", "Eqs. 7-8 (D1, D3)",
           ("fluid.pressure_pair_coefficient", "fluid.viscous_pair_coefficient", "fluid.pair_velocity_difference",
            "fluid.harmonic_mean_viscosity", "fluid.scatter_pair_forces"),
-          ("pressure.pressure", "wall_extrapolation.*", "density.volume", "kernel.F", "neighbours.*",
+          ("pressure.pressure", "wall_summation.* or wall_extrapolation.*", "density.volume", "kernel.F", "neighbours.*",
            "integrator_drift.u_half", "input.viscosity", "scene.viscosity_eta2", "scene.wall_slip"),
           P_KEYS + (Array("pressure_coefficient", "pair", "N m^-3", "s_ij = (P_i V_i^2 + P_j V_j^2) F_ij; the "
-                          "pressure force on i is -s_ij r_ij (a fluid-dummy pair uses the dummy's value for i's "
-                          "phase)"),
+                          "pressure force on i is -s_ij r_ij (a fluid-dummy pair: P_j = the "
+                          "summation wall's P_w, or the Adami value for i's phase)"),
                     Array("viscous_coefficient", "pair", "N s m^-4", "v_ij = mu_ij (V_i^2 + V_j^2) F_ij r^2/(r^2 + "
                           "eta^2); the viscous force on i is v_ij u_ij (fluid-dummy: u_j = the ghost velocity)"),
                     Array("f_pair", "fluid", "N/m", "sum_j (-s_ij r_ij + v_ij u_ij), force per unit depth", cols=2)),
@@ -284,6 +309,10 @@ def stage_active(stage: Stage, sim) -> bool:
         return bool(sim.contact_on)
     if w == "walls":
         return sim.nw > 0
+    if w == "summation_wall":
+        return sim.nw > 0 and bool(sim.summation_wall)
+    if w == "adami_wall":
+        return sim.nw > 0 and not sim.summation_wall
     if w == "surface_tension":
         return bool(sim.surface_tension_on)
     raise ValueError(f"stage {stage.name}: unknown condition {w!r}")
