@@ -8,12 +8,15 @@ write the .npz files.
 Formulas (r_ij = r_i - r_j, q = |r_ij|/h, 2D):
   kernel (section 2.2, D12): W = A (exp(-q^2) - e^-9 (10 - q^2)), A = 1/(pi h^2 (1 - 50.5 e^-9)),
       grad_i W_ij = F r_ij with F = -(2/h^2) A (exp(-q^2) - e^-9); pairs with q^2 < 9 (1 - 1e-9) (D9)
-  Eq. 6: rho_i = m_i sum_j W_ij (self term included), V_i = 1/sum_j W_ij; dummies V_w = 1/(lattice sum of W) (D10)
+  Eq. 6: rho_i = m_i sum_j W_ij (self term included), V_i = 1/sum_j W_ij
   Eq. 5: P = c^2 rho0/gamma ((rho/rho0)^gamma - 1) + P_b
+  summation wall (wall_pressure = "summation", the default, D15): n_w = sum_j W_wj over fluid and dummies (self
+      term included), P_w = B_w ((n_w/n0_w)^gamma_g - 1) + P_b with B_w = rho_g c_g^2/gamma_g and n0_w (the initial
+      state's n_w) from input.npz, V_w = 1/n_w, ghost velocity as below; every fluid particle sees the same P_w
   Eq. 7: m_i du_i/dt = -sum_j (P_i V_i^2 + P_j V_j^2) grad_i W_ij
   Eq. 8: + sum_j mu_ij (V_i^2 + V_j^2) (r_ij . grad_i W_ij)/(r^2 + eta^2) u_ij, eta^2 = 0.01 h^2 (D3)
-  walls (Adami 2012, per phase D14): P_w = [sum_f P_f W + g . sum_f rho_f (r_w - r_f) W]/sum_f W,
-      ghost u_w = -sum_f u_f W/sum_f W
+  Adami wall (wall_pressure = "adami", per phase D14): P_w = [sum_f P_f W + g . sum_f rho_f (r_w - r_f) W]/sum_f W,
+      V_w = 1/(lattice sum of W) (D10); ghost u_w = -sum_f u_f W/sum_f W (both wall models, no-slip)
   Eqs. 10, 12: gradC_i = (1/V_i) sum_{j other colour} (V_i^2 + V_j^2) rho_i/(rho_i + rho_j) grad_i W_ij
   Eq. 11: n = gradC/|gradC| on particles with an other-colour neighbour (D11)
   Eq. 13 (printed): kappa_i = -2 sum_j (n_i - phi_ij n_j) . grad_i W_ij V_j / sum_j |r_ij| |grad_i W_ij| V_j
@@ -100,6 +103,8 @@ def run_step(inp, scene, contact=None):
     L = (sc["box_x"], sc["box_y"])
     g = (0.0, -sc["gravity"]) if sc["gravity"] > 0 else None
     sigma = sc["sigma"]
+    summation_wall = nw > 0 and sc["wall_pressure"] == "summation"
+    p_b = sc["background_pressure"] * sc["rho_l"] * sc["c_l"] ** 2 / sc["gamma_l"]
     out = {}
 
     # time step (Eqs. 15-17) and drift
@@ -139,6 +144,42 @@ def run_step(inp, scene, contact=None):
                                  rx=[p[2] for p in wpairs], ry=[p[3] for p in wpairs], r2=[p[4] for p in wpairs],
                                  W=[p[5] for p in wpairs], F=[p[6] for p in wpairs])
 
+    # wall sums over the fluid neighbours of each dummy, per fluid phase: weights, velocities (both wall models)
+    sw = {LIQUID: [0.0] * nw, GAS: [0.0] * nw}
+    su = {LIQUID: [[0.0, 0.0] for _ in range(nw)], GAS: [[0.0, 0.0] for _ in range(nw)]}
+    for (i, j, rx, ry, r2, W, F) in pairs:
+        if j >= nf:
+            k, ph = j - nf, phase[i]
+            sw[ph][k] += W
+            su[ph][k][0] += uh[i][0] * W
+            su[ph][k][1] += uh[i][1] * W
+    uw = {LIQUID: [[0.0, 0.0] for _ in range(nw)], GAS: [[0.0, 0.0] for _ in range(nw)]}
+    for ph in (LIQUID, GAS):
+        for k in range(nw):
+            if sw[ph][k] > 0:
+                uw[ph][k] = [-su[ph][k][0] / sw[ph][k], -su[ph][k][1] / sw[ph][k]]
+    noslip = sc["wall_slip"] == "no-slip"
+
+    # summation wall (D15): the dummies' own number density over fluid AND dummies, their own Tait law
+    Pw = {LIQUID: [0.0] * nw, GAS: [0.0] * nw}
+    if summation_wall:
+        n_w = [kern.W(0.0)] * nw
+        for (i, j, rx, ry, r2, W, F) in pairs:
+            if j >= nf:
+                n_w[j - nf] += W
+        for (i, j, rx, ry, r2, W, F) in wpairs:          # dummy-dummy: both are dummies
+            n_w[i - nf] += W
+            n_w[j - nf] += W
+        B_w = sc["rho_g"] * c_gas ** 2 / sc["gamma_g"]
+        assert abs(B_w - float(inp["wall_B"])) <= 1e-12 * B_w
+        n0 = inp["wall_n0"].tolist()
+        p_w = [B_w * ((n_w[k] / n0[k]) ** sc["gamma_g"] - 1.0) + p_b for k in range(nw)]
+        Pw = {LIQUID: p_w, GAS: p_w}                      # both phases see the same dummy pressure
+        ws = dict(wall_number_density=n_w, pressure=p_w)
+        if noslip:
+            ws.update(ghost_liquid=uw[LIQUID], ghost_gas=uw[GAS])
+        out["wall_summation"] = ws
+
     # density (Eq. 6), volumes, colour densities of the dummies
     wall_colour = list(contact["wall_colour"]) if contact is not None else inp["wall_colour"].tolist()
     nsum = [kern.W(0.0)] * nf
@@ -149,42 +190,35 @@ def run_step(inp, scene, contact=None):
     rho = [mass[i] * nsum[i] for i in range(nf)]
     V = [1.0 / nsum[i] for i in range(nf)]
     Vw = 1.0 / lattice_sum(kern, dx) if nw else 0.0
-    for c in wall_colour:
+    for k, c in enumerate(wall_colour):
         rho.append(sc["rho_l"] if c == LIQUID else (sc["rho_g"] if c == GAS else 0.0))
-        V.append(Vw)
+        V.append(1.0 / n_w[k] if summation_wall else Vw)      # D15: V_w = 1/n_w; Adami: the lattice volume (D10)
     out["density"] = dict(number_density=nsum, density=rho, volume=V)
 
     # pressure (Eq. 5)
-    p_b = sc["background_pressure"] * sc["rho_l"] * sc["c_l"] ** 2 / sc["gamma_l"]
     P = [csnd[i] ** 2 * rho0[i] / gam[i] * ((rho[i] / rho0[i]) ** gam[i] - 1.0) + p_b for i in range(nf)]
     out["pressure"] = dict(pressure=P)
 
-    # walls (Adami 2012, per fluid phase, D14)
-    Pw = {LIQUID: [0.0] * nw, GAS: [0.0] * nw}
-    uw = {LIQUID: [[0.0, 0.0] for _ in range(nw)], GAS: [[0.0, 0.0] for _ in range(nw)]}
-    if nw:
-        sw = {LIQUID: [0.0] * nw, GAS: [0.0] * nw}
+    # Adami wall (2012, per fluid phase, D14): extrapolated pressure
+    if nw and not summation_wall:
         num = {LIQUID: [0.0] * nw, GAS: [0.0] * nw}
-        su = {LIQUID: [[0.0, 0.0] for _ in range(nw)], GAS: [[0.0, 0.0] for _ in range(nw)]}
         for (i, j, rx, ry, r2, W, F) in pairs:
             if j < nf:
                 continue
             k, ph = j - nf, phase[i]
-            sw[ph][k] += W
             num[ph][k] += P[i] * W
             if g is not None:       # r_w - r_f = -(r_f - r_w) = -(rx, ry)
                 num[ph][k] += rho[i] * W * (g[0] * -rx + g[1] * -ry)
-            su[ph][k][0] += uh[i][0] * W
-            su[ph][k][1] += uh[i][1] * W
         for ph in (LIQUID, GAS):
             for k in range(nw):
                 if sw[ph][k] > 0:
                     Pw[ph][k] = num[ph][k] / sw[ph][k]
-                    uw[ph][k] = [-su[ph][k][0] / sw[ph][k], -su[ph][k][1] / sw[ph][k]]
         out["wall_extrapolation"] = dict(
             pressure_liquid=Pw[LIQUID], pressure_gas=Pw[GAS], weight_liquid=sw[LIQUID], weight_gas=sw[GAS],
             pressure=[Pw[LIQUID][k] if sw[LIQUID][k] > 0 else Pw[GAS][k] for k in range(nw)],
             ghost_liquid=uw[LIQUID], ghost_gas=uw[GAS])
+        if not noslip:
+            del out["wall_extrapolation"]["ghost_liquid"], out["wall_extrapolation"]["ghost_gas"]
 
     # surface tension (Eqs. 9-14, D7, D8, D11)
     colour = phase[:nf] + wall_colour
@@ -254,7 +288,6 @@ def run_step(inp, scene, contact=None):
     # pressure and viscous pair forces (Eqs. 7-8)
     eta2 = sc["viscosity_eta2"] * h * h
     viscous = sc["mu_l"] > 0 or sc["mu_g"] > 0
-    noslip = sc["wall_slip"] == "no-slip"
     fp = [[0.0, 0.0] for _ in range(nf)]
     scoef, vcoef = [], []
     for (i, j, rx, ry, r2, W, F) in pairs:

@@ -95,8 +95,74 @@ def test_manifest_lists_stages_arrays_units_and_small_files(gold):
                     assert meta["shape"][0] == c["n_pairs"]
     total = sum(p.stat().st_size for p in Path(gold).rglob("*") if p.is_file())
     assert total < 3_000_000
-    sess = m["cases"]["sessile-mid"]
-    assert sess["n_contacts"] == 2 and min(sess["contact_angle_circle_deg"]) > 75    # far from theta_eq = 60
+    for case in ("sessile-mid", "sessile-adami"):
+        sess = m["cases"][case]
+        assert sess["n_contacts"] == 2 and min(sess["contact_angle_circle_deg"]) > 75    # far from theta_eq = 60
+    # one wall stage per walled case: the summation wall by default, the extrapolation with wall_pressure = adami
+    assert m["cases"]["sessile-mid"]["scene"]["wall_pressure"] == "summation"
+    assert m["cases"]["sessile-adami"]["scene"]["wall_pressure"] == "adami"
+    walls = {case: [s for s in c["stages"] if s.startswith("wall_") and s != "wall_pairs"]
+             for case, c in m["cases"].items()}
+    assert walls == {"disk-periodic": [], "sessile-mid": ["wall_summation"], "sessile-adami": ["wall_extrapolation"]}
+    constants = {"wall_n0", "wall_static_number_density", "wall_B"}
+    assert constants <= set(m["cases"]["sessile-mid"]["files"]["input"]["arrays"])
+    assert not constants & set(m["cases"]["sessile-adami"]["files"]["input"]["arrays"])
+    order = m["stage_order"]                 # the summation wall feeds the dummy volumes of the density stage
+    assert order.index("kernel") < order.index("wall_summation") < order.index("density")
+    assert order.index("pressure") < order.index("wall_extrapolation") < order.index("pair_forces")
+
+
+def test_perturbation_tests_cover_every_wall_stage_array():
+    covered = {(s, a) for _, s, a in PERTURB}
+    for stage in ("wall_summation", "wall_extrapolation", "density", "pair_forces"):
+        for a in STAGE_BY_NAME[stage].arrays:
+            if a.name not in ("pair_i", "pair_j"):
+                assert (stage, a.name) in covered, (stage, a.name)
+
+
+def _brute_number_density(targets, sources, h, exclude_self):
+    """sum over sources of W(|t - s|) for each target (numpy, all pairs, kernel formula of D12, cutoff D9)."""
+    d2 = ((targets[:, None, :] - sources[None, :, :]) ** 2).sum(-1) / h ** 2
+    A = 1.0 / (np.pi * h * h * (1.0 - 50.5 * np.exp(-9.0)))
+    W = np.where(d2 < 9.0 * (1 - 1e-9), A * (np.exp(-d2) - np.exp(-9.0) * (10.0 - d2)), 0.0)
+    if exclude_self:
+        np.fill_diagonal(W, 0.0)
+    return W.sum(1)
+
+
+def test_summation_wall_golden_follows_its_equations(gold):
+    """The summation-wall data (D15) of sessile-mid against its definitions, from the golden files alone: n0_w is
+    n_w of the scene's initial lattice, the static sum is over the other dummies, P_w the dummy Tait law, the
+    dummy volumes 1/n_w, and dummies with no fluid neighbour sit exactly at n0_w and P_b."""
+    case = CASE_BY_NAME["sessile-mid"]
+    sc = case.scene
+    g = Path(gold) / case.name
+    inp, ws = np.load(g / "input.npz"), np.load(g / "wall_summation.npz")
+    nf = len(inp["mass"])
+    xw = inp["positions"][nf:]
+    x0, _, _ = refsph.scenes.build(sc)
+    static = _brute_number_density(xw, xw, sc.h, exclude_self=True)
+    assert np.allclose(inp["wall_static_number_density"], static, rtol=1e-13, atol=0)
+    w_self = 1.0 / (np.pi * sc.h ** 2 * (1.0 - 50.5 * np.exp(-9.0))) * (1.0 - 10.0 * np.exp(-9.0))
+    n0 = static + w_self + _brute_number_density(xw, x0, sc.h, exclude_self=False)      # the t = 0 lattice
+    assert np.allclose(inp["wall_n0"], n0, rtol=1e-13, atol=0)
+    assert float(inp["wall_B"]) == pytest.approx(sc.rho_g * sc.c_gas ** 2 / sc.gamma_g, rel=1e-14)
+    n_w = ws["wall_number_density"]
+    x1 = np.load(g / "integrator_drift.npz")["x_new"]                                    # x^{n+1}
+    assert np.allclose(n_w, static + w_self + _brute_number_density(xw, x1, sc.h, exclude_self=False),
+                       rtol=1e-13, atol=0)
+    assert not np.allclose(n_w, n0, rtol=1e-6, atol=0)                                    # the fluid has moved
+    P = float(inp["wall_B"]) * ((n_w / inp["wall_n0"]) ** sc.gamma_g - 1.0) + sc.p_b
+    assert np.allclose(ws["pressure"], P, rtol=1e-14, atol=1e-12 * sc.p_b)
+    assert np.array_equal(np.load(g / "density.npz")["volume"][nf:], 1.0 / n_w)
+    kp = np.load(g / "kernel.npz")
+    lonely = np.ones(len(xw), bool)
+    lonely[kp["pair_j"][kp["pair_j"] >= nf] - nf] = False
+    assert 50 < lonely.sum() < len(xw) - 50                      # deep and corner dummies, and wetted ones
+    assert np.array_equal(n_w[lonely], inp["wall_n0"][lonely]) and np.all(ws["pressure"][lonely] == sc.p_b)
+    assert np.ptp(ws["pressure"][~lonely]) > 1.0                 # the wetted dummies do respond (Pa)
+    nog = np.all(ws["ghost_liquid"] == 0, axis=1) & np.all(ws["ghost_gas"] == 0, axis=1)
+    assert np.all(nog[lonely]) and not np.all(nog)
 
 
 def test_pairs_canonical_original_ids_and_consistent_with_positions(gold):
@@ -328,6 +394,19 @@ def test_loop_reimplementation_passes_compare(gold, loop_port, capsys):
         assert r.tol_ratio < 0.05, (r.case, r.stage, r.tol_ratio)    # a margin of at least 20 to the tolerance
     # the loops are a genuinely different summation: not bit-identical everywhere
     assert any(r.max_abs > 0 for r in res if r.stage in ("density", "colour_gradient", "curvature", "pair_forces"))
+
+
+def test_loop_port_with_the_wrong_wall_model_fails_at_the_wall(gold, tmp_path):
+    """A port that still uses the Adami wall on the summation-wall case is caught: the wall stage is missing and
+    the dummy volumes of the density stage (1/lattice sum instead of 1/n_w) are out of tolerance."""
+    case = "sessile-mid"
+    inp, sc, contact = _loop_inputs(gold, case, load_manifest(gold)["cases"][case])
+    loops.write_port(loops.run_step(inp, dict(sc, wall_pressure="adami"), contact), tmp_path, case)
+    res = compare(gold, tmp_path, cases=[case], stages=[s for s in STAGE_ORDER if s not in CONTACT_STAGES])
+    bad = {r.stage: r for r in res if not r.ok}
+    assert first_failure(res).stage == "wall_summation" and "missing file" in bad["wall_summation"].message
+    assert bad["density"].worst_array == "volume" and bad["density"].worst.startswith("dummy")
+    assert "pair_forces" in bad and "pressure" not in bad
 
 
 def test_loop_paper_curvature_variant(tmp_path):
