@@ -174,7 +174,8 @@ class Simulation:
     def _active_stages(self):
         st = ["neighbours", "kernel", "density (Eq. 6)", "pressure (Eq. 5)"]
         if self.walls is not None:
-            st.append("wall pressure (Adami 2012, per phase D14)")
+            st.append("wall pressure (summation wall, D15)" if self.summation_wall
+                      else "wall pressure (Adami 2012, per phase D14)")
             if self.scene.wall_slip == "no-slip":
                 st.append("wall ghost velocity (no-slip)")
         if self.contact_on:
