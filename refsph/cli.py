@@ -14,6 +14,11 @@ def _scene_help():
     return "scene fields (--set FIELD=VALUE; also 'resolution=NXxNY'):\n" + "\n".join(rows)
 
 
+def _record_stages():
+    from .recording import STAGES
+    return list(STAGES)
+
+
 def main(argv=None):
     p = argparse.ArgumentParser(prog="refsph", description="Reference 2D multiphase SPH with contact angles")
     sub = p.add_subparsers(dest="cmd", required=True)
@@ -29,12 +34,29 @@ def main(argv=None):
     r.add_argument("--no-record", action="store_true", help="do not write the rerun recording")
     r.add_argument("--log-every", type=int, help="particle fields in the recording every K steps (default: ~200 frames)")
     r.add_argument("--quiet", action="store_true", help="no progress lines")
+    r.add_argument("--record-stages", metavar="LIST",
+                   help="comma-separated stages to record (default all): " + ", ".join(_record_stages()))
     sub.add_parser("scenes", help="list the built-in scenes and the scene fields")
     from .golden import add_subcommands, compare_main, golden_main
     add_subcommands(sub)                      # refsph golden / refsph compare (port conformance kit)
+    rp = sub.add_parser("replay", help="open a recording (run.rrd) in the rerun viewer (web viewer without a display)")
+    rp.add_argument("recording", help="a .rrd file written by refsph run")
+    rp.add_argument("--web", action="store_true", help="serve the web viewer even with a display")
+    rp.add_argument("--web-port", type=int, default=9090, help="web viewer HTTP port (default 9090)")
+    rp.add_argument("--grpc-port", type=int, default=9876, help="viewer data port (default 9876)")
+    rp.add_argument("--dry-run", action="store_true", help="print the viewer command, do not start it")
+    ck = sub.add_parser("check", help="re-simulate a recording from its stored scene and initial state and compare "
+                        "every logged stage at every logged step")
+    ck.add_argument("recording", help="a .rrd file written by refsph run")
+    ck.add_argument("--tol", type=float, default=1e-9, help="largest allowed relative deviation (default 1e-9)")
+    ck.add_argument("--set", action="append", default=[], metavar="FIELD=VALUE",
+                    help="re-simulate with a changed scene field (the check then shows its effect)")
     a = p.parse_args(argv)
     if a.cmd in ("golden", "compare"):
         return golden_main(a) if a.cmd == "golden" else compare_main(a)
+    if a.cmd in ("replay", "check"):
+        from .replay import command
+        return command(a)
     try:
         if a.cmd == "scenes":
             from .scenes import BUILTIN
@@ -53,13 +75,17 @@ def main(argv=None):
             raise SceneError(f"--steps {a.steps}: must be >= 1")
         if a.log_every is not None and a.log_every < 1:
             raise SceneError(f"--log-every {a.log_every}: must be >= 1")
+        stages = None
+        if a.record_stages is not None:
+            from .recording import parse_stages
+            stages = parse_stages(a.record_stages)
     except SceneError as e:
         print(f"refsph: error: {e}", file=sys.stderr)
         return 2
     from .run import run
     out = Path(a.out) if a.out else Path("logs") / scene.name
     res = run(scene, out, t_end=a.t_end, steps=a.steps, record=not a.no_record, log_every=a.log_every,
-              progress=not a.quiet)
+              progress=not a.quiet, stages=stages)
     return 0 if res["status"] == "completed" else (130 if res["status"] == "interrupted" else 1)
 
 

@@ -1,136 +1,373 @@
-"""Rerun recordings of a run: the only module that imports rerun.  An observer of the solver's stage
-outputs (`Simulation.last_eval`); it computes no physics.
+"""Rerun recordings of a run: the only solver-side module that imports rerun (`refsph.replay` reads the
+files back).  An observer of the solver's stage outputs (`Simulation.last_eval`, the contact-line state);
+it computes no physics beyond sums and the contact-angle measurement of `refsph.contact.measure`.
 
-Entities:  /scene (static text + values), /walls (static points + surface line), /particles (positions,
-class ids = phase; AnyValues density, pressure, curvature, grad_c), /stages/normals and
-/stages/surface_tension (arrows), /scalars/* (per-step time series), /status (why the run stopped).
-Timelines: `step` (sequence) and `sim_time` (duration).
+The content is produced by `FrameLog` (no rerun import), which hands each entity to a sink: `Recorder`
+writes it to a .rrd file, `refsph.replay` collects it from a re-simulation and compares (`refsph check`).
+Timelines: `step` (sequence) and `sim_time` (duration).  Entities (stage name of `--record-stages` first):
+
+static
+  /                        annotation context: class id 0 gas, 1 liquid, 2 wall
+  /scene                   text (JSON): refsph version, every scene parameter, the active stages
+  /scene/values            every scene parameter as a value
+  /recording               refsph_version, log_every, stages, n_fluid, n_dummy
+  /initial                 initial fluid state by particle id: x, y, u, v (float64), phase, mass, ids,
+                           at_step, at_time
+  /walls/dummies, /walls/surface   dummy particles, wall surface line
+every step
+  scalars                  /scalars/time, /scalars/dt/{used, acoustic, surface_tension, viscous} (s),
+                           /dt_limit (name of the limiting criterion; /events entry when it changes),
+                           /scalars/kinetic_energy/{liquid, gas} (J/m), /scalars/total_mass (kg/m),
+                           /scalars/max_speed (m/s), /scalars/neighbour_builds, /scalars/pairs
+  adjusting_force          /scalars/adjusting_force/eq21_{left, right}: sum of f^a . tau_w V over the
+                           particles of each contact point (Eq. 21, N/m; a particle within r_v of both
+                           contact points counts for both); nan without a contact point
+every K steps (--log-every; the fields are those of the step's last force evaluation)
+  particles                /particles: positions, class id = phase; density, pressure, curvature,
+                           grad_c (= |grad C|, Eq. 12), ids.  Step 0: the initial positions only
+  interface                /stages/interface (particles with a normal, D11), /stages/boundary (the contact
+                           detection's interface particles: first-layer rule or Dilts, section 3.3)
+  normals                  /stages/normals: n dx (Eq. 11) as arrows
+  surface_tension          /stages/surface_tension: f^S/rho (Eq. 9, Eq. 21 included) as arrows, times `scale`
+  adjusting_force          /stages/adjusting_force: f^a/rho (Eq. 21) as arrows, times `scale`
+  dummies                  /stages/dummies: dummies with their liquid/gas typing as class id, colour, pressure
+  contact_line             /stages/contact/triple_points (l, g, p, p' of each contact point, labelled),
+                           /stages/contact/construction (segments l-g and p-p'), /stages/contact/desired_lines
+                           (the Eq. 27 line through p' at theta_eq + delta, continued into the wall)
+  contact_angles           /scalars/contact_angle/{left, right} (deg, `measure_contact_angles`, local fit) and
+                           /scalars/adjusting_force/eq19_{left, right} (Eq. 19 at the measured angle, N/m);
+                           every K steps, not every step: one measurement costs about 30% of a step
+at the end
+  /status                  "<status>: <reason>" (completed, interrupted, unstable, error) with status, at_step
+The contact stages need the contact-angle method; the surface stages need sigma > 0.  Per-particle physics
+values are float64, positions and arrows float32 (rerun's storage).
 """
 from __future__ import annotations
 
 import json
+import math
+import uuid
 
 import numpy as np
 
 from . import GAS, LIQUID, WALL, __version__
+from .scene import SceneError
 
-STAGES = ("particles", "normals", "surface_tension", "contact", "scalars")
+STAGES = {
+    "scalars": "every step: t, dt and its criteria, kinetic energy per phase, total mass, max |u|, rebuilds",
+    "particles": "every K steps: positions (class id = phase), density, pressure, curvature, |grad C|, ids",
+    "interface": "every K steps: interface particles (normals) and contact-detection boundary particles",
+    "normals": "every K steps: colour-gradient normals (Eq. 11) as arrows",
+    "surface_tension": "every K steps: surface-tension force (Eq. 9) as arrows",
+    "adjusting_force": "adjusting force (Eq. 21): summed per contact point every step, arrows every K steps",
+    "dummies": "every K steps: wall dummies with their current liquid/gas typing",
+    "contact_line": "every K steps: triple points (g, l, p, p') and desired contact lines (Eq. 27)",
+    "contact_angles": "every K steps: measured contact angles and the Eq. 19 force",
+}
+FORMAT = 1          # version of the entity layout above (checked by refsph.replay)
 
 
-def _blueprint():
+def parse_stages(text: str) -> tuple[str, ...]:
+    """`--record-stages` value: comma-separated stage names (or 'all') -> tuple in canonical order."""
+    names = [t.strip() for t in str(text).split(",") if t.strip()]
+    if names == ["all"]:
+        return tuple(STAGES)
+    bad = [n for n in names if n not in STAGES]
+    if bad or not names:
+        what = f"unknown stage(s) {', '.join(map(repr, bad))}" if bad else "no stage given"
+        raise SceneError(f"--record-stages {text!r}: {what}; allowed: {', '.join(STAGES)} (or 'all')")
+    return tuple(n for n in STAGES if n in names)
+
+
+def _slug(criterion: str) -> str:
+    return criterion.split(" (")[0].replace(" ", "_")
+
+
+def _status_level(status: str) -> str:
+    return {"completed": "INFO", "interrupted": "WARN"}.get(status, "ERROR")
+
+
+class FrameLog:
+    """What a recording holds, independent of rerun: every entity goes through `_emit(entity, columns,
+    static)` with columns named as rerun stores them ('Points2D:positions', ...; plain names are
+    AnyValues).  Call `start()` once before the first step, `log_step()` after every step, `close(reason)`
+    at the end (logs the fields of the last step if not logged yet, and /status)."""
+
+    def __init__(self, sim, log_every: int = 50, stages=tuple(STAGES)):
+        self.sim = sim
+        self.log_every = max(1, int(log_every))
+        self.stages = parse_stages(",".join(stages)) if not isinstance(stages, str) else parse_stages(stages)
+        self._fields_at = self._scalars_at = None
+        self._limit = None
+        self._closed = False
+
+    # sink ---------------------------------------------------------------------------------------------
+    def _set_time(self, step: int, t: float):
+        raise NotImplementedError
+
+    def _emit(self, entity: str, columns: dict, static: bool = False):
+        raise NotImplementedError
+
+    def _finish(self):
+        pass
+
+    # content ------------------------------------------------------------------------------------------
+    def _on(self, stage):
+        return stage in self.stages
+
+    def start(self):
+        """Static entities (scene, initial state, walls) and the step-0 positions."""
+        sim, e = self.sim, self._emit
+        d = sim.scene.to_dict()
+        e("/scene", {"TextDocument:text": json.dumps({"refsph": __version__, "scene": d,
+                                                      "active_stages": sim.active_stages}, indent=1)}, True)
+        e("/scene/values", dict(d), True)
+        e("/recording", dict(refsph_version=__version__, format=FORMAT, log_every=self.log_every,
+                             stages=list(self.stages), n_fluid=sim.nf, n_dummy=sim.nw), True)
+        fp = sim.fluid_props
+        order = np.argsort(fp["ids"])
+        e("/initial", dict(x=sim.x[order, 0].copy(), y=sim.x[order, 1].copy(), u=sim.u[order, 0].copy(),
+                           v=sim.u[order, 1].copy(), phase=fp["phase"][order].astype(np.int8),
+                           mass=fp["mass"][order].copy(), ids=fp["ids"][order].astype(np.int32),
+                           at_step=int(sim.step_count), at_time=float(sim.time)), True)
+        if sim.walls is not None:
+            w = sim.walls
+            e("/walls/dummies", {"Points2D:positions": w.positions, "Points2D:radii": 0.35 * sim.dx,
+                                 "Points2D:class_ids": np.full(w.n, WALL, np.uint16)}, True)
+            e("/walls/surface", {"LineStrips2D:strips": [np.concatenate([w.surface_points, w.surface_points[:1]])]},
+              True)
+        self._set_time(sim.step_count, sim.time)
+        self._fields_at = sim.step_count          # one /particles row per step: the first fields come at step K
+        if self._on("particles"):
+            e("/particles", {"Points2D:positions": sim.x, "Points2D:radii": 0.4 * sim.dx,
+                             "Points2D:class_ids": fp["phase"].astype(np.uint16), "ids": fp["ids"].astype(np.int32)})
+
+    def log_step(self):
+        """After a step: per-step scalars; particle fields every `log_every` steps."""
+        sim = self.sim
+        self._set_time(sim.step_count, sim.time)
+        self._log_scalars()
+        if sim.step_count % self.log_every == 0:
+            self.log_fields()
+
+    def _log_scalars(self):
+        sim, e = self.sim, self._emit
+        self._scalars_at = sim.step_count
+        if self._on("scalars"):
+            S = "Scalars:scalars"
+            ke = sim.kinetic_energy()
+            u2 = np.einsum("ij,ij->i", sim.u, sim.u)
+            e("/scalars/time", {S: float(sim.time)})
+            e("/scalars/dt/used", {S: math.nan if sim.last_dt is None else float(sim.last_dt)})
+            for name, v in (sim.last_criteria or {}).items():
+                if np.isfinite(v) or name == sim.last_criterion:
+                    e(f"/scalars/dt/{_slug(name)}", {S: float(v)})
+            if sim.last_criterion is not None:
+                e("/dt_limit", {"criterion": sim.last_criterion})
+                if sim.last_criterion != self._limit:
+                    e("/events", {"TextLog:text": f"step {sim.step_count}: dt limited by {sim.last_criterion}",
+                                  "TextLog:level": "INFO"})
+                    self._limit = sim.last_criterion
+            e("/scalars/kinetic_energy/liquid", {S: ke["liquid"]})
+            e("/scalars/kinetic_energy/gas", {S: ke["gas"]})
+            e("/scalars/total_mass", {S: float(sim.fluid_props["mass"].sum())})
+            e("/scalars/max_speed", {S: float(np.sqrt(np.max(u2, initial=0.0)))})
+            e("/scalars/neighbour_builds", {S: float(sim.verlet.builds)})
+            e("/scalars/pairs", {S: float(getattr(sim, "pair_count", 0))})
+        if sim.contact_on and self._on("adjusting_force"):
+            for side, v in self._eq21_per_side().items():
+                e(f"/scalars/adjusting_force/eq21_{side}", {"Scalars:scalars": v})
+
+    def _eq21_per_side(self):
+        """Sum of f^a_i . tau_w V_i (N/m) over the particles of the contact points of each side."""
+        sim = self.sim
+        ev = getattr(sim, "last_eval", None)
+        out = {"left": math.nan, "right": math.nan}
+        if ev is None or ev.f_adjust is None:
+            return out
+        for c, idx in zip(sim.contacts, ev.extra.get("adjust_members", [])):
+            key = "right" if c.side > 0 else "left"
+            v = float(np.sum((ev.f_adjust[idx] @ c.tangent) * ev.volume[idx]))
+            out[key] = v if math.isnan(out[key]) else out[key] + v
+        return out
+
+    def log_fields(self):
+        """The particle fields and stage entities of the current step (once per step)."""
+        sim, e = self.sim, self._emit
+        ev = getattr(sim, "last_eval", None)
+        if ev is None or self._fields_at == sim.step_count:
+            return
+        self._fields_at = sim.step_count
+        nf, dx, x = sim.nf, sim.dx, sim.x
+        phase = sim.fluid_props["phase"]
+        ids = sim.fluid_props["ids"].astype(np.int32)
+        if self._on("particles"):
+            cols = {"Points2D:positions": x, "Points2D:radii": 0.4 * dx, "Points2D:class_ids": phase.astype(np.uint16),
+                    "density": ev.density[:nf], "pressure": ev.pressure[:nf], "ids": ids}
+            if ev.curvature is not None:
+                cols["curvature"] = ev.curvature[:nf]
+                cols["grad_c"] = np.linalg.norm(ev.grad_c[:nf], axis=1)
+            e("/particles", cols)
+        has = ev.has_normal[:nf] if ev.has_normal is not None else None
+        if self._on("interface"):
+            if has is not None:
+                e("/stages/interface", _points(x[has], 0.5 * dx, phase[has], ids[has]))
+            b = sim.contact_diag.get("interface")
+            if sim.contact_on and b is not None:
+                e("/stages/boundary", _points(x[b], 0.55 * dx, phase[b], ids[b]))
+        if has is not None and self._on("normals"):
+            e("/stages/normals", {"Arrows2D:origins": x[has], "Arrows2D:vectors": ev.normals[:nf][has] * dx})
+        if ev.f_surface is not None and self._on("surface_tension"):
+            e("/stages/surface_tension", _arrows(x[has], ev.f_surface[:nf][has] / ev.density[:nf][has, None], dx))
+        if sim.contact_on and self._on("adjusting_force"):
+            fa = ev.f_adjust[:nf] if ev.f_adjust is not None else np.zeros((nf, 2))
+            m = np.any(fa != 0, axis=1)
+            e("/stages/adjusting_force", _arrows(x[m], fa[m] / ev.density[:nf][m, None], 2 * dx))
+        if sim.walls is not None and self._on("dummies"):
+            col = sim.wall_colour
+            typed = np.where(col == LIQUID, LIQUID, np.where(col == GAS, GAS, WALL)).astype(np.uint16)
+            e("/stages/dummies", {"Points2D:positions": sim.wall_x, "Points2D:radii": 0.3 * dx,
+                                  "Points2D:class_ids": typed, "colour": col.astype(np.int8),
+                                  "pressure": ev.pressure[nf:]})
+        if sim.contact_on and self._on("contact_line"):
+            self._contact_line()
+        if sim.contact_on and self._on("contact_angles"):
+            self._contact_angles()
+
+    def _contact_line(self):
+        """Triple-point construction (section 3.3) and the desired contact lines (Eq. 27) of this step."""
+        from .contact.virtual_interface import desired_line_direction
+        sim, e = self.sim, self._emit
+        s = sim.scene
+        th = s.theta_eq_deg + s.delta_theta_deg
+        L = 6 * sim.h
+        xall = sim.all_positions()
+        pts, sides, segs, lines = [], [], [], []
+        for c in sim.contacts:
+            xl = xall[c.l]
+            xg = xall[c.g] if c.g >= 0 else np.full(2, np.nan)
+            pts += [xl, xg, c.p, c.p_wall]
+            sides += [c.side] * 4
+            segs += [np.stack([xl, xg]), np.stack([c.p, c.p_wall])]
+            t = desired_line_direction(th, c.tangent, c.normal)
+            lines.append(np.stack([c.p_wall - 0.5 * L * t, c.p_wall + L * t]))
+        P = np.array(pts, dtype=np.float64).reshape(-1, 2)
+        cols = {"Points2D:positions": P, "Points2D:radii": 0.5 * sim.dx,
+                "Points2D:labels": ["l", "g", "p", "p'"] * len(sim.contacts)}
+        if sides:
+            cols["side"] = np.array(sides, np.int8)
+        e("/stages/contact/triple_points", cols)
+        e("/stages/contact/construction", {"LineStrips2D:strips": segs})
+        e("/stages/contact/desired_lines", {"LineStrips2D:strips": lines})
+
+    def _contact_angles(self):
+        """Measured left/right contact angles (local fit) and Eq. 19 at those angles."""
+        from .contact.measure import measure_contact_angles
+        from .contact.virtual_interface import young_force_eq19
+        sim, e = self.sim, self._emit
+        s = sim.scene
+        try:
+            m = measure_contact_angles(sim.x, sim.fluid_props["phase"], sim.walls.fluid_region[2], sim.h, sim.dx)
+            ang = {"left": float(m["left_deg"]), "right": float(m["right_deg"])}
+        except (ValueError, IndexError, np.linalg.LinAlgError):     # no drop on the floor, non-finite state
+            ang = {"left": math.nan, "right": math.nan}
+        for side, th in ang.items():
+            e(f"/scalars/contact_angle/{side}", {"Scalars:scalars": th})
+            e(f"/scalars/adjusting_force/eq19_{side}", {"Scalars:scalars": float(young_force_eq19(s.sigma, s.theta_eq_deg, th))})
+
+    def close(self, reason: str):
+        """Final entry: the last step's scalars and fields if not logged yet, then /status."""
+        if self._closed:
+            return
+        self._closed = True
+        sim = self.sim
+        self._set_time(sim.step_count, sim.time)
+        if sim.step_count > 0 and self._scalars_at != sim.step_count:
+            self._log_scalars()
+        self.log_fields()
+        status = reason.split(":", 1)[0].strip()
+        self._emit("/status", {"TextLog:text": reason, "TextLog:level": _status_level(status), "status": status,
+                               "at_step": int(sim.step_count)})
+        self._finish()
+
+
+def _points(x, radius, class_ids, ids):
+    cols = {"Points2D:positions": x, "Points2D:radii": radius, "Points2D:class_ids": class_ids.astype(np.uint16)}
+    if len(ids):
+        cols["ids"] = ids
+    return cols
+
+
+def _arrows(origins, vectors, length):
+    """Arrows scaled so that the longest is `length`; `scale` converts back (vector = scale x value)."""
+    vmax = float(np.max(np.linalg.norm(vectors, axis=1), initial=0.0))
+    scale = length / vmax if vmax > 0 and np.isfinite(vmax) else 1.0
+    return {"Arrows2D:origins": origins, "Arrows2D:vectors": vectors * scale, "scale": scale}
+
+
+def blueprint(contact: bool = True):
+    """Default layout: the 2D particle view (stage entities toggle in the entity tree) and time series."""
     import rerun.blueprint as rrb
+    ts = rrb.TimeSeriesView
+    panels = [rrb.Vertical(ts(name="kinetic energy", origin="/scalars/kinetic_energy"),
+                           ts(name="time step", origin="/scalars/dt"),
+                           ts(name="max |u|", origin="/scalars/max_speed"), name="flow")]
+    if contact:
+        panels.append(rrb.Vertical(ts(name="contact angles (deg)", origin="/scalars/contact_angle"),
+                                   ts(name="adjusting force: Eq. 19 and summed Eq. 21 (N/m)",
+                                      origin="/scalars/adjusting_force"), name="contact"))
+    panels.append(rrb.Vertical(ts(name="total mass", origin="/scalars/total_mass"),
+                               ts(name="neighbour rebuilds", origin="/scalars/neighbour_builds"),
+                               rrb.TextLogView(name="events and status", origin="/", contents=["/events", "/status"]),
+                               rrb.TextDocumentView(name="scene", origin="/scene"), name="run"))
     return rrb.Blueprint(
         rrb.Horizontal(
             rrb.Spatial2DView(name="particles", origin="/", contents=["/particles/**", "/walls/**", "/stages/**"]),
-            rrb.Vertical(
-                rrb.TimeSeriesView(name="kinetic energy", origin="/scalars/kinetic_energy"),
-                rrb.TimeSeriesView(name="time step", origin="/scalars/dt"),
-                rrb.TimeSeriesView(name="max |u|", origin="/scalars/max_speed"),
-            ),
+            rrb.Tabs(*panels),
             column_shares=[3, 2],
         ),
         collapse_panels=True,
     )
 
 
-class Recorder:
-    """Writes `path` (.rrd).  `log_every`: particle fields every K steps; scalars every step."""
+def _archetypes(rr, columns: dict):
+    """rerun archetypes for a column dict ('Arch:component' -> rr.Arch(component=...), others AnyValues)."""
+    arch, anyv = {}, {}
+    for k, v in columns.items():
+        if ":" in k:
+            a, c = k.split(":", 1)
+            arch.setdefault(a, {})[c] = v
+        else:
+            anyv[k] = v
+    out = [getattr(rr, a)(**kw) for a, kw in arch.items()]
+    if anyv:
+        out.append(rr.AnyValues(**anyv))
+    return out
 
-    def __init__(self, path, sim, log_every: int = 50, stages=STAGES, recording_id: str | None = None):
+
+class Recorder(FrameLog):
+    """Writes `path` (.rrd): static entities at construction, `log_step()` after every step (particle
+    fields every `log_every` steps), `close(reason)` at the end."""
+
+    def __init__(self, path, sim, log_every: int = 50, stages=tuple(STAGES), recording_id: str | None = None):
         import rerun as rr
+        super().__init__(sim, log_every, stages)
         self.rr = rr
-        self.sim = sim
-        self.log_every = max(1, int(log_every))
-        self.stages = set(stages)
-        self.rec = rr.RecordingStream("refsph", recording_id=recording_id or f"refsph-{sim.scene.name}")
+        self.rec = rr.RecordingStream("refsph", recording_id=recording_id or
+                                      f"refsph-{sim.scene.name}-{uuid.uuid4().hex[:12]}")
         self.rec.set_log_time_enabled(False)
-        self.rec.save(str(path), default_blueprint=_blueprint())
-        self._static()
+        self.rec.save(str(path), default_blueprint=blueprint(sim.contact_on))
+        self.rec.log("/", rr.AnnotationContext([(GAS, "gas", (120, 170, 255)), (LIQUID, "liquid", (20, 60, 200)),
+                                                (WALL, "wall", (90, 90, 90))]), static=True)
+        self.start()
 
-    def _static(self):
-        rr, rec, sim = self.rr, self.rec, self.sim
-        rec.log("/", rr.AnnotationContext([(GAS, "gas", (120, 170, 255)), (LIQUID, "liquid", (20, 60, 200)),
-                                           (WALL, "wall", (90, 90, 90))]), static=True)
-        d = sim.scene.to_dict()
-        rec.log("/scene", rr.TextDocument(json.dumps({"refsph": __version__, "scene": d,
-                                                      "active_stages": sim.active_stages}, indent=1)), static=True)
-        num = {k: float(v) for k, v in d.items() if isinstance(v, (int, float)) and not isinstance(v, bool)}
-        rec.log("/scene/values", rr.AnyValues(**num), static=True)
-        if sim.walls is not None:
-            w = sim.walls
-            rec.log("/walls/dummies", rr.Points2D(w.positions, radii=0.35 * sim.dx,
-                                                  class_ids=np.full(w.n, WALL)), static=True)
-            rec.log("/walls/surface", rr.Points2D(w.surface_points, radii=0.1 * sim.dx), static=True)
+    def _set_time(self, step, t):
+        self.rec.set_time("step", sequence=int(step))
+        self.rec.set_time("sim_time", duration=float(t))
 
-    def log_step(self):
-        rr, rec, sim = self.rr, self.rec, self.sim
-        k = sim.step_count
-        rec.set_time("step", sequence=k)
-        rec.set_time("sim_time", duration=sim.time)
-        if "scalars" in self.stages:
-            ke = sim.kinetic_energy()
-            rec.log("/scalars/kinetic_energy/liquid", rr.Scalars(ke["liquid"]))
-            rec.log("/scalars/kinetic_energy/gas", rr.Scalars(ke["gas"]))
-            rec.log("/scalars/dt", rr.Scalars(sim.last_dt or 0.0))
-            rec.log("/scalars/max_speed", rr.Scalars(float(np.sqrt(np.max(np.einsum("ij,ij->i", sim.u, sim.u))))))
-            rec.log("/scalars/neighbour_builds", rr.Scalars(float(sim.verlet.builds)))
-        if k % self.log_every == 0:
-            self.log_fields()
+    def _emit(self, entity, columns, static=False):
+        self.rec.log(entity, *_archetypes(self.rr, columns), static=static)
 
-    def log_fields(self):
-        rr, rec, sim = self.rr, self.rec, self.sim
-        ev = sim.last_eval
-        nf = sim.nf
-        if ev is None:
-            return
-        if "particles" in self.stages:
-            vals = dict(density=ev.density[:nf], pressure=ev.pressure[:nf], ids=sim.fluid_props["ids"].astype(float))
-            if ev.curvature is not None:
-                vals["curvature"] = ev.curvature[:nf]
-                vals["grad_c"] = np.linalg.norm(ev.grad_c[:nf], axis=1)
-            rec.log("/particles", rr.Points2D(sim.x, radii=0.4 * sim.dx, class_ids=sim.fluid_props["phase"]),
-                    rr.AnyValues(**vals))
-        if ev.normals is not None and "normals" in self.stages:
-            m = ev.has_normal[:nf]
-            rec.log("/stages/normals", rr.Arrows2D(origins=sim.x[m], vectors=ev.normals[:nf][m] * sim.dx))
-        if sim.contact_on and "contact" in self.stages:
-            self._log_contact(ev)
-        if ev.f_surface is not None and "surface_tension" in self.stages:
-            m = ev.has_normal[:nf]
-            f = ev.f_surface[:nf][m] / ev.density[:nf][m, None]        # acceleration
-            scale = sim.dx / max(float(np.max(np.linalg.norm(f, axis=1), initial=0.0)), 1e-30)
-            rec.log("/stages/surface_tension", rr.Arrows2D(origins=sim.x[m], vectors=f * scale))
-
-    def _log_contact(self, ev):
-        rr, rec, sim = self.rr, self.rec, self.sim
-        from .contact.virtual_interface import desired_line_direction
-        typed = np.where(sim.wall_colour == LIQUID, LIQUID, GAS)
-        rec.log("/stages/dummy_typing", rr.Points2D(sim.wall_x, radii=0.3 * sim.dx, class_ids=typed))
-        if not sim.contacts:
-            return
-        th = sim.scene.theta_eq_deg + sim.scene.delta_theta_deg
-        L = 6 * sim.h
-        lines, pts = [], []
-        xall = sim.all_positions()
-        for c in sim.contacts:
-            t = desired_line_direction(th, c.tangent, c.normal)
-            lines.append(np.stack([c.p_wall - 0.5 * L * t, c.p_wall + L * t]))
-            pts += [xall[c.l], xall[c.g] if c.g >= 0 else xall[c.l], c.p, c.p_wall]
-        rec.log("/stages/contact/desired_lines", rr.LineStrips2D(lines))
-        rec.log("/stages/contact/triple_points", rr.Points2D(np.array(pts), radii=0.5 * sim.dx,
-                                                           labels=["l", "g", "p", "p'"] * len(sim.contacts)))
-        if ev.f_adjust is not None:
-            m = np.any(ev.f_adjust != 0, axis=1)
-            if m.any():
-                f = ev.f_adjust[m]
-                scale = 2 * sim.dx / max(float(np.max(np.linalg.norm(f, axis=1))), 1e-30)
-                rec.log("/stages/contact/adjusting_force", rr.Arrows2D(origins=xall[m], vectors=f * scale))
-
-    def close(self, reason: str):
-        rr, rec = self.rr, self.rec
-        rec.set_time("step", sequence=self.sim.step_count)
-        rec.set_time("sim_time", duration=self.sim.time)
-        self.log_fields()
-        rec.log("/status", rr.TextLog(reason))
-        rec.flush()
-        rec.disconnect()
+    def _finish(self):
+        self.rec.flush()
+        self.rec.disconnect()

@@ -63,6 +63,10 @@ def run(scene: Scene, out_dir: str | Path, t_end: float | None = None, steps: in
                 last_print = now
     except InstabilityError as e:
         status, reason = "unstable", str(e)
+    except BaseException as e:           # any other exception: close the recording with the reason, re-raise
+        if rec is not None:
+            rec.close(f"error: {type(e).__name__}: {e}")
+        raise
     finally:
         if old is not None:
             signal.signal(signal.SIGINT, old)
