@@ -353,6 +353,7 @@ class Recorder(FrameLog):
         import rerun as rr
         super().__init__(sim, log_every, stages)
         self.rr = rr
+        self._rows, self._now = {}, (0, 0.0)
         self.rec = rr.RecordingStream("refsph", recording_id=recording_id or
                                       f"refsph-{sim.scene.name}-{uuid.uuid4().hex[:12]}")
         self.rec.set_log_time_enabled(False)
@@ -362,12 +363,48 @@ class Recorder(FrameLog):
         self.start()
 
     def _set_time(self, step, t):
+        self._now = (int(step), float(t))
         self.rec.set_time("step", sequence=int(step))
         self.rec.set_time("sim_time", duration=float(t))
 
     def _emit(self, entity, columns, static=False):
+        if not static and _is_row(columns):
+            # per-step scalars: one rerun call per entity and field frame instead of one per step (a log call
+            # costs about 50 us; 20 of them a step were a third of a small scene's step)
+            self._rows.setdefault((entity, tuple(columns)), []).append((*self._now, *columns.values()))
+            return
         self.rec.log(entity, *_archetypes(self.rr, columns), static=static)
 
+    def log_fields(self):
+        super().log_fields()
+        self._send_rows()
+
+    def _send_rows(self):
+        rr = self.rr
+        for (entity, names), rows in self._rows.items():
+            if not rows:
+                continue
+            cols = list(zip(*rows))
+            idx = [rr.TimeColumn("step", sequence=np.array(cols[0], np.int64)),
+                   rr.TimeColumn("sim_time", duration=np.array(cols[1], np.float64))]
+            comp = []
+            for name, vals in zip(names, cols[2:]):
+                if name == "Scalars:scalars":
+                    comp += rr.Scalars.columns(scalars=np.array(vals, np.float64))
+                else:
+                    comp += rr.AnyValues.columns(**{name: list(vals)})
+            self.rec.send_columns(entity, indexes=idx, columns=comp)
+            rows.clear()
+
     def _finish(self):
+        self._send_rows()
         self.rec.flush()
         self.rec.disconnect()
+
+
+def _is_row(columns) -> bool:
+    """One float per step (Scalars) or one plain AnyValues value: buffered and sent as columns."""
+    if set(columns) == {"Scalars:scalars"}:
+        return True
+    return all(":" not in k and isinstance(v, (str, int, float)) and not isinstance(v, bool)
+               for k, v in columns.items())

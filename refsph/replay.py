@@ -17,8 +17,10 @@ import json
 import math
 import os
 import shutil
+import signal
 import subprocess
 import sys
+import threading
 import warnings
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -84,8 +86,8 @@ def _rows(arr):
     return [flat[s:e] if ok else None for s, e, ok in zip(start, end, valid)]
 
 
-def read_recording(path) -> Recording:
-    """All entities of a .rrd file (static and per step) as numpy values; RecordingError if unreadable."""
+def open_reader(path):
+    """rerun's RrdReader on an existing .rrd file holding a recording; RecordingError otherwise."""
     p = Path(path)
     if not p.exists():
         raise RecordingError(f"{path}: no such file")
@@ -96,7 +98,23 @@ def read_recording(path) -> Recording:
     except ImportError as e:                                                 # pragma: no cover
         raise RecordingError(f"reading {path} needs rerun-sdk ({e})") from None
     try:
-        reader = RrdReader(str(p))
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            reader = RrdReader(str(p))
+            if not reader.recordings():
+                raise RecordingError(f"{path}: holds no recording")
+    except (RuntimeError, ValueError, OSError) as e:
+        if isinstance(e, RecordingError):
+            raise
+        raise RecordingError(f"{path}: not a readable rerun recording ({e})") from None
+    return reader
+
+
+def read_recording(path) -> Recording:
+    """All entities of a .rrd file (static and per step) as numpy values; RecordingError if unreadable."""
+    reader = open_reader(path)
+    p = Path(path)
+    try:
         try:
             chunks = reader.store().stream().to_chunks()
         except (RuntimeError, ValueError):             # no footer (writer killed): whole-file scan
@@ -378,7 +396,7 @@ def viewer_command(path, web: bool | None = None, web_port: int = 9090, grpc_por
 
 def replay(path, web=None, web_port=9090, grpc_port=9876, dry_run=False, out=print) -> int:
     """Open a recording in the viewer (waits until it exits); dry_run: print the command only."""
-    read_recording(path)       # a clear error for a missing or unreadable file before a viewer starts
+    open_reader(path)          # a clear error for a missing or unreadable file before a viewer starts
     argv, url = viewer_command(path, web, web_port, grpc_port)
     if dry_run:
         out(" ".join(argv))
@@ -387,10 +405,27 @@ def replay(path, web=None, web_port=9090, grpc_port=9876, dry_run=False, out=pri
         return 0
     if url:
         out(f"no display: serving the web viewer; open {url}  (Ctrl-C stops it)")
+    proc = subprocess.Popen(argv)
+    old = None
+    if threading.current_thread() is threading.main_thread():
+        old = signal.signal(signal.SIGTERM, _raise_interrupt)
     try:
-        return subprocess.call(argv)
-    except KeyboardInterrupt:
+        return proc.wait()
+    except KeyboardInterrupt:            # Ctrl-C or SIGTERM: stop the viewer too (it may not have seen the signal)
+        proc.terminate()
+        try:
+            proc.wait(timeout=10)
+        except subprocess.TimeoutExpired:
+            proc.kill()
+            proc.wait()
         return 0
+    finally:
+        if old is not None:
+            signal.signal(signal.SIGTERM, old)
+
+
+def _raise_interrupt(signum, frame):
+    raise KeyboardInterrupt
 
 
 def command(a) -> int:

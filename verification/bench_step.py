@@ -3,7 +3,13 @@ rebuilds per 100 steps, median over timed steps after a warm-up, for the floor-l
 6k and 24k particles and the periodic square droplet at 80 x 80 (density ratio 1, a 0.3 x 0.3 lump in a
 1 x 1 box), with both integrators.
 
-    python verification/bench_step.py [--steps 100] [--warmup 20] [--quick]
+    python verification/bench_step.py [--steps 100] [--warmup 20] [--quick] [--log-every 50]
+
+A second table measures the rerun recording: two identical simulations advanced in alternation, one with a
+`Recorder` (every stage, particle fields every --log-every steps) and one without, mean step cost of each
+and their ratio, the cost of the logging call on plain and on field steps, how much the file grows per
+field frame (with the K steps of per-step scalars sent with it) and the file size per step.  With
+recording off `refsph run` makes no recording call at all (`record=False` creates no recorder).
 
 Machines are shared and noisy: compare ratios measured in one run, not absolute figures across runs.
 """
@@ -48,11 +54,55 @@ def bench(scene, steps, warmup):
                 evals=sim.evaluations)
 
 
+def bench_recording(scene, steps, warmup, log_every, folder):
+    """Step cost with and without a Recorder, measured in alternation on two identical simulations."""
+    from refsph.recording import Recorder
+    off, on = Simulation(scene), Simulation(scene)
+    path = os.path.join(folder, "bench.rrd")
+    rec = Recorder(path, on, log_every)
+    for _ in range(warmup):
+        off.step()
+        on.step()
+        rec.log_step()
+    t_off, t_on, t_log, field = np.empty(steps), np.empty(steps), np.empty(steps), np.zeros(steps, bool)
+    for k in range(steps):
+        t = time.perf_counter()
+        off.step()
+        t_off[k] = time.perf_counter() - t
+        t = time.perf_counter()
+        on.step()
+        t1 = time.perf_counter()
+        rec.log_step()
+        t_on[k] = time.perf_counter() - t
+        t_log[k] = time.perf_counter() - t1
+        field[k] = on.step_count % log_every == 0
+    # size: flush around field steps and note how much the file grew (one frame + K steps of scalars)
+    grow = []
+    for _ in range(3):
+        while (on.step_count + 1) % log_every:
+            on.step()
+            rec.log_step()
+        rec.rec.flush()
+        s0 = os.path.getsize(path)
+        on.step()
+        rec.log_step()
+        rec.rec.flush()
+        grow.append(os.path.getsize(path) - s0)
+    rec.close("completed: benchmark")
+    n = on.n
+    return dict(n=n, off=t_off.mean() / n * 1e6, on=t_on.mean() / n * 1e6, ratio=t_on.mean() / t_off.mean(),
+                log_plain_ms=float(np.mean(t_log[~field])) * 1e3 if (~field).any() else float("nan"),
+                log_field_ms=float(np.mean(t_log[field])) * 1e3 if field.any() else float("nan"),
+                bytes_frame=float(np.mean(grow)), total=os.path.getsize(path), total_steps=on.step_count)
+
+
 def main():
     p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     p.add_argument("--steps", type=int, default=100)
     p.add_argument("--warmup", type=int, default=20)
     p.add_argument("--quick", action="store_true", help="skip the 24k case")
+    p.add_argument("--log-every", type=int, default=50, help="recording table: particle fields every K steps")
+    p.add_argument("--no-recording", action="store_true", help="skip the recording table")
     a = p.parse_args()
     print(f"machine: {platform.machine()}, {os.cpu_count()} cores, Python {platform.python_version()}, "
           f"numpy {np.__version__}; median of {a.steps} steps after {a.warmup} warm-up steps")
@@ -74,6 +124,21 @@ def main():
         print(f"{integ}: per-particle cost, largest / smallest floor lump = {fl[-1]['us'] / fl[0]['us']:.2f}")
         sq = [r for n, i, r in rows if i == integ and n.startswith("periodic")][0]
         print(f"{integ}: floor lump 100x50 / periodic square droplet = {fl[1]['us'] / sq['us']:.2f}")
+    if a.no_recording:
+        return
+    import tempfile
+    K = a.log_every
+    print(f"\nrecording (every stage, fields every {K} steps; kdk; mean over {a.steps} alternated steps):")
+    print("| case | particles | off us/particle-step | on | on/off | log call, plain step (ms) | log call, "
+          "field step (ms) | kB per frame + K steps | file kB/step |")
+    print("|---|---|---|---|---|---|---|---|---|")
+    with tempfile.TemporaryDirectory() as d:
+        rcases = [("floor lump 50x25", floor_lump(50, "kdk")), ("floor lump 100x50", floor_lump(100, "kdk"))]
+        for name, sc in rcases:
+            r = bench_recording(sc, a.steps, a.warmup, K, d)
+            print(f"| {name} | {r['n']} | {r['off']:.2f} | {r['on']:.2f} | {r['ratio']:.3f} | {r['log_plain_ms']:.2f} | "
+                  f"{r['log_field_ms']:.1f} | {r['bytes_frame'] / 1e3:.0f} | {r['total'] / r['total_steps'] / 1e3:.1f} |",
+                  flush=True)
 
 
 if __name__ == "__main__":
