@@ -267,9 +267,10 @@ class ValueResult:
         return not self.note and self.max_rel <= tol
 
 
-def compare(recorded: Recording, resim: Recording) -> list[ValueResult]:
+def compare(recorded: Recording, resim: Recording, partial: bool = False) -> list[ValueResult]:
     """Deviation of every (entity, column) over every logged step; values missing on either side are
-    reported in `note` (and fail)."""
+    reported in `note` (and fail).  partial: the recording was cut off (no /status), so re-simulated values
+    the file does not hold are not counted as missing."""
     out = []
     for ent in sorted((set(recorded.frames) | set(resim.frames)) - NOT_COMPARED):
         ra, rb = recorded.frames.get(ent, {}), resim.frames.get(ent, {})
@@ -279,7 +280,7 @@ def compare(recorded: Recording, resim: Recording) -> list[ValueResult]:
             notes = []
             if only_a:
                 notes.append(f"not re-simulated at {len(only_a)} step(s), first {only_a[0]}")
-            if only_b:
+            if only_b and not partial:
                 notes.append(f"missing in the recording at {len(only_b)} step(s), first {only_b[0]}")
             ma = mr = 0.0
             worst = None
@@ -331,14 +332,15 @@ def check(path, tol: float = 1e-9, overrides=(), out=print) -> bool:
         if not frame_steps:
             raise RecordingError(f"{path}: holds no logged steps")
         final, status = max(frame_steps), None
-        out(f"note: {path} has no /status entry (writer stopped without closing); checking up to step {final}")
+        out(f"note: {path} has no /status entry (the writer was killed): comparing the {final} steps it holds, "
+            f"values it lost are not counted as missing")
     else:
         final, _, status = st
     try:
         resim, re_status = resimulate(scene, arrays, log_every, stages, final, stopped=status in ("unstable", "error"))
     except ValueError as e:
         raise RecordingError(f"{path}: cannot rebuild the run: {e}") from None
-    values = compare(rec, resim)
+    values = compare(rec, resim, partial=st is None)
     if status is not None and (status in ("unstable", "error") or re_status != "completed") and status != re_status:
         values.append(ValueResult("/status", "how the run ended", [final], math.inf, math.inf, final,
                                   f"recorded {status!r}, re-simulation {re_status!r}"))

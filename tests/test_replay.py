@@ -234,3 +234,22 @@ def test_sigint_leaves_readable_recording(tmp_path):
     assert status == "interrupted" and step == n and f"SIGINT at step {n}" in text
     assert r.steps("/scalars/kinetic_energy/liquid", "Scalars:scalars") == list(range(1, n + 1))
     assert r.steps("/particles", "density")[-1] == n
+
+
+def test_recording_without_footer_or_status_is_read_and_checked(tmp_path):
+    """A writer that never closed (killed): the file has no footer and no /status; it is read by a whole-file
+    scan and the check compares the steps it holds."""
+    sim = Simulation(builtin_scene("sessile").replace(nx=40))
+    path = tmp_path / "open.rrd"
+    rec = Recorder(path, sim, log_every=3)
+    for _ in range(7):
+        sim.step()
+        rec.log_step()
+    rec.rec.flush()                        # on disk, stream still open: no footer, no /status yet
+    r = read_recording(path)
+    assert r.status() is None and r.steps("/particles", "density") == [3, 6]
+    assert r.steps("/scalars/dt/used", "Scalars:scalars") == list(range(1, 7))   # sent with the step-6 frame
+    lines = []
+    assert check(path, out=lines.append), "\n".join(lines)
+    assert "no /status entry" in lines[0]
+    rec.close("completed: test")
