@@ -353,7 +353,7 @@ class Recorder(FrameLog):
         import rerun as rr
         super().__init__(sim, log_every, stages)
         self.rr = rr
-        self._rows, self._now = {}, (0, 0.0)
+        self._rows, self._now, self._rerun_time = {}, (0, 0.0), None
         self.rec = rr.RecordingStream("refsph", recording_id=recording_id or
                                       f"refsph-{sim.scene.name}-{uuid.uuid4().hex[:12]}")
         self.rec.set_log_time_enabled(False)
@@ -363,9 +363,7 @@ class Recorder(FrameLog):
         self.start()
 
     def _set_time(self, step, t):
-        self._now = (int(step), float(t))
-        self.rec.set_time("step", sequence=int(step))
-        self.rec.set_time("sim_time", duration=float(t))
+        self._now = (int(step), float(t))        # passed to rerun when something is logged at this time
 
     def _emit(self, entity, columns, static=False):
         if not static and _is_row(columns):
@@ -373,6 +371,10 @@ class Recorder(FrameLog):
             # costs about 50 us; 20 of them a step were a third of a small scene's step)
             self._rows.setdefault((entity, tuple(columns)), []).append((*self._now, *columns.values()))
             return
+        if not static and self._rerun_time != self._now:
+            self.rec.set_time("step", sequence=self._now[0])
+            self.rec.set_time("sim_time", duration=self._now[1])
+            self._rerun_time = self._now
         self.rec.log(entity, *_archetypes(self.rr, columns), static=static)
 
     def log_fields(self):

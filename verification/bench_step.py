@@ -4,10 +4,11 @@ rebuilds per 100 steps, median over timed steps after a warm-up, for the floor-l
 1 x 1 box), with both integrators.
 
     python verification/bench_step.py [--steps 100] [--warmup 20] [--quick] [--log-every 50]
+                                      [--no-recording | --recording-only]
 
 A second table measures the rerun recording: two identical simulations advanced in alternation, one with a
 `Recorder` (every stage, particle fields every --log-every steps) and one without, mean step cost of each
-and their ratio, the cost of the logging call on plain and on field steps, how much the file grows per
+and their ratio (means), the median cost of the logging call on plain and on field steps, how much the file grows per
 field frame (with the K steps of per-step scalars sent with it) and the file size per step.  With
 recording off `refsph run` makes no recording call at all (`record=False` creates no recorder).
 
@@ -91,8 +92,8 @@ def bench_recording(scene, steps, warmup, log_every, folder):
     rec.close("completed: benchmark")
     n = on.n
     return dict(n=n, off=t_off.mean() / n * 1e6, on=t_on.mean() / n * 1e6, ratio=t_on.mean() / t_off.mean(),
-                log_plain_ms=float(np.mean(t_log[~field])) * 1e3 if (~field).any() else float("nan"),
-                log_field_ms=float(np.mean(t_log[field])) * 1e3 if field.any() else float("nan"),
+                log_plain_ms=float(np.median(t_log[~field])) * 1e3 if (~field).any() else float("nan"),
+                log_field_ms=float(np.median(t_log[field])) * 1e3 if field.any() else float("nan"),
                 bytes_frame=float(np.mean(grow)), total=os.path.getsize(path), total_steps=on.step_count)
 
 
@@ -103,9 +104,12 @@ def main():
     p.add_argument("--quick", action="store_true", help="skip the 24k case")
     p.add_argument("--log-every", type=int, default=50, help="recording table: particle fields every K steps")
     p.add_argument("--no-recording", action="store_true", help="skip the recording table")
+    p.add_argument("--recording-only", action="store_true", help="only the recording table")
     a = p.parse_args()
     print(f"machine: {platform.machine()}, {os.cpu_count()} cores, Python {platform.python_version()}, "
           f"numpy {np.__version__}; median of {a.steps} steps after {a.warmup} warm-up steps")
+    if a.recording_only:
+        return bench_recording_table(a)
     cases = [("floor lump 50x25", lambda i: floor_lump(50, i)), ("floor lump 100x50", lambda i: floor_lump(100, i))]
     if not a.quick:
         cases.append(("floor lump 200x100", lambda i: floor_lump(200, i)))
@@ -124,13 +128,16 @@ def main():
         print(f"{integ}: per-particle cost, largest / smallest floor lump = {fl[-1]['us'] / fl[0]['us']:.2f}")
         sq = [r for n, i, r in rows if i == integ and n.startswith("periodic")][0]
         print(f"{integ}: floor lump 100x50 / periodic square droplet = {fl[1]['us'] / sq['us']:.2f}")
-    if a.no_recording:
-        return
+    if not a.no_recording:
+        bench_recording_table(a)
+
+
+def bench_recording_table(a):
     import tempfile
     K = a.log_every
     print(f"\nrecording (every stage, fields every {K} steps; kdk; mean over {a.steps} alternated steps):")
-    print("| case | particles | off us/particle-step | on | on/off | log call, plain step (ms) | log call, "
-          "field step (ms) | kB per frame + K steps | file kB/step |")
+    print("| case | particles | off us/particle-step | on | on/off | log call, plain step (ms, median) | log call, "
+          "field step (ms, median) | kB per frame + K steps | file kB/step |")
     print("|---|---|---|---|---|---|---|---|---|")
     with tempfile.TemporaryDirectory() as d:
         rcases = [("floor lump 50x25", floor_lump(50, "kdk")), ("floor lump 100x50", floor_lump(100, "kdk"))]
