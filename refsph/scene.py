@@ -154,6 +154,9 @@ class Scene:
             raise SceneError(f"wall_layers = {self.wall_layers!r}: the dummy layers must cover the kernel support "
                              f"3h = {3.0 * self.h / dx:g} dx (h_factor = {self.h_factor:g}); allowed range "
                              f"[{need}, 8]")
+        if self.contact_angle and not self.sigma > 0:
+            raise SceneError(f"sigma = {self.sigma!r}: contact_angle = true needs surface tension (allowed: sigma > 0 "
+                             f"N/m, or contact_angle = false)")
         if self.contact_angle and self.boundary != "box":
             raise SceneError(f"contact_angle = true needs a wall: boundary = {self.boundary!r} (allowed: 'box')")
         if self.kind == "sessile" and self.boundary != "box":
