@@ -26,7 +26,7 @@ def _f(default, unit, doc, lo=None, hi=None, lo_open=False, hi_open=False, choic
 @dataclass(frozen=True)
 class Scene:
     # --- what is built -------------------------------------------------------------------------------
-    kind: str = _f("sessile", "-", "scene builder", choices=("square-drop", "sessile"))
+    kind: str = _f("sessile", "-", "scene builder", choices=("square-drop", "sessile", "groove"))
     name: str = _f("sessile", "-", "run name (output folder under logs/)")
     boundary: str = _f("box", "-", "'periodic' box (cKDTree boxsize) or closed 'box' with dummy walls",
                        choices=("periodic", "box"))
@@ -38,6 +38,9 @@ class Scene:
     lump_offset_x: float = _f(0.0, "m", "lump centre offset from the box centre along x")
     perturbation: float = _f(0.0, "dx", "random initial position perturbation amplitude (seeded)", lo=0.0, hi=0.3)
     seed: int = _f(0, "-", "random seed", lo=0)
+    groove_amplitude: float = _f(1e-3, "m", "'groove' scene: b of Eq. 28, floor y = b (1 - cos(2 pi (x - box_x/2)/L)) "
+                                 "(0: flat floor)", lo=0.0)
+    groove_wavelength: float = _f(8e-3, "m", "'groove' scene: wavelength L of Eq. 28", lo=0.0, lo_open=True)
     # --- fluids --------------------------------------------------------------------------------------
     rho_l: float = _f(1000.0, "kg/m^3", "liquid reference density", lo=0.0, lo_open=True)
     rho_g: float = _f(1.0, "kg/m^3", "gas reference density", lo=0.0, lo_open=True)
@@ -156,9 +159,26 @@ class Scene:
                              f"[{need}, 8]")
         if self.contact_angle and self.boundary != "box":
             raise SceneError(f"contact_angle = true needs a wall: boundary = {self.boundary!r} (allowed: 'box')")
+        if self.kind == "groove":
+            self._check_groove()
         if self.kind == "sessile" and self.boundary != "box":
             raise SceneError(f"boundary = {self.boundary!r}: the 'sessile' scene needs a floor "
                              f"(allowed: 'box')")
+
+    def _check_groove(self):
+        """The sinusoidal floor must fit in the box and its dummy layers must not fold on the crests."""
+        if self.boundary != "box":
+            raise SceneError(f"boundary = {self.boundary!r}: the 'groove' scene needs walls (allowed: 'box')")
+        b, L = self.groove_amplitude, self.groove_wavelength
+        if 2.0 * b > 0.5 * self.box_y:
+            raise SceneError(f"groove_amplitude = {b!r} m: the crests (2b high) must stay in the lower half of the box "
+                             f"(allowed range [0, {0.25 * self.box_y:.6g}] m)")
+        depth = (self.wall_layers - 0.5) * self.dx
+        if b > 0 and L * L / (4.0 * math.pi ** 2 * b) <= depth * (1 + 1e-9):
+            bmax = L * L / (4.0 * math.pi ** 2 * depth)
+            raise SceneError(f"groove_amplitude = {b!r} m: the crest radius of curvature L^2/(4 pi^2 b) = "
+                             f"{L * L / (4.0 * math.pi ** 2 * b):.6g} m is below the deepest dummy layer "
+                             f"{depth:.6g} m (allowed range [0, {bmax:.6g}) m for groove_wavelength = {L:g} m)")
 
     # ------------------------------------------------------------------------------------------------
     def replace(self, **changes) -> "Scene":

@@ -4,6 +4,10 @@
   sessile     : the paper's 2.6 x 1.3 mm lump resting on the floor of a 10 x 5 mm box (section 4), with the
                 virtual-interface contact angle (theta_eq = 60 deg, Fig. 9), resolution 100x50 (nx = 100;
                 --set resolution=50x25 / 200x100)
+  groove      : paper section 4.3 (Fig. 19): a 5.2 mm wide lump resting in the groove of the sinusoidal floor
+                y = b (1 - cos(2 pi (x - box_x/2)/L)) (Eq. 28), b = 1 mm, L = 8 mm, theta_eq = 80 deg, in a
+                20 x 5 mm box at dx = 1e-4 m (nx = 200); liquid = lattice points above the floor (clearance
+                dx/2) and below the lump top lump_y, within the lump width
 """
 from __future__ import annotations
 
@@ -11,7 +15,7 @@ import numpy as np
 
 from . import GAS, LIQUID
 from .scene import Scene, SceneError
-from .walls import box_walls
+from .walls import box_walls, curved_floor_walls, project_on_curve, sinusoid
 
 BUILTIN = {
     "square-drop": dict(kind="square-drop", name="square-drop", boundary="periodic", box_x=4e-3, box_y=4e-3,
@@ -20,6 +24,9 @@ BUILTIN = {
     # apart within 0.03 s (gas pushed through the liquid), so it is not the default
     "sessile": dict(kind="sessile", name="sessile", boundary="box", box_x=10e-3, box_y=5e-3, nx=100,
                     lump_x=2.6e-3, lump_y=1.3e-3, t_end=0.01, contact_angle=True, theta_eq_deg=60.0),
+    "groove": dict(kind="groove", name="groove", boundary="box", box_x=20e-3, box_y=5e-3, nx=200,
+                   lump_x=5.2e-3, lump_y=2.6e-3, t_end=0.01, contact_angle=True, theta_eq_deg=80.0,
+                   groove_amplitude=1e-3, groove_wavelength=8e-3),
 }
 
 
@@ -28,6 +35,8 @@ def builtin_scene(name: str) -> Scene:
         raise SceneError(f"unknown scene {name!r}; built-in scenes: {', '.join(BUILTIN)} (or a .toml file)")
     return Scene(**BUILTIN[name])
 
+
+FLUID_CLEARANCE = 0.4       # dx: minimum distance of the initial fluid lattice from a curved floor
 
 COLOUR = {"none": -1, "gas": GAS, "liquid": LIQUID}
 
@@ -42,8 +51,15 @@ def build(scene: Scene):
     gy = (np.arange(ny) + 0.5) * dx
     X, Y = np.meshgrid(gx, gy, indexing="xy")
     pos = np.stack([X.ravel(), Y.ravel()], 1)
+    walls = None
+    if scene.kind == "groove":
+        walls = groove_walls(scene)
+        # fluid only outside the solid: a clearance of dx/2 from the floor curve, less a tolerance of dx/10 so
+        # that the row dx/2 above a groove bottom is kept (its neighbours sit a hair closer than dx/2 to the
+        # bending floor; dropping them leaves a hole of one cell in the first layer)
+        pos = pos[project_on_curve(pos, walls.curve)["distance"] >= FLUID_CLEARANCE * dx]
     cx = 0.5 * scene.box_x + scene.lump_offset_x
-    if scene.kind == "sessile":
+    if scene.kind in ("sessile", "groove"):
         y0, y1 = 0.0, scene.lump_y                      # resting on the floor
     else:
         cy = 0.5 * scene.box_y
@@ -58,7 +74,20 @@ def build(scene: Scene):
     if scene.perturbation > 0:
         rng = np.random.default_rng(scene.seed)
         pos = pos + rng.uniform(-1, 1, pos.shape) * scene.perturbation * dx
-    walls = None
-    if scene.boundary == "box":
+    if scene.boundary == "box" and walls is None:
         walls = box_walls(scene.box_x, scene.box_y, dx, scene.wall_layers, COLOUR[scene.wall_colour])
     return pos, phase, walls
+
+
+def groove_curve(scene: Scene):
+    """The floor of the 'groove' scene, Eq. 28 with the groove bottom at the box centre."""
+    return sinusoid(scene.groove_amplitude, scene.groove_wavelength, 0.5 * scene.box_x)
+
+
+def groove_walls(scene: Scene):
+    """Curved-floor walls of the 'groove' scene (refsph.walls.curved_floor_walls)."""
+    try:
+        return curved_floor_walls(scene.box_x, scene.box_y, scene.dx, scene.wall_layers, groove_curve(scene),
+                                  COLOUR[scene.wall_colour])
+    except ValueError as e:
+        raise SceneError(f"groove_amplitude = {scene.groove_amplitude!r} m: {e}") from None

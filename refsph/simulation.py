@@ -431,6 +431,9 @@ class Simulation:
         self.contacts = self.find_contact_points(ev)
         theta_in = s.theta_eq_deg + s.delta_theta_deg                 # Eq. 27
         colour = type_dummies(self.wall_x, self.contacts, theta_in, reach=SUPPORT * self.h + s.wall_layers * self.dx)
+        if self.walls.curve is not None:                              # curved floor (section 4.3)
+            from .contact.curved import type_dummies_curved
+            colour = type_dummies_curved(self.walls, self.contacts, theta_in, SUPPORT * self.h + s.wall_layers * self.dx)
         self._set_wall_colour(colour)
 
     def find_contact_points(self, ev):
@@ -438,6 +441,9 @@ class Simulation:
         the Dilts arc test), then l, g, p and p' for every contact point of every drop."""
         from .contact.boundary import contact_points_flat, dilts_boundary
         from .contact.virtual_interface import ContactPoint
+        if self.walls.curve is not None:                              # curved floor (section 4.3)
+            from .contact.curved import find_contact_points_curved
+            return find_contact_points_curved(self, ev)
         s, nf = self.scene, self.nf
         phase = self.fluid_props["phase"]
         if s.contact_detection == "dilts":
@@ -524,6 +530,15 @@ class Simulation:
                                        f"row of the fluid region [{x0:g},{x1:g}]x[{y0:g},{y1:g}] m) at "
                                        f"{self.x[bad][:3].tolist()}",
                                        k, "integrator", p)
+        if self.walls is not None and self.walls.curve is not None:
+            # curved floor: through the wall = more than dx/2 on the solid side of the surface
+            from .contact.curved import fluid_through_curve
+            bad, d = fluid_through_curve(self.x, self.walls.curve, self.dx)
+            if bad.any():
+                p = ids[bad][:5]
+                raise InstabilityError(f"step {k}: fluid particle(s) {p.tolist()} crossed the curved floor (more "
+                                       f"than dx/2 on the solid side; signed distances {d[bad][:3].tolist()} m) at "
+                                       f"{self.x[bad][:3].tolist()}", k, "integrator", p)
         m = float(self.fluid_props["mass"].sum())
         if abs(m - self.initial_mass) > 1e-12 * self.initial_mass:
             raise InstabilityError(f"step {k}: total mass changed {self.initial_mass:.12g} -> {m:.12g}", k, "mass")

@@ -8,6 +8,18 @@ l = 1..layers.  Each dummy remembers the surface point it hangs from (`anchor`) 
 contact-line stage can type dummies by the surface point and depth (curved walls), and each dummy carries a
 colour type (`colour`: 0 gas, 1 liquid, -1 none) that the colour function (Eq. 10) reads.  A flat box is
 the special case of four straight segments; corner dummies hang from the nearest end point.
+
+Curved floors (paper section 4.3, Eqs. 28-30; `curved_floor_walls`): the floor is a curve y = f(x) (the
+sinusoid of Eq. 28, any function, or a polyline), sampled by surface points uniformly spaced along the arc
+(spacing S/round(S/dx), within dx/2N of dx), with normals and tangents by Eqs. 29-30, and dummy layers
+laid along the inward normal -n at depths (l - 1/2) dx.  Each layer is the offset curve x(s) - d n(s),
+itself resampled uniformly at about dx along its own arc: on a convex crest the offset curves are shorter
+and carry fewer dummies, under a trough longer and carry more, so the dummy spacing stays about dx instead
+of bunching up (crests) or opening gaps (troughs) as a dummy per surface point and layer would.  A layer
+whose offset curve folds (the crest radius of curvature below its depth) is an error.  Every curved-floor
+dummy keeps the arc length of its foot on the curve (`CurvedSurface.dummy_s`), so that the contact-line
+stage can place it by (foot, depth) in a wall-tangent frame.  The flat floor (f = 0) gives box_walls'
+dummies (same positions to rounding, same order).
 """
 from __future__ import annotations
 
@@ -26,6 +38,7 @@ class Walls:
     depth: np.ndarray             # (Nw,) depth below the surface, m
     colour: np.ndarray            # (Nw,) int8 colour type: 0 gas, 1 liquid, -1 none (not in Eqs. 10-14)
     fluid_region: tuple[float, float, float, float]  # (x0, x1, y0, y1): where fluid may be
+    curve: "CurvedSurface | None" = None  # the floor when it is a curve (curved_floor_walls), else None
 
     @property
     def n(self) -> int:
@@ -153,3 +166,218 @@ def dummy_pressure(n_w, n0_w, B_w, gamma_w, p_b):
     350-650 /s, with or without gravity).  B_w, gamma_w: the gas's (the softest phase), so the wall is no
     stiffer than the gas the time step is set for."""
     return B_w * ((n_w / n0_w) ** gamma_w - 1.0) + p_b
+
+
+# ------------------------------------------------------------------------------------------------------------
+# curved floors (paper section 4.3)
+
+@dataclass
+class CurvedSurface:
+    """The floor curve of a Walls: its surface points (a slice of Walls.surface_points), their arc lengths,
+    Eq. 29-30 normals/tangents (tangent left -> right, normal into the fluid), and for every dummy the arc
+    length of its foot on the curve (nan for dummies of the side walls and ceiling)."""
+    points: np.ndarray        # (Nc, 2) m
+    normals: np.ndarray       # (Nc, 2)
+    tangents: np.ndarray      # (Nc, 2)
+    arc: np.ndarray           # (Nc,) arc length of each surface point from the curve's start at x0, m
+    length: float             # total arc length S of the curve over [x0, x1], m
+    first: int                # index of points[0] in Walls.surface_points
+    dummy_s: np.ndarray       # (Nw,) arc length of each dummy's foot, nan if not hung from the curve
+    function: object = None   # y = f(x) if the curve was given as a function
+
+
+def sinusoid(b: float, L: float, x_centre: float = 0.0, y_base: float = 0.0):
+    """Eq. (28): y(x) = b [1 - cos(q (x - x_centre))] + y_base, q = 2 pi / L (a groove bottom at x_centre)."""
+    q = 2.0 * np.pi / L
+
+    def f(x):
+        return y_base + b * (1.0 - np.cos(q * (np.asarray(x, dtype=np.float64) - x_centre)))
+    return f
+
+
+def _dense_curve(curve, x0: float, x1: float, dx: float, oversample: int = 64):
+    """A fine polyline of the curve over [x0, x1] (a function: `oversample` points per dx; a polyline: each
+    segment subdivided), with its cumulative arc length."""
+    if callable(curve):
+        m = int(np.ceil((x1 - x0) / dx)) * oversample + 1
+        xs = np.linspace(x0, x1, m)
+        d = np.stack([xs, np.asarray(curve(xs), dtype=np.float64)], 1)
+    else:
+        p = np.asarray(curve, dtype=np.float64)
+        if p.ndim != 2 or p.shape[1] != 2 or len(p) < 2:
+            raise ValueError("a polyline curve must be an (K >= 2, 2) array of points")
+        if np.any(np.diff(p[:, 0]) <= 0):
+            raise ValueError("a polyline floor must have strictly increasing x")
+        seg = []
+        for a, b in zip(p[:-1], p[1:]):
+            k = max(1, int(np.ceil(np.linalg.norm(b - a) / dx * oversample)))
+            seg.append(a + (b - a) * (np.arange(k) / k)[:, None])
+        seg.append(p[-1:])
+        d = np.concatenate(seg)
+    arc = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(d, axis=0), axis=1))])
+    return d, arc
+
+
+def _interp_polyline(arc_targets, arc, pts):
+    return np.stack([np.interp(arc_targets, arc, pts[:, 0]), np.interp(arc_targets, arc, pts[:, 1])], 1)
+
+
+def sample_curve(curve, x0: float, x1: float, dx: float):
+    """Surface points uniformly spaced along the arc of a floor curve between x = x0 and x = x1.
+
+    `curve`: a function y = f(x) (vectorised) or a polyline (K, 2) with increasing x.  With S the arc length,
+    N = round(S/dx) points sit at arc lengths (k + 1/2) S/N, k = 0..N-1 (a flat floor: the cell centres
+    (k + 1/2) dx).  Normals and tangents by Eqs. 29-30 (tangent left -> right, normal into the fluid above);
+    for a function the end points use ghost neighbours mirrored in x (x_{-1} = 2 x_0 - x_1), for a polyline
+    one-sided differences.  Returns (points (N, 2), normals, tangents, arc (N,), S)."""
+    dense, arc = _dense_curve(curve, x0, x1, dx)
+    S = float(arc[-1])
+    n = max(2, int(round(S / dx)))
+    s = (np.arange(n) + 0.5) * (S / n)
+    pts = _interp_polyline(s, arc, dense)
+    if callable(curve):
+        pts[:, 1] = curve(pts[:, 0])                # exactly on the curve
+        gx = np.array([2 * pts[0, 0] - pts[1, 0], 2 * pts[-1, 0] - pts[-2, 0]])
+        ghost = np.stack([gx, np.asarray(curve(gx), dtype=np.float64)], 1)
+        ext = np.concatenate([ghost[:1], pts, ghost[1:]])
+        nrm, tan = surface_normals_tangents(ext)
+        nrm, tan = nrm[1:-1], tan[1:-1]
+    else:
+        nrm, tan = surface_normals_tangents(pts)
+    return pts, nrm, tan, s, S
+
+
+def curve_dummy_layers(curve, x0: float, x1: float, dx: float, layers: int):
+    """Dummy layers under a floor curve (module docstring): layer l = 1..layers is the offset curve
+    x(s) - (l - 1/2) dx n(s) over the curve's arc [0, S], resampled at round(S_l/dx) points uniformly
+    spaced along its own arc length S_l.  Raises ValueError if an offset curve folds (the curve bends
+    tighter than the layer depth).  Returns (positions (M, 2), foot arc length s (M,), depth (M,))."""
+    dense, arc = _dense_curve(curve, x0, x1, dx)
+    t = np.gradient(dense, axis=0)
+    t /= np.linalg.norm(t, axis=1)[:, None]
+    nrm = np.stack([-t[:, 1], t[:, 0]], 1)
+    pos, foot, depth = [], [], []
+    for l in range(1, layers + 1):
+        d = (l - 0.5) * dx
+        o = dense - d * nrm
+        seg = np.diff(o, axis=0)
+        if np.any(np.einsum("ij,ij->i", seg, t[:-1] + t[1:]) <= 0):
+            raise ValueError(f"dummy layer {l} at depth {d:g} m folds: the wall curve bends with a radius of "
+                             f"curvature below {d:g} m somewhere on its convex parts (reduce the amplitude or "
+                             f"wall_layers)")
+        arc_o = np.concatenate([[0.0], np.cumsum(np.linalg.norm(seg, axis=1))])
+        n = max(2, int(round(arc_o[-1] / dx)))
+        so = (np.arange(n) + 0.5) * (arc_o[-1] / n)
+        pos.append(_interp_polyline(so, arc_o, o))
+        foot.append(np.interp(so, arc_o, arc))
+        depth.append(np.full(n, d))
+    return np.concatenate(pos), np.concatenate(foot), np.concatenate(depth)
+
+
+def curved_floor_walls(box_x: float, box_y: float, dx: float, layers: int, curve, colour: int = -1,
+                       min_gap: float = 0.5) -> Walls:
+    """Walls of the box [0, box_x] x [0, box_y] whose floor is the curve y = f(x) (function or polyline) over
+    [0, box_x]: the curve's surface points and dummy layers (`sample_curve`, `curve_dummy_layers`), plus the
+    side walls (lattice columns as in box_walls, from `layers` cells below the lowest point of the curve up
+    through the top corners; their surface points only above the curve's end heights) and the ceiling.
+    Curve dummies outside 0 <= x <= box_x are dropped (the side columns cover there), and of two dummies
+    closer than `min_gap` dx the later one (side/ceiling first, then the curve layers from the surface
+    down) is dropped.  Dummies are ordered by (y, x) like box_walls', so f = 0 reproduces box_walls.
+    The curve must lie inside the box: 0 <= f < box_y."""
+    from scipy.spatial import cKDTree
+    cp, cn, ct, carc, S = sample_curve(curve, 0.0, box_x, dx)
+    if np.any(cp[:, 1] < -1e-12 * box_y) or np.any(cp[:, 1] >= box_y):
+        raise ValueError(f"the floor curve must lie in 0 <= y < box_y = {box_y:g} m "
+                         f"(it spans [{cp[:, 1].min():g}, {cp[:, 1].max():g}] m)")
+    dpos, dfoot, ddepth = curve_dummy_layers(curve, 0.0, box_x, dx, layers)
+    keep = (dpos[:, 0] >= 0.0) & (dpos[:, 0] <= box_x)
+    dpos, dfoot, ddepth = dpos[keep], dfoot[keep], ddepth[keep]
+    nx, ny = int(round(box_x / dx)), int(round(box_y / dx))
+    y_left, y_right = float(cp[0, 1]), float(cp[-1, 1])
+    # side walls, ceiling: surface points and lattice dummies as in box_walls
+    xs = (np.arange(nx) + 0.5) * dx
+    ys = (np.arange(ny) + 0.5) * dx
+    segs = [(np.stack([np.full(ny, box_x), ys], 1)[ys > y_right], np.array([-1.0, 0.0])),
+            (np.stack([xs[::-1], np.full(nx, box_y)], 1), np.array([0.0, -1.0])),
+            (np.stack([np.zeros(ny), ys[::-1]], 1)[ys[::-1] > y_left], np.array([1.0, 0.0]))]
+    sp = np.concatenate([cp] + [s for s, _ in segs])
+    sn = np.concatenate([cn] + [np.repeat(n[None], len(s), 0) for s, n in segs])
+    st = np.concatenate([ct, np.stack([sn[len(cp):, 1], -sn[len(cp):, 0]], 1)])
+    j_lo = int(np.floor(min(0.0, float(cp[:, 1].min())) / dx)) - layers
+    gx = (np.arange(-layers, nx + layers) + 0.5) * dx
+    gy = (np.arange(j_lo, ny + layers) + 0.5) * dx
+    X, Y = np.meshgrid(gx, gy, indexing="xy")
+    lat = np.stack([X.ravel(), Y.ravel()], 1)
+    lat = lat[(lat[:, 0] < 0) | (lat[:, 0] > box_x) | (lat[:, 1] > box_y)]
+    pos = np.concatenate([lat, dpos])
+    foot = np.concatenate([np.full(len(lat), np.nan), dfoot])
+    depth = np.concatenate([np.zeros(len(lat)), ddepth])
+    # thin out dummies closer than min_gap dx (side/ceiling first, then the curve layers, shallow first)
+    pri = np.concatenate([np.zeros(len(lat)), ddepth / dx + 1.0])
+    order = np.lexsort((np.arange(len(pos)), pri))
+    pos, foot, depth = pos[order], foot[order], depth[order]
+    drop = np.zeros(len(pos), bool)
+    pairs = cKDTree(pos).query_pairs(min_gap * dx, output_type="ndarray")
+    for a, b in pairs[np.lexsort((pairs.max(1), pairs.min(1)))] if len(pairs) else ():
+        a, b = min(a, b), max(a, b)
+        if not drop[a]:
+            drop[b] = True
+    pos, foot, depth = pos[~drop], foot[~drop], depth[~drop]
+    o = np.lexsort((np.round(pos[:, 0] / dx, 6), np.round(pos[:, 1] / dx, 6)))
+    pos, foot, depth = pos[o], foot[o], depth[o]
+    on_curve = np.isfinite(foot)
+    # lattice dummies: depth outside the box / below the curve's end (Chebyshev at corners, as box_walls)
+    lat_m = ~on_curve
+    yc_end = np.where(pos[lat_m, 0] < 0, y_left, y_right)
+    depth[lat_m] = np.maximum.reduce([-pos[lat_m, 0], pos[lat_m, 0] - box_x, pos[lat_m, 1] - box_y,
+                                      np.where(pos[lat_m, 1] > box_y, -np.inf, yc_end - pos[lat_m, 1])])
+    anchor = np.empty(len(pos), np.intp)
+    ds = S / len(cp)
+    anchor[on_curve] = np.clip(np.floor(foot[on_curve] / ds).astype(np.intp), 0, len(cp) - 1)
+    if lat_m.any():
+        _, anchor[lat_m] = cKDTree(sp).query(pos[lat_m])
+    curve_obj = CurvedSurface(cp, cn, ct, carc, S, 0, foot, curve if callable(curve) else None)
+    return Walls(sp, sn, st, pos, anchor, depth, np.full(len(pos), colour, np.int8), (0.0, box_x, 0.0, box_y),
+                 curve_obj)
+
+
+def project_on_curve(points, curve: CurvedSurface):
+    """Nearest point of the floor curve to each point: the nearest surface point, refined by projecting on
+    its two adjacent segments (the end segments extended beyond the end points).
+
+    Returns dict(foot (P, 2), s (P,) arc length of the foot, distance (P,) signed distance (> 0 on the
+    fluid side), tangent (P, 2) and normal (P, 2): Eqs. 29-30 interpolated linearly along the segment and
+    normalised (tangent left -> right, normal into the fluid))."""
+    from scipy.spatial import cKDTree
+    q = np.atleast_2d(np.asarray(points, dtype=np.float64))
+    cp, n = curve.points, len(curve.points)
+    tree = getattr(curve, "_tree", None)
+    if tree is None:
+        tree = cKDTree(cp)
+        curve._tree = tree
+    _, k = tree.query(q)
+    best = None
+    for a in (np.clip(k - 1, 0, n - 2), np.clip(k, 0, n - 2)):
+        b = a + 1
+        ab = cp[b] - cp[a]
+        t = np.einsum("ij,ij->i", q - cp[a], ab) / np.einsum("ij,ij->i", ab, ab)
+        lo = np.where(a == 0, -np.inf, 0.0)          # the end segments extend beyond the end points
+        hi = np.where(b == n - 1, np.inf, 1.0)
+        t = np.clip(t, lo, hi)
+        foot = cp[a] + t[:, None] * ab
+        dist = np.linalg.norm(q - foot, axis=1)
+        cand = (a, t, foot, dist)
+        if best is None:
+            best = cand
+        else:
+            better = dist < best[3]
+            best = tuple(np.where(better[:, None], c, o) if c.ndim == 2 else np.where(better, c, o)
+                         for c, o in zip(cand, best))
+    a, t, foot, dist = best
+    b = a + 1
+    s = curve.arc[a] + t * (curve.arc[b] - curve.arc[a])
+    tan = curve.tangents[a] * (1 - t)[:, None] + curve.tangents[b] * t[:, None]
+    tan /= np.linalg.norm(tan, axis=1)[:, None]
+    nrm = np.stack([-tan[:, 1], tan[:, 0]], 1)
+    sign = np.where(np.einsum("ij,ij->i", q - foot, nrm) < 0, -1.0, 1.0)
+    return dict(foot=foot, s=s, distance=sign * dist, tangent=tan, normal=nrm)
