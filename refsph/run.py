@@ -92,6 +92,15 @@ def run(scene: Scene, out_dir: str | Path, t_end: float | None = None, steps: in
         except (ValueError, IndexError, np.linalg.LinAlgError) as e:   # no drop on the floor any more
             summary["contact_angle_left_deg"] = summary["contact_angle_right_deg"] = None
             summary["contact_angle_error"] = str(e)
+        if sim.walls.curve is not None:       # curved floor: angles against the local wall tangent (section 4.3)
+            from .contact.measure import measure_contact_angles_curved
+            m = measure_contact_angles_curved(sim.x, sim.fluid_props["phase"], sim.walls.curve, sim.h, sim.dx)
+            fin_ = lambda v: float(v) if np.isfinite(v) else None
+            summary["contact_angle_left_deg"], summary["contact_angle_right_deg"] = fin_(m["left_deg"]), fin_(m["right_deg"])
+            summary["contact_angle_method"] = "local fit of the interface 1.5-6 dx from the curved wall, local tangent"
+            summary["contact_angle_circle_left_deg"] = summary["contact_angle_circle_right_deg"] = None
+            summary["contact_points_measured"] = [m["p_left"], m["p_right"]]
+            summary.pop("contact_angle_error", None)
         summary["contact_points"] = [dict(side=c.side, drop=c.drop, p_wall=c.p_wall.tolist()) for c in sim.contacts]
     np.savez(out / "state.npz", **sim.state_arrays())
     (out / "summary.json").write_text(json.dumps(summary, indent=1, default=float))

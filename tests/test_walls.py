@@ -1,3 +1,4 @@
+import pytest
 import numpy as np
 
 from refsph.neighbours import find_pairs
@@ -87,3 +88,27 @@ def test_per_phase_wall_pressure_keeps_phases_apart():
         seen = sw > 0
         assert seen.sum() > 20
         assert np.allclose(Pw[seen], P0 + r * g * (6e-4 - w.positions[seen, 1]), rtol=0, atol=1e-9 * P0)
+
+
+def test_polyline_floor_walls():
+    """A polyline floor (a V groove with 30-degree flanks): surface points uniform along the
+    arc, normals into the fluid, every dummy hung at its depth below the surface, no dummy closer than dx/2."""
+    from scipy.spatial import cKDTree
+    from refsph.walls import curved_floor_walls, project_on_curve
+    dx = 1e-4
+    t = np.tan(np.radians(30.0))
+    poly = np.array([[0.0, 10 * dx * t], [10 * dx, 0.0], [20 * dx, 10 * dx * t]])
+    w = curved_floor_walls(20 * dx, 12 * dx, dx, 3, poly)
+    c = w.curve
+    assert len(c.points) == int(round(c.length / dx))
+    assert c.length == pytest.approx(2 * 10 * dx / np.cos(np.radians(30.0)), rel=1e-12)
+    assert np.allclose(np.linalg.norm(np.diff(c.points, axis=0), axis=1)[np.abs(c.points[1:, 0] - 10 * dx) > dx],
+                       c.length / len(c.points))
+    assert np.all(c.normals[:, 1] > 0) and np.allclose(np.abs(c.normals[2, 0]), 0.5)
+    on = np.isfinite(c.dummy_s)
+    assert set(np.round(w.depth[on] / dx, 9)) == {0.5, 1.5, 2.5}
+    d, _ = cKDTree(w.positions).query(w.positions, 2)
+    assert d[:, 1].min() >= 0.5 * dx
+    away = on & (np.abs(w.positions[:, 0] - 10 * dx) > 3 * dx)       # the kink: the offset curves round it
+    pr = project_on_curve(w.positions[away], c)
+    assert np.allclose(-pr["distance"], w.depth[away], rtol=0, atol=1e-9 * dx)

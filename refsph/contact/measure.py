@@ -196,3 +196,93 @@ def measure_contact_angles(positions, phase, y_wall, h, dx, method="local", ymin
     tl, cl = contact_angle_local_fit(pts, LEFT, y_wall, xl, dx, ymin, ymax, x_split=mid)
     tr, cr = contact_angle_local_fit(pts, RIGHT, y_wall, xr, dx, ymin, ymax, x_split=mid)
     return dict(left_deg=tl, right_deg=tr, x_left=cl, x_right=cr, method="local")
+
+
+# ------------------------------------------------------------------------------------------------------------
+# curved floors (paper section 4.3): angles against the local wall tangent
+
+def _fit_rotated(q, degree, up):
+    """Quadratic of the points in their own frame: principal axis t (oriented along `up`), normal n,
+    w(s) = c0 + c1 s + c2 s^2.  Returns (mean, t, n, c)."""
+    m = q.mean(axis=0)
+    d = q - m
+    t = np.linalg.eigh(d.T @ d)[1][:, 1]
+    t = t if t @ up >= 0 else -t
+    n = np.array([-t[1], t[0]])
+    c = np.zeros(3)
+    c[:degree + 1] = _polyfit(d @ t, d @ n, degree)
+    return m, t, n, c
+
+
+def contact_angle_local_fit_curved(points, side, curve, s_split, dx, dmin=None, dmax=None, degree=2):
+    """Contact angle of one side of a drop on a curved floor (refsph.walls.CurvedSurface), measured inside the
+    liquid against the LOCAL wall tangent at the contact point.
+
+    Interface points with signed wall distance in [dmin, dmax] (defaults 1.5 dx, 6 dx) and arc position on
+    the `side` of `s_split` (+1 right: s > s_split) are fitted by a quadratic in their own principal frame
+    (as `contact_angle_local_fit`); the fitted curve is followed down to its crossing with the wall (sampled,
+    the sign change of the signed distance nearest the band, refined linearly), and with t the fitted
+    tangent there (pointing away from the wall) and (t_w, n_w) the wall's tangent (left -> right) and normal
+    at the crossing, theta = atan2(t . n_w, -side t . t_w).  On a flat floor this is contact_angle_local_fit.
+    Returns (theta_deg, crossing point (2,)); (nan, nan-point) with fewer than degree + 2 points or no
+    crossing."""
+    from ..walls import project_on_curve
+    dmin = 1.5 * dx if dmin is None else dmin
+    dmax = 6.0 * dx if dmax is None else dmax
+    nan = (float("nan"), np.full(2, np.nan))
+    p = np.asarray(points, dtype=np.float64)
+    if len(p) == 0:
+        return nan
+    pr = project_on_curve(p, curve)
+    sel = (pr["distance"] >= dmin) & (pr["distance"] <= dmax) & (side * (pr["s"] - s_split) > 0)
+    p = p[sel]
+    if len(p) < degree + 2:
+        return nan
+    origin = p.mean(axis=0)
+    up = pr["normal"][sel].mean(axis=0)
+    q = (p - origin) / dx
+    m, t, n, c = _fit_rotated(q, degree, up)
+    proj = (q - m) @ t
+    ss = np.linspace(proj.min() - 3.0 * dmax / dx, proj.max(), 4000)
+    w = c[0] + c[1] * ss + c[2] * ss * ss
+    curve_pts = origin + dx * (m[None] + ss[:, None] * t[None] + w[:, None] * n[None])
+    sd = project_on_curve(curve_pts, curve)["distance"]
+    cross = np.nonzero((sd[:-1] < 0) & (sd[1:] >= 0))[0]
+    if len(cross) == 0:
+        return nan
+    k = cross[-1]                                   # the crossing nearest the band
+    f = sd[k] / (sd[k] - sd[k + 1])
+    s0 = ss[k] + f * (ss[k + 1] - ss[k])
+    at = origin + dx * (m + s0 * t + (c[0] + c[1] * s0 + c[2] * s0 * s0) * n)
+    tangent = t + (c[1] + 2.0 * c[2] * s0) * n
+    wf = project_on_curve(at[None], curve)
+    tw, nw = wf["tangent"][0], wf["normal"][0]
+    if tangent @ nw < 0:
+        tangent = -tangent
+    theta = np.degrees(np.arctan2(tangent @ nw, -side * (tangent @ tw)))
+    return float(theta), wf["foot"][0]
+
+
+def measure_contact_angles_curved(positions, phase, curve, h, dx, dmin=None, dmax=None, layer=1.5):
+    """Left and right contact angles (degrees, inside the liquid, against the local wall tangent) of a single
+    drop on a curved floor: interface points as `measure_contact_angles`, sides split at the middle (in arc
+    length) of the wetted first layer (liquid within `layer` dx of the wall), `contact_angle_local_fit_curved`
+    per side.  Returns dict(left_deg, right_deg, p_left, p_right (contact points on the wall), x_left,
+    x_right, method)."""
+    from ..walls import project_on_curve
+    x = np.asarray(positions, dtype=np.float64)
+    phase = np.asarray(phase)
+    fluid = np.nonzero((phase == LIQUID) | (phase == GAS))[0]
+    pl = find_pairs(x[fluid], 1.5 * h)
+    pts = interface_points(x[fluid], phase[fluid], pl.i, pl.j, h)
+    pr = project_on_curve(x[fluid], curve)
+    near = (phase[fluid] == LIQUID) & (pr["distance"] < layer * dx)
+    nan = float("nan")
+    if not near.any() or len(pts) == 0:
+        return dict(left_deg=nan, right_deg=nan, p_left=[nan, nan], p_right=[nan, nan], x_left=nan, x_right=nan,
+                    method="local-curved")
+    s_mid = 0.5 * (pr["s"][near].min() + pr["s"][near].max())
+    tl, pl_ = contact_angle_local_fit_curved(pts, LEFT, curve, s_mid, dx, dmin, dmax)
+    tr, pr_ = contact_angle_local_fit_curved(pts, RIGHT, curve, s_mid, dx, dmin, dmax)
+    return dict(left_deg=tl, right_deg=tr, p_left=pl_.tolist(), p_right=pr_.tolist(), x_left=float(pl_[0]),
+                x_right=float(pr_[0]), method="local-curved")
