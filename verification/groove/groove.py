@@ -1,0 +1,186 @@
+"""Drops in a sinusoidal groove (paper section 4.3, Figs. 19-22) against the analytic Young-Laplace shape.
+
+Runs a groove scene (TOML case in verification/groove/cases/, or a built-in scene name) for --t-end, or reads
+a final state.npz of an earlier run (--state), and compares the drop with verification/analytic/young_laplace.py
+groove_drop for the SPH drop's liquid area (buoyant density rho_l - rho_g, angle from the LOCAL wall tangent):
+
+  contact points  measured (local interface fit crossing the wall) vs analytic (+-x0, y_w(x0)), in dx
+  local angle     measured against the local wall tangent vs theta_eq
+  apex height     highest interface point within 2 dx of the groove centre vs the analytic apex, in dx
+  profile         RMS distance of the interface points (farther than 1.5 dx from the wall) to the analytic
+                  profile, in dx
+  centre          midpoint of the measured contact points minus the groove centre, in dx (Fig. 22)
+
+Targets (issue): contact points within 1.5 dx, local angle within 3 deg, off-centre lump centred within 1 dx.
+Writes <out>/groove_compare.json and <out>/groove_compare.png (particles, dummies by colour type, analytic
+profile, wall) and prints a markdown table row.
+
+    python verification/groove/groove.py verification/groove/cases/fig21_x0_1p5.toml --t-end 0.2
+    python verification/groove/groove.py verification/groove/cases/fig21_x0_1p5.toml --state logs/x/state.npz
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[2]
+sys.path.insert(0, str(ROOT))
+
+from refsph import GAS, LIQUID, WALL  # noqa: E402
+from refsph.contact.measure import interface_points, measure_contact_angles_curved  # noqa: E402
+from refsph.neighbours import find_pairs  # noqa: E402
+from refsph.scene import load_toml  # noqa: E402
+from refsph.scenes import builtin_scene, groove_walls  # noqa: E402
+from refsph.walls import project_on_curve  # noqa: E402
+from verification.analytic.young_laplace import groove_drop  # noqa: E402
+
+TARGET_CONTACT_DX, TARGET_ANGLE_DEG, TARGET_CENTRE_DX = 1.5, 3.0, 1.0
+
+
+def load_scene(arg):
+    return load_toml(arg) if arg.endswith(".toml") else builtin_scene(arg)
+
+
+def compare(scene, positions, phase, wall_positions=None, wall_colour=None):
+    """The comparison of one state with the analytic groove drop (module docstring); returns a dict."""
+    dx, h = scene.dx, scene.h
+    walls = groove_walls(scene)
+    curve = walls.curve
+    xc = 0.5 * scene.box_x
+    liq = phase == LIQUID
+    area = float(liq.sum()) * dx * dx
+    out = dict(case=scene.name, area_mm2=area * 1e6, theta_eq_deg=scene.theta_eq_deg, b=scene.groove_amplitude,
+               L=scene.groove_wavelength, dx=dx)
+    m = measure_contact_angles_curved(positions, phase, curve, h, dx)
+    pl, pr = np.array(m["p_left"]), np.array(m["p_right"])
+    out.update(theta_left_deg=m["left_deg"], theta_right_deg=m["right_deg"], p_left=pl.tolist(), p_right=pr.tolist(),
+               centre_offset_dx=float((0.5 * (pl[0] + pr[0]) - xc) / dx))
+    fl = (phase == LIQUID) | (phase == GAS)
+    pp = find_pairs(positions[fl], 1.5 * h)
+    pts = interface_points(positions[fl], phase[fl], pp.i, pp.j, h)
+    top = pts[np.abs(pts[:, 0] - xc) < 2 * dx]
+    out["apex_height_mm"] = float(top[:, 1].max() * 1e3) if len(top) else float("nan")
+    try:
+        ana = groove_drop(area, scene.theta_eq_deg, scene.sigma, scene.rho_l - scene.rho_g, scene.gravity,
+                          scene.groove_amplitude, scene.groove_wavelength)
+    except ValueError as e:
+        out["analytic_error"] = str(e)
+        return out, None, pts
+    x0, yc = ana["x0"], ana["contact_height"]
+    al, ar = np.array([xc - x0, yc]), np.array([xc + x0, yc])
+    prof = np.stack([ana["x"] + xc, ana["y"]], 1)
+    far = pts[project_on_curve(pts, curve)["distance"] > 1.5 * dx] if len(pts) else pts
+    seg_d = _distance_to_polyline(far, prof)
+    out.update(x0_mm=x0 * 1e3, analytic_apex_mm=ana["apex_height"] * 1e3,
+               contact_err_left_dx=float(np.linalg.norm(pl - al) / dx),
+               contact_err_right_dx=float(np.linalg.norm(pr - ar) / dx),
+               angle_err_left_deg=float(m["left_deg"] - scene.theta_eq_deg),
+               angle_err_right_deg=float(m["right_deg"] - scene.theta_eq_deg),
+               apex_err_dx=float((out["apex_height_mm"] * 1e-3 - ana["apex_height"]) / dx),
+               profile_rms_dx=float(np.sqrt(np.mean(seg_d ** 2)) / dx) if len(seg_d) else float("nan"))
+    ok = (max(out["contact_err_left_dx"], out["contact_err_right_dx"]) <= TARGET_CONTACT_DX
+          and max(abs(out["angle_err_left_deg"]), abs(out["angle_err_right_deg"])) <= TARGET_ANGLE_DEG)
+    if scene.lump_offset_x != 0:
+        ok = ok and abs(out["centre_offset_dx"]) <= TARGET_CENTRE_DX
+    out["targets_met"] = bool(ok)
+    return out, prof, pts
+
+
+def _distance_to_polyline(p, poly):
+    if len(p) == 0:
+        return np.zeros(0)
+    a, b = poly[:-1], poly[1:]
+    ab = b - a
+    t = np.clip(((p[:, None, :] - a[None]) * ab[None]).sum(-1) / np.maximum((ab * ab).sum(-1), 1e-300)[None], 0, 1)
+    d = np.linalg.norm(p[:, None, :] - (a[None] + t[..., None] * ab[None]), axis=-1)
+    return d.min(axis=1)
+
+
+def plot(path, scene, positions, phase, prof, wall_positions, wall_colour, res):
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    dx, xc = scene.dx, 0.5 * scene.box_x
+    fig, ax = plt.subplots(figsize=(9, 4.5))
+    liq, gas = phase == LIQUID, phase == GAS
+    ax.scatter(positions[gas, 0] * 1e3, positions[gas, 1] * 1e3, s=0.5, c="0.8", lw=0)
+    ax.scatter(positions[liq, 0] * 1e3, positions[liq, 1] * 1e3, s=2, c="tab:blue", lw=0, label="liquid")
+    if wall_positions is not None:
+        wl = wall_colour == LIQUID
+        ax.scatter(wall_positions[wl, 0] * 1e3, wall_positions[wl, 1] * 1e3, s=2, c="tab:cyan", lw=0,
+                   label="liquid-typed dummies")
+        ax.scatter(wall_positions[~wl, 0] * 1e3, wall_positions[~wl, 1] * 1e3, s=2, c="tab:red", lw=0,
+                   label="gas-typed dummies")
+    xs = np.linspace(0, scene.box_x, 2000)
+    w = groove_walls(scene).curve.function
+    ax.plot(xs * 1e3, w(xs) * 1e3, "k-", lw=0.8, label="wall")
+    if prof is not None:
+        ax.plot(prof[:, 0] * 1e3, prof[:, 1] * 1e3, "m-", lw=1.2, label="analytic (Young-Laplace)")
+    for key in ("p_left", "p_right"):
+        if np.all(np.isfinite(res[key])):
+            ax.plot(res[key][0] * 1e3, res[key][1] * 1e3, "k*", ms=8)
+    half = 0.6 * scene.groove_wavelength + 3 * dx
+    ax.set_xlim((xc - half) * 1e3, (xc + half) * 1e3)
+    ax.set_ylim(-0.4, min(scene.box_y, 2.2 * scene.groove_amplitude + 3e-3) * 1e3)
+    ax.set_aspect("equal")
+    ax.set_xlabel("x (mm)")
+    ax.set_ylabel("y (mm)")
+    ax.set_title(f"{res['case']}: theta_L {res['theta_left_deg']:.1f}, theta_R {res['theta_right_deg']:.1f} deg "
+                 f"(target {scene.theta_eq_deg:g})", fontsize=9)
+    ax.legend(fontsize=7, loc="upper right")
+    fig.tight_layout()
+    fig.savefig(path, dpi=130)
+    plt.close(fig)
+
+
+def table_row(r, t):
+    f = lambda k, fmt="{:.2f}": fmt.format(r[k]) if k in r and r[k] is not None and np.isfinite(r[k]) else "-"
+    return (f"| {r['case']} | {t:.4f} | {f('area_mm2', '{:.3f}')} | {f('x0_mm', '{:.3f}')} | "
+            f"{f('contact_err_left_dx')} / {f('contact_err_right_dx')} | {f('theta_left_deg', '{:.1f}')} / "
+            f"{f('theta_right_deg', '{:.1f}')} | {f('apex_err_dx')} | {f('profile_rms_dx')} | "
+            f"{f('centre_offset_dx')} | {'yes' if r.get('targets_met') else 'no'} |")
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("scene", help="groove case TOML or built-in scene name")
+    ap.add_argument("--t-end", type=float, help="run the case for this physical time (s)")
+    ap.add_argument("--steps", type=int, help="or for this many steps")
+    ap.add_argument("--state", help="compare an existing state.npz instead of running")
+    ap.add_argument("--out", help="output folder (default logs/groove/<case name>)")
+    a = ap.parse_args(argv)
+    scene = load_scene(a.scene)
+    if scene.kind != "groove":
+        ap.error(f"scene {a.scene!r} is kind {scene.kind!r}, not 'groove'")
+    out = Path(a.out) if a.out else ROOT / "logs" / "groove" / scene.name
+    out.mkdir(parents=True, exist_ok=True)
+    if a.state:
+        st = np.load(a.state)
+        ph, pos = st["phase"], st["positions"]
+        fl = ph != WALL
+        positions, phase, wpos, wcol = pos[fl], ph[fl], pos[~fl], st["colour"][~fl]
+        t, status = float(st["time"]), "from " + a.state
+    else:
+        from refsph.run import run
+        res = run(scene, out, t_end=a.t_end, steps=a.steps, record=False, progress=True)
+        sim = res["simulation"]
+        positions, phase, wpos, wcol = sim.x, sim.fluid_props["phase"], sim.wall_x, sim.wall_colour
+        t, status = sim.time, res["status"]
+    r, prof, _ = compare(scene, positions, phase)
+    r.update(time=t, status=status)
+    (out / "groove_compare.json").write_text(json.dumps(r, indent=1, default=float))
+    plot(out / "groove_compare.png", scene, positions, phase, prof, wpos, wcol, r)
+    print("| case | t (s) | area mm^2 | analytic x0 mm | contact err L/R (dx) | theta L/R (deg) | apex err (dx) "
+          "| profile RMS (dx) | centre (dx) | targets |")
+    print("|---|---|---|---|---|---|---|---|---|---|")
+    print(table_row(r, t))
+    print(f"wrote {out}/groove_compare.json, groove_compare.png")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
