@@ -5,6 +5,7 @@ import argparse
 import sys
 from pathlib import Path
 
+from .checkpoint import CheckpointError
 from .scene import Scene, SceneError, apply_overrides, load_toml
 
 
@@ -18,7 +19,7 @@ def main(argv=None):
     sub = p.add_subparsers(dest="cmd", required=True)
     r = sub.add_parser("run", help="run a scene", formatter_class=argparse.RawDescriptionHelpFormatter,
                        epilog=_scene_help())
-    r.add_argument("scene", nargs="?", default="sessile",
+    r.add_argument("scene", nargs="?", default=None,
                    help="built-in scene (square-drop, sessile) or a .toml file (default: sessile)")
     g = r.add_mutually_exclusive_group()
     g.add_argument("--t-end", type=float, help="physical end time in s (default: the scene's t_end)")
@@ -28,6 +29,12 @@ def main(argv=None):
     r.add_argument("--no-record", action="store_true", help="do not write the rerun recording")
     r.add_argument("--log-every", type=int, help="particle fields in the recording every K steps (default: ~200 frames)")
     r.add_argument("--quiet", action="store_true", help="no progress lines")
+    r.add_argument("--checkpoint-every", type=int, metavar="N",
+                   help="write OUT/checkpoint.npz every N steps (default: about 10%% of the run, 100-10000 steps; "
+                        "0: only on SIGINT, which always writes one)")
+    r.add_argument("--resume", metavar="CHECKPOINT",
+                   help="continue the run saved in CHECKPOINT (its scene; bit for bit the uninterrupted run); "
+                        "default --out: the checkpoint's folder, default end: the saved run's")
     sub.add_parser("scenes", help="list the built-in scenes and the scene fields")
     a = p.parse_args(argv)
     try:
@@ -37,24 +44,48 @@ def main(argv=None):
             print(_scene_help())
             return 0
         from .scenes import builtin_scene
-        if a.scene.endswith(".toml"):
+        if a.resume is not None:
+            from .checkpoint import read_checkpoint
+            if a.scene is not None or a.set:
+                raise SceneError("--resume takes the scene from the checkpoint: give no SCENE and no --set")
+            scene = read_checkpoint(a.resume)[1]["scene"]
+        elif (a.scene or "sessile").endswith(".toml"):
             scene = load_toml(a.scene)
         else:
-            scene = builtin_scene(a.scene)
-        scene = apply_overrides(scene, a.set)
-        if a.t_end is not None and not a.t_end > 0:
-            raise SceneError(f"--t-end {a.t_end}: must be > 0 s")
+            scene = builtin_scene(a.scene or "sessile")
+        if a.resume is None:
+            scene = apply_overrides(scene, a.set)
+        if a.t_end is not None and not 0 < a.t_end < float("inf"):
+            raise SceneError(f"--t-end {a.t_end}: must be > 0 s and finite")
         if a.steps is not None and a.steps < 1:
             raise SceneError(f"--steps {a.steps}: must be >= 1")
         if a.log_every is not None and a.log_every < 1:
             raise SceneError(f"--log-every {a.log_every}: must be >= 1")
-    except SceneError as e:
+        if a.checkpoint_every is not None and a.checkpoint_every < 0:
+            raise SceneError(f"--checkpoint-every {a.checkpoint_every}: must be >= 0 (0: only on SIGINT)")
+        if a.out:
+            out = Path(a.out)
+        elif a.resume is not None:
+            out = Path(a.resume).parent
+        else:
+            out = Path("logs") / scene.name
+        if out.exists() and not out.is_dir():
+            raise SceneError(f"--out {str(out)!r}: exists and is not a directory")
+        try:
+            out.mkdir(parents=True, exist_ok=True)
+        except OSError as e:
+            raise SceneError(f"--out {str(out)!r}: cannot be created ({e.strerror})") from None
+    except (SceneError, CheckpointError) as e:
         print(f"refsph: error: {e}", file=sys.stderr)
         return 2
     from .run import run
-    out = Path(a.out) if a.out else Path("logs") / scene.name
-    res = run(scene, out, t_end=a.t_end, steps=a.steps, record=not a.no_record, log_every=a.log_every,
-              progress=not a.quiet)
+    try:
+        res = run(None if a.resume else scene, out, t_end=a.t_end, steps=a.steps, record=not a.no_record,
+                  log_every=a.log_every, progress=not a.quiet, checkpoint_every=a.checkpoint_every,
+                  resume=a.resume)
+    except CheckpointError as e:
+        print(f"refsph: error: {e}", file=sys.stderr)
+        return 2
     return 0 if res["status"] == "completed" else (130 if res["status"] == "interrupted" else 1)
 
 

@@ -16,12 +16,30 @@ from .simulation import InstabilityError, Simulation
 
 def run(scene: Scene, out_dir: str | Path, t_end: float | None = None, steps: int | None = None,
         record: bool = True, log_every: int | None = None, stages=None, progress: bool = True,
-        observers=()) -> dict:
+        observers=(), checkpoint_every: int | None = None, resume=None) -> dict:
+    """Run `scene` (or, with `resume`, the run saved in that checkpoint file) to t_end / `steps`.
+    checkpoint_every: write out_dir/checkpoint.npz every N steps (None: about 10% of the run, see
+    refsph.checkpoint; 0: only on SIGINT)."""
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
-    sim = Simulation(scene)
+    resumed = None
+    if resume is not None:
+        from .checkpoint import load_checkpoint
+        sim, resumed = load_checkpoint(resume)
+        scene = sim.scene
+        if t_end is None and steps is None:
+            t_end, steps = resumed.get("t_end"), resumed.get("max_steps")
+    else:
+        sim = Simulation(scene)
     t_end = scene.t_end if t_end is None else t_end
     max_steps = steps if steps is not None else (scene.max_steps or None)
+    from .checkpoint import default_checkpoint_every, save_checkpoint
+    if checkpoint_every is None:
+        checkpoint_every = default_checkpoint_every(sim, t_end, max_steps)
+    ckpt_path = out / "checkpoint.npz"
+    if resume is None and ckpt_path.exists():
+        ckpt_path.unlink()             # a checkpoint of an earlier run in this folder
+    step0, wall0 = sim.step_count, (resumed or {}).get("wall_time", 0.0)
     if log_every is None:
         dt0 = sim.time_step()[0]
         n_est = max_steps or int(t_end / dt0) + 1
@@ -29,7 +47,7 @@ def run(scene: Scene, out_dir: str | Path, t_end: float | None = None, steps: in
     rec = None
     if record:
         from .recording import STAGES, Recorder
-        rec = Recorder(out / "run.rrd", sim, log_every, stages or STAGES)
+        rec = Recorder(out / ("run.rrd" if resumed is None else f"run-from-step-{step0}.rrd"), sim, log_every, stages or STAGES)
     if progress:
         print(f"refsph {__version__}: scene {scene.name!r} ({scene.kind}), {sim.nf} fluid + {sim.nw} dummy "
               f"particles, dx = {scene.dx:g} m", flush=True)
@@ -42,7 +60,11 @@ def run(scene: Scene, out_dir: str | Path, t_end: float | None = None, steps: in
     old = signal.signal(signal.SIGINT, on_sigint) if _main_thread() else None
     t0 = time.perf_counter()
     last_print = t0
-    crit_count = {}
+    crit_count = dict((resumed or {}).get("limiting_dt_counts", {}))
+
+    def checkpoint():
+        save_checkpoint(ckpt_path, sim, dict(t_end=t_end, max_steps=max_steps, limiting_dt_counts=crit_count,
+                                             wall_time=wall0 + time.perf_counter() - t0))
     try:
         while sim.time < t_end * (1 - 1e-12) and (max_steps is None or sim.step_count < max_steps):
             sim.step()
@@ -51,13 +73,16 @@ def run(scene: Scene, out_dir: str | Path, t_end: float | None = None, steps: in
                 rec.log_step()
             for ob in observers:
                 ob(sim)
+            if checkpoint_every and sim.step_count % checkpoint_every == 0:
+                checkpoint()
             if interrupted["flag"]:
-                status, reason = "interrupted", f"SIGINT at step {sim.step_count}"
+                checkpoint()
+                status, reason = "interrupted", f"SIGINT at step {sim.step_count}; resume with --resume {ckpt_path}"
                 break
             now = time.perf_counter()
             if progress and now - last_print > 5.0:
                 ke = sim.kinetic_energy()
-                rate = sim.step_count / (now - t0)
+                rate = (sim.step_count - step0) / (now - t0)
                 print(f"  t = {sim.time:.5f} s  dt = {sim.last_dt:.3e} s  step {sim.step_count}  "
                       f"{rate:.0f} steps/s  KE = {ke['liquid'] + ke['gas']:.3e} J/m", flush=True)
                 last_print = now
@@ -66,7 +91,7 @@ def run(scene: Scene, out_dir: str | Path, t_end: float | None = None, steps: in
     finally:
         if old is not None:
             signal.signal(signal.SIGINT, old)
-    wall = time.perf_counter() - t0
+    wall = wall0 + time.perf_counter() - t0
     ke = sim.kinetic_energy()
     mass = float(sim.fluid_props["mass"].sum())
     summary = dict(
@@ -78,6 +103,10 @@ def run(scene: Scene, out_dir: str | Path, t_end: float | None = None, steps: in
         force_evaluations=sim.evaluations, active_stages=sim.active_stages,
         us_per_particle_step=wall / max(sim.step_count, 1) / sim.n * 1e6,
     )
+    if resumed is not None:
+        summary["resumed_from"] = dict(checkpoint=str(resume), step=step0)
+    if ckpt_path.exists():
+        summary["checkpoint"] = str(ckpt_path)     # the last one written (or the one resumed from)
     if sim.contact_on:
         from .contact.measure import measure_contact_angles
         try:

@@ -1,0 +1,208 @@
+"""Checkpoints: the complete solver state of a `Simulation` between two steps, so that a resumed run
+reproduces the uninterrupted run bit for bit (same machine, same library versions).
+
+Format: one `.npz` (uncompressed zip of .npy arrays, read with allow_pickle=False) holding the arrays below
+and `meta`, a JSON text (0-d unicode array) with the format name `refsph-checkpoint`, the format version,
+the refsph version, the scene (every Scene field) and the scalar state.  Arrays (current particle order,
+which is the spatial-sort order, not the id order of state.npz):
+
+  x, u (Nf, 2)        fluid positions (m) and velocities (m/s)
+  a (Nf, 2)           kick-drift-kick only: the acceleration of the last force evaluation (m/s^2)
+  ids (Nf,)           particle id of each row: the accumulated spatial-sort permutation (the per-particle
+                      constants mass, rho0, gamma, c, mu, phase are rebuilt from the scene and permuted by it)
+  wall_colour (Nw,)   int8 dummy colour types (re-typed each step by the contact-line stage)
+  time, dt0, last_dt  () float64: physical time, first dt (reference of the dt floor), last dt (NaN if none)
+  x_build (N, 2)      all positions at the last neighbour build (Verlet reference); the pair list is rebuilt
+                      from them, which gives the identical pair order, image shifts and band lists
+  x_eval (Nf, 2)      fluid positions of the last force evaluation; re-evaluated on load so that the stage
+                      outputs the next step reads (interface flags for the triple points, density, pressure)
+                      are the same arrays
+  contact_*           the contact points of the last contact-line update (side, drop, l, g, p, p', tau, n)
+
+meta also holds the step count, whether a spatial re-sort is pending, the force-evaluation and neighbour-
+build counters, the last limiting dt criterion and criteria, and the run loop's own state (`run`: t_end,
+max_steps, counts of the limiting criteria, accumulated wall time).
+
+`save_checkpoint` writes atomically (a temporary file in the same folder, fsync, os.replace), so an
+interruption while writing leaves the previous checkpoint intact.  A missing, truncated, corrupt or foreign
+file raises `CheckpointError` with a one-line reason.
+"""
+from __future__ import annotations
+
+import json
+import os
+import zipfile
+from pathlib import Path
+
+import numpy as np
+
+from . import __version__
+
+FORMAT = "refsph-checkpoint"
+VERSION = 1
+_FLUID_KEYS = ("mass", "rho0", "gamma", "c", "mu", "phase", "ids")
+
+
+class CheckpointError(ValueError):
+    """A checkpoint file that cannot be used (the message names the file and the reason)."""
+
+
+def _opt(v):
+    return np.float64(np.nan if v is None else v)
+
+
+def _unopt(a):
+    v = float(a)
+    return None if np.isnan(v) else v
+
+
+def simulation_state(sim) -> tuple[dict, dict]:
+    """(arrays, meta) holding the complete state of `sim` between two steps; reads, never changes, `sim`."""
+    arrays = dict(x=sim.x, u=sim.u, ids=sim.fluid_props["ids"], wall_colour=sim.wall_colour,
+                  time=np.float64(sim.time), dt0=_opt(sim.dt0), last_dt=_opt(sim.last_dt))
+    if sim.a is not None:
+        arrays["a"] = sim.a
+    if sim.verlet.x_build is not None:
+        arrays["x_build"] = sim.verlet.x_build
+    ev = getattr(sim, "last_eval", None)
+    if ev is not None:
+        arrays["x_eval"] = ev.extra["x"]
+    cs = sim.contacts
+    if cs:
+        arrays["contact_side"] = np.array([c.side for c in cs], np.int64)
+        arrays["contact_drop"] = np.array([c.drop for c in cs], np.int64)
+        arrays["contact_l"] = np.array([c.l for c in cs], np.int64)
+        arrays["contact_g"] = np.array([c.g for c in cs], np.int64)
+        for k in ("p", "p_wall", "tangent", "normal"):
+            arrays["contact_" + k] = np.array([getattr(c, k) for c in cs], np.float64).reshape(len(cs), 2)
+    meta = dict(format=FORMAT, version=VERSION, refsph=__version__, scene=sim.scene.to_dict(),
+                nf=sim.nf, nw=sim.nw, step=sim.step_count, resort_pending=bool(sim._resort_pending),
+                evaluations=sim.evaluations, neighbour_builds=sim.verlet.builds,
+                last_criterion=sim.last_criterion, last_criteria=sim.last_criteria)
+    return arrays, meta
+
+
+def save_checkpoint(path, sim, run_state: dict | None = None) -> Path:
+    """Write the state of `sim` (and the run loop's `run_state`, JSON-serialisable) to `path` atomically."""
+    path = Path(path)
+    arrays, meta = simulation_state(sim)
+    meta["run"] = run_state or {}
+    arrays["meta"] = np.array(json.dumps(meta))
+    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
+    try:
+        with open(tmp, "wb") as f:
+            np.savez(f, **arrays)
+            f.flush()
+            os.fsync(f.fileno())
+        os.replace(tmp, path)
+    finally:
+        if tmp.exists():
+            tmp.unlink()
+    return path
+
+
+def read_checkpoint(path) -> tuple[dict, dict]:
+    """Read and validate a checkpoint file: (arrays, meta).  Raises CheckpointError naming the file."""
+    path = Path(path)
+    where = f"checkpoint {str(path)!r}"
+    if not path.exists():
+        raise CheckpointError(f"{where}: no such file")
+    if path.is_dir():
+        raise CheckpointError(f"{where}: is a directory, not a checkpoint file")
+    try:
+        with np.load(path, allow_pickle=False) as z:
+            if not isinstance(z, np.lib.npyio.NpzFile):
+                raise CheckpointError(f"{where}: not a refsph checkpoint (a bare .npy array, not an .npz)")
+            arrays = {k: z[k] for k in z.files}
+    except CheckpointError:
+        raise
+    except (OSError, ValueError, EOFError, KeyError, zipfile.BadZipFile, zipfile.LargeZipFile) as e:
+        raise CheckpointError(f"{where}: unreadable or corrupt ({type(e).__name__}: {e})") from None
+    if "meta" not in arrays:
+        raise CheckpointError(f"{where}: not a refsph checkpoint (no 'meta' entry; state.npz is an output, "
+                              f"not a checkpoint: use the run's checkpoint.npz)")
+    try:
+        meta = json.loads(str(arrays.pop("meta")))
+    except (ValueError, TypeError) as e:
+        raise CheckpointError(f"{where}: corrupt 'meta' entry ({e})") from None
+    if not isinstance(meta, dict) or meta.get("format") != FORMAT:
+        raise CheckpointError(f"{where}: not a refsph checkpoint (format {meta.get('format') if isinstance(meta, dict) else None!r}, "
+                              f"expected {FORMAT!r})")
+    if meta.get("version") != VERSION:
+        raise CheckpointError(f"{where}: checkpoint format version {meta.get('version')!r}; this refsph "
+                              f"({__version__}) reads version {VERSION}")
+    need = ("scene", "nf", "nw", "step", "resort_pending", "evaluations", "neighbour_builds")
+    missing = [k for k in need if k not in meta] + [k for k in ("x", "u", "ids", "wall_colour", "time", "dt0",
+                                                             "last_dt") if k not in arrays]
+    if missing:
+        raise CheckpointError(f"{where}: incomplete checkpoint (missing {', '.join(missing)})")
+    nf, nw = int(meta["nf"]), int(meta["nw"])
+    shapes = dict(x=(nf, 2), u=(nf, 2), a=(nf, 2), ids=(nf,), wall_colour=(nw,), x_build=(nf + nw, 2),
+                  x_eval=(nf, 2), time=(), dt0=(), last_dt=())
+    for k, shp in shapes.items():
+        if k in arrays and arrays[k].shape != shp:
+            raise CheckpointError(f"{where}: array {k!r} has shape {arrays[k].shape}, expected {shp}")
+    for k in ("x", "u", "a", "x_build", "x_eval", "time"):
+        if k in arrays and not (arrays[k].dtype == np.float64 and np.isfinite(arrays[k]).all()):
+            raise CheckpointError(f"{where}: array {k!r} is not finite float64")
+    ids = arrays["ids"]
+    if ids.dtype.kind not in "iu" or not np.array_equal(np.sort(ids), np.arange(nf)):
+        raise CheckpointError(f"{where}: array 'ids' is not a permutation of the {nf} fluid particle ids")
+    return arrays, meta
+
+
+def restore_simulation(arrays: dict, meta: dict, where: str = "checkpoint"):
+    """A Simulation in exactly the saved state (the inverse of `simulation_state`)."""
+    from .contact.virtual_interface import ContactPoint
+    from .scene import Scene, SceneError
+    from .simulation import Simulation
+    try:
+        scene = Scene(**meta["scene"])
+    except (SceneError, TypeError) as e:
+        raise CheckpointError(f"{where}: its scene is not valid for this refsph ({e})") from None
+    sim = Simulation(scene)
+    if (sim.nf, sim.nw) != (meta["nf"], meta["nw"]):
+        raise CheckpointError(f"{where}: its scene builds {sim.nf} fluid + {sim.nw} dummy particles, the "
+                              f"checkpoint holds {meta['nf']} + {meta['nw']}")
+    ids = arrays["ids"].astype(np.intp)
+    fp = sim.fluid_props
+    for k in _FLUID_KEYS:                 # the initial (id-ordered) constants, permuted to the saved order
+        fp[k] = fp[k][ids]
+    sim.x, sim.u = arrays["x"].copy(), arrays["u"].copy()
+    sim.a = arrays["a"].copy() if "a" in arrays else None
+    sim._set_wall_colour(arrays["wall_colour"])
+    sim.time, sim.step_count = float(arrays["time"]), int(meta["step"])
+    sim.dt0, sim.last_dt = _unopt(arrays["dt0"]), _unopt(arrays["last_dt"])
+    sim.last_criterion, sim.last_criteria = meta.get("last_criterion"), meta.get("last_criteria")
+    sim.contacts = []
+    if "contact_side" in arrays:
+        for k in range(len(arrays["contact_side"])):
+            sim.contacts.append(ContactPoint(*(int(arrays["contact_" + n][k]) for n in ("side", "drop", "l", "g")),
+                                             *(arrays["contact_" + n][k].copy() for n in ("p", "p_wall", "tangent",
+                                                                                          "normal"))))
+    if "x_build" in arrays:
+        # the same positions give the same cKDTree pairs, order and image shifts; the band lists depend
+        # only on the fluid phases (and, with the contact angle, on every fluid-dummy pair), not on the
+        # dummy typing of the moment
+        sim._build_pairs(arrays["x_build"].copy())
+    if "x_eval" in arrays:
+        # the next step reads the last evaluation's position-dependent outputs (interface flags, density,
+        # pressure); its velocity-dependent ones (viscous force, ghost velocity) are not read again
+        sim.evaluate(arrays["x_eval"].copy(), sim.u)
+    sim._resort_pending = bool(meta["resort_pending"])
+    sim.evaluations = int(meta["evaluations"])
+    sim.verlet.builds = int(meta["neighbour_builds"])
+    return sim
+
+
+def load_checkpoint(path):
+    """(Simulation restored from `path`, the run loop state saved with it)."""
+    arrays, meta = read_checkpoint(path)
+    sim = restore_simulation(arrays, meta, f"checkpoint {str(path)!r}")
+    return sim, meta.get("run", {})
+
+
+def default_checkpoint_every(sim, t_end: float, max_steps: int | None) -> int:
+    """About 10% of the (estimated) run, at least 100 and at most 10000 steps apart."""
+    n_est = max_steps if max_steps else int(max(t_end - sim.time, 0.0) / sim.time_step()[0]) + 1
+    return int(min(max(n_est // 10, 100), 10000))
