@@ -427,9 +427,14 @@ class Simulation:
         if self.dt0 is None:
             self.dt0 = dt
         if dt < self.scene.dt_floor * self.dt0:
+            speed = np.sqrt(np.einsum("ij,ij->i", self.u, self.u))
+            fast = np.argsort(speed)[::-1][:3]
+            p = self.fluid_props["ids"][fast]
             raise InstabilityError(f"step {self.step_count}: time step collapsed to {dt:.3e} s "
-                                   f"(< {self.scene.dt_floor:g} x first dt {self.dt0:.3e} s), limited by {name}",
-                                   self.step_count, "time step")
+                                   f"(< {self.scene.dt_floor:g} x first dt {self.dt0:.3e} s), limited by {name}; "
+                                   f"fastest particle(s) {p.tolist()} at |u| = "
+                                   f"{[float(f'{v:.4g}') for v in speed[fast]]} m/s (stage time step)",
+                                   self.step_count, "time step", p)
         if self.scene.integrator == "kdk":
             if self.a is None:
                 self.a = self._acc(self.x, self.u)
@@ -445,7 +450,10 @@ class Simulation:
 
     # ------------------------------------------------------------------------------------------------
     def check_invariants(self):
-        """Finite positions/velocities/density/pressure, fluid inside the box (not in a wall), mass constant."""
+        """Finite positions/velocities/density/pressure, fluid inside the box (not in a wall; a periodic box:
+        within 3h of it), mass constant.  Run every `check_every` steps (0: off); the dt floor is checked in
+        `step` (dt_floor = 0: off).  A violation raises InstabilityError naming the step, the stage, the
+        particle ids and the offending values."""
         k = self.step_count
         ids = self.fluid_props["ids"]
         for name, arr in (("positions", self.x), ("velocities", self.u)):
@@ -461,7 +469,7 @@ class Simulation:
                 if bad.any():
                     p = ids[bad][:5]
                     raise InstabilityError(f"step {k}: non-finite {name} (stage {name}) at particle(s) "
-                                           f"{p.tolist()}", k, name, p)
+                                           f"{p.tolist()}: {arr[bad][:3].tolist()}", k, name, p)
         if self.walls is not None:
             # through the wall = past the first dummy row (depth dx/2): with dummy walls (Adami 2012) a fluid
             # particle may come closer than dx/2 to the dummies under load without leaving the fluid
@@ -472,11 +480,28 @@ class Simulation:
                 p = ids[bad][:5]
                 raise InstabilityError(f"step {k}: fluid particle(s) {p.tolist()} crossed a wall (past the first dummy "
                                        f"row of the fluid region [{x0:g},{x1:g}]x[{y0:g},{y1:g}] m) at "
-                                       f"{self.x[bad][:3].tolist()}",
+                                       f"{self.x[bad][:3].tolist()} (integrator update)",
                                        k, "integrator", p)
-        m = float(self.fluid_props["mass"].sum())
-        if abs(m - self.initial_mass) > 1e-12 * self.initial_mass:
-            raise InstabilityError(f"step {k}: total mass changed {self.initial_mass:.12g} -> {m:.12g}", k, "mass")
+        elif self.periodic:
+            # positions are wrapped into [0, L) on every re-sort and move less than the skin in between: one
+            # kernel support outside the box means the wrap (or the integrator) failed
+            L, t = np.array(self.boxsize), SUPPORT * self.h
+            bad = np.any((self.x < -t) | (self.x > L + t), axis=1)
+            if bad.any():
+                p = ids[bad][:5]
+                raise InstabilityError(f"step {k}: fluid particle(s) {p.tolist()} left the periodic box "
+                                       f"[0,{L[0]:g}]x[0,{L[1]:g}] m by more than 3h at {self.x[bad][:3].tolist()} "
+                                       f"(integrator update / periodic wrap)", k, "integrator", p)
+        mass, phase = self.fluid_props["mass"], self.fluid_props["phase"]
+        m = float(mass.sum())
+        if not abs(m - self.initial_mass) <= 1e-12 * self.initial_mass:
+            s = self.scene
+            expected = np.where(phase == LIQUID, s.rho_l, s.rho_g) * self.dx ** 2      # as set in __init__
+            bad = ~(mass == expected)
+            p = ids[bad][:5]
+            raise InstabilityError(f"step {k}: total fluid mass changed {self.initial_mass:.12g} -> {m:.12g} kg/m "
+                                   f"(stage mass); particle(s) {p.tolist()} carry {mass[bad][:3].tolist()} kg/m "
+                                   f"instead of {expected[bad][:3].tolist()}", k, "mass", p)
 
     # ------------------------------------------------------------------------------------------------
     def kinetic_energy(self):
