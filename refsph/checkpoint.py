@@ -110,9 +110,14 @@ def read_checkpoint(path) -> tuple[dict, dict]:
     if path.is_dir():
         raise CheckpointError(f"{where}: is a directory, not a checkpoint file")
     try:
+        is_zip = zipfile.is_zipfile(path)
+    except OSError as e:
+        raise CheckpointError(f"{where}: cannot be read ({e.strerror})") from None
+    if not is_zip:
+        raise CheckpointError(f"{where}: not a refsph checkpoint (not an .npz file: "
+                              f"{'empty' if path.stat().st_size == 0 else 'no zip archive'})")
+    try:
         with np.load(path, allow_pickle=False) as z:
-            if not isinstance(z, np.lib.npyio.NpzFile):
-                raise CheckpointError(f"{where}: not a refsph checkpoint (a bare .npy array, not an .npz)")
             arrays = {k: z[k] for k in z.files}
     except CheckpointError:
         raise

@@ -164,6 +164,18 @@ class Scene:
         return [(f.name, f.default, f.metadata["unit"], f.metadata["doc"]) for f in fields(cls)]
 
 
+def _allowed(md) -> str:
+    """' (allowed range [lo, hi] unit)' or ' (allowed values ...)' of a field's metadata, or ''."""
+    if md["choices"] is not None:
+        return f" (allowed values {', '.join(map(repr, md['choices']))})"
+    lo, hi = md["lo"], md["hi"]
+    if lo is None and hi is None:
+        return ""
+    lb = "(" if md["lo_open"] else "["
+    rb = ")" if md["hi_open"] else "]"
+    return f" (allowed range {lb}{'-inf' if lo is None else lo}, {'inf' if hi is None else hi}{rb} {md['unit']})"
+
+
 def _check_field(f, value):
     md = f.metadata
     name = f.name
@@ -174,15 +186,15 @@ def _check_field(f, value):
         return
     if typ is str:
         if not isinstance(value, str):
-            raise SceneError(f"{name} = {value!r}: must be a string")
+            raise SceneError(f"{name} = {value!r}: must be a string{_allowed(md)}")
     elif typ is int:
         if isinstance(value, bool) or not isinstance(value, int):
-            raise SceneError(f"{name} = {value!r}: must be an integer")
+            raise SceneError(f"{name} = {value!r}: must be an integer{_allowed(md)}")
     elif typ is float:
         if isinstance(value, bool) or not isinstance(value, (int, float)):
-            raise SceneError(f"{name} = {value!r}: must be a number ({md['unit']})")
+            raise SceneError(f"{name} = {value!r}: must be a number{_allowed(md) or ' (' + md['unit'] + ')'}")
         if not math.isfinite(value):
-            raise SceneError(f"{name} = {value!r}: must be finite")
+            raise SceneError(f"{name} = {value!r}: must be finite{_allowed(md)}")
     if md["choices"] is not None and value not in md["choices"]:
         raise SceneError(f"{name} = {value!r}: allowed values are {', '.join(map(repr, md['choices']))}")
     lo, hi = md["lo"], md["hi"]
@@ -198,6 +210,7 @@ def _check_field(f, value):
 
 FIELD_TYPES = {f.name: (f.type if isinstance(f.type, type) else
                         {"str": str, "float": float, "int": int, "bool": bool}[f.type]) for f in fields(Scene)}
+_KIND = {bool: "true or false", int: "an integer", float: "a number", str: "a string"}
 
 
 def parse_value(name: str, text: str):
@@ -217,7 +230,8 @@ def parse_value(name: str, text: str):
             return float(text)
         return text
     except ValueError:
-        raise SceneError(f"{name} = {text!r}: must be {typ.__name__}") from None
+        md = next(f.metadata for f in fields(Scene) if f.name == name)
+        raise SceneError(f"{name} = {text!r}: must be {_KIND[typ]}{_allowed(md)}") from None
 
 
 def apply_overrides(scene: Scene, assignments: list[str]) -> Scene:
@@ -233,6 +247,9 @@ def apply_overrides(scene: Scene, assignments: list[str]) -> Scene:
                 nx, ny = (int(s) for s in v.lower().split("x"))
             except ValueError:
                 raise SceneError(f"resolution = {v!r}: expected NXxNY, e.g. 100x50") from None
+            if nx < 1 or ny < 1:
+                nx_md = next(f.metadata for f in fields(Scene) if f.name == "nx")
+                raise SceneError(f"resolution = {v!r}: NX and NY must be >= 1{_allowed(nx_md).replace('allowed', 'nx allowed')}")
             box_y = changes.get("box_y", scene.box_y)
             box_x = changes.get("box_x", scene.box_x)
             if abs(box_y / (box_x / nx) - ny) > 1e-6:
@@ -253,9 +270,13 @@ def load_toml(path: str | Path, base: Scene | None = None) -> Scene:
         raise SceneError(f"scene file {str(path)!r}: cannot be read ({e.strerror})") from None
     except tomllib.TOMLDecodeError as e:
         raise SceneError(f"scene file {str(path)!r}: not valid TOML ({e})") from None
-    from .scenes import builtin_scene
+    except UnicodeDecodeError as e:
+        raise SceneError(f"scene file {str(path)!r}: not UTF-8 text, so not TOML ({e.reason} at byte {e.start})") from None
+    from .scenes import BUILTIN, builtin_scene
     if "base" in data:
         b = data.pop("base")
+        if not isinstance(b, str) or b not in BUILTIN:
+            raise SceneError(f"scene file {str(path)!r}: base = {b!r}: allowed values {', '.join(map(repr, BUILTIN))}")
         base = builtin_scene(b)
     base = base or Scene()
     unknown = [k for k in data if k not in FIELD_TYPES]
@@ -264,7 +285,10 @@ def load_toml(path: str | Path, base: Scene | None = None) -> Scene:
     for k, v in data.items():
         if FIELD_TYPES[k] is float and isinstance(v, int) and not isinstance(v, bool):
             data[k] = float(v)
-    return base.replace(**data)
+    try:
+        return base.replace(**data)
+    except SceneError as e:
+        raise SceneError(f"scene file {str(path)!r}: {e}") from None
 
 
 def dump_toml(scene: Scene) -> str:

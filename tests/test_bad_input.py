@@ -1,0 +1,198 @@
+"""Bad input: every invalid input gives a one-line error naming the parameter (and the allowed range or values
+where there is one), a non-zero exit and no traceback.  `verification/bad_input/table.py` prints this list
+with the messages (the table in verification/RESULTS.md)."""
+import json
+import zipfile
+
+import numpy as np
+import pytest
+
+from refsph.cli import main
+
+SET = ["run", "sessile", "--set"]
+
+# (id, argv ({tmp} = a folder holding FILES and CHECKPOINTS), texts the error message must contain)
+CASES = [
+    # scene fields via --set: out of range, wrong type, unknown
+    ("nx negative", SET + ["nx=-1"], ["nx = -1", "allowed range [8, 4000]"]),
+    ("nx too small", SET + ["nx=5"], ["nx = 5", "allowed range [8, 4000]"]),
+    ("nx too large", SET + ["nx=4001"], ["nx = 4001", "allowed range [8, 4000]"]),
+    ("nx not an integer", SET + ["nx=1e3"], ["nx = '1e3'", "must be an integer", "[8, 4000]"]),
+    ("nx not a number", SET + ["nx=abc"], ["nx = 'abc'", "must be an integer"]),
+    ("rho_g zero", SET + ["rho_g=0"], ["rho_g = 0.0", "allowed range (0.0, inf] kg/m^3"]),
+    ("rho_l negative", SET + ["rho_l=-1000"], ["rho_l = -1000.0", "allowed range (0.0, inf]"]),
+    ("sigma negative", SET + ["sigma=-0.1"], ["sigma = -0.1", "allowed range [0.0, inf] N/m"]),
+    ("sigma not a number", SET + ["sigma=strong"], ["sigma = 'strong'", "must be a number"]),
+    ("theta_eq 0", SET + ["theta_eq_deg=0"], ["theta_eq_deg = 0.0", "allowed range (0.0, 180.0) deg"]),
+    ("theta_eq 180", SET + ["theta_eq_deg=180"], ["theta_eq_deg = 180.0", "(0.0, 180.0)"]),
+    ("theta_eq negative", SET + ["theta_eq_deg=-30"], ["theta_eq_deg = -30.0", "(0.0, 180.0)"]),
+    ("theta_eq nan", SET + ["theta_eq_deg=nan"], ["theta_eq_deg = nan", "must be finite", "(0.0, 180.0)"]),
+    ("theta_eq + delta > 180", SET + ["theta_eq_deg=170", "--set", "delta_theta_deg=20"],
+     ["delta_theta_deg", "190", "(0, 180)"]),
+    ("delta_theta out of range", SET + ["delta_theta_deg=45"], ["delta_theta_deg = 45.0", "[-30.0, 30.0]"]),
+    ("gravity inf", SET + ["gravity=inf"], ["gravity = inf", "must be finite", "[0.0, inf]"]),
+    ("cfl_c zero", SET + ["cfl_c=0"], ["cfl_c = 0.0", "allowed range (0.0, 2.0]"]),
+    ("cfl_mu too large", SET + ["cfl_mu=3"], ["cfl_mu = 3.0", "allowed range (0.0, 1.0]"]),
+    ("c_l zero", SET + ["c_l=0"], ["c_l = 0.0", "(0.0, inf] m/s"]),
+    ("gamma_l below 1", SET + ["gamma_l=0.5"], ["gamma_l = 0.5", "[1.0, inf]"]),
+    ("background pressure negative", SET + ["background_pressure=-0.1"], ["background_pressure", "[0.0, 5.0] B_l"]),
+    ("h_factor too large", SET + ["h_factor=3"], ["h_factor = 3.0", "[0.5, 2.0] dx"]),
+    ("skin negative", SET + ["skin=-0.1"], ["skin = -0.1", "[0.0, 3.0] h"]),
+    ("perturbation too large", SET + ["perturbation=0.5"], ["perturbation = 0.5", "[0.0, 0.3] dx"]),
+    ("seed negative", SET + ["seed=-1"], ["seed = -1", "[0, inf]"]),
+    ("wall_layers too few", SET + ["wall_layers=2"], ["wall_layers = 2", "[3, 8]"]),
+    ("dt_floor above 1", SET + ["dt_floor=2"], ["dt_floor = 2.0", "[0.0, 1.0] dt_0"]),
+    ("check_every negative", SET + ["check_every=-1"], ["check_every = -1", "[0, inf]"]),
+    ("max_steps negative", SET + ["max_steps=-5"], ["max_steps = -5", "[0, inf]"]),
+    ("t_end zero", SET + ["t_end=0"], ["t_end = 0.0", "(0.0, inf] s"]),
+    ("integrator unknown", SET + ["integrator=rk4"], ["integrator = 'rk4'", "'kdk', 'pc'"]),
+    ("boundary unknown", SET + ["boundary=open"], ["boundary = 'open'", "'periodic', 'box'"]),
+    ("curvature scheme unknown", SET + ["curvature_scheme=exact"], ["curvature_scheme", "'paper', 'renormalised'"]),
+    ("kind unknown", SET + ["kind=square"], ["kind = 'square'", "'square-drop', 'sessile'"]),
+    ("bool not a bool", SET + ["contact_angle=maybe"], ["contact_angle = 'maybe'", "true or false"]),
+    ("unknown field", SET + ["bogus=1"], ["unknown scene field 'bogus'", "known fields"]),
+    ("--set without =", SET + ["sigma"], ["--set 'sigma'", "FIELD=VALUE"]),
+    ("resolution malformed", SET + ["resolution=100by50"], ["resolution = '100by50'", "NXxNY"]),
+    ("resolution not the box", SET + ["resolution=100x40"], ["resolution = '100x40'", "100x50"]),
+    ("resolution zero", SET + ["resolution=0x0"], ["resolution = '0x0'", ">= 1"]),
+    # impossible geometry
+    ("lump wider than the box", SET + ["lump_x=0.02"], ["lump_x = 0.02", "outside the box [0, 0.01]"]),
+    ("lump taller than the box", SET + ["lump_y=6e-3"], ["lump_y = 0.006", "box_y"]),
+    ("lump smaller than 3h", SET + ["lump_x=1e-5"], ["lump_x = 1e-05", "3h", "allowed range"]),
+    ("lump off the box", SET + ["lump_offset_x=0.01"], ["lump_offset_x = 0.01", "outside the box"]),
+    ("box_y not a multiple of dx", SET + ["box_y=5.05e-3"], ["box_y = 0.00505", "whole number of dx"]),
+    ("box_x zero", SET + ["box_x=0"], ["box_x = 0.0", "(0.0, inf] m"]),
+    ("sessile in a periodic box", SET + ["boundary=periodic"], ["boundary = 'periodic'", "'box'"]),
+    ("contact angle without walls", ["run", "square-drop", "--set", "contact_angle=true"],
+     ["contact_angle = true needs a wall", "'box'"]),
+    # command-line options
+    ("--t-end zero", ["run", "sessile", "--t-end", "0"], ["--t-end 0.0", "> 0 s"]),
+    ("--t-end negative", ["run", "sessile", "--t-end", "-1"], ["--t-end -1.0", "> 0 s"]),
+    ("--t-end inf", ["run", "sessile", "--t-end", "inf"], ["--t-end inf", "finite"]),
+    ("--t-end not a number", ["run", "sessile", "--t-end", "abc"], ["--t-end", "invalid float value: 'abc'"]),
+    ("--steps zero", ["run", "sessile", "--steps", "0"], ["--steps 0", ">= 1"]),
+    ("--steps not an integer", ["run", "sessile", "--steps", "1.5"], ["--steps", "invalid int value: '1.5'"]),
+    ("--t-end with --steps", ["run", "sessile", "--t-end", "0.01", "--steps", "5"], ["--steps", "not allowed with",
+                                                                                      "--t-end"]),
+    ("--log-every zero", ["run", "sessile", "--log-every", "0"], ["--log-every 0", ">= 1"]),
+    ("--checkpoint-every negative", ["run", "sessile", "--checkpoint-every", "-1"], ["--checkpoint-every -1", ">= 0"]),
+    ("unknown option", ["run", "sessile", "--bogus-option"], ["unrecognized arguments: --bogus-option"]),
+    ("unknown command", ["frobnicate"], ["invalid choice: 'frobnicate'", "'run', 'scenes'"]),
+    ("no command", [], ["cmd"]),
+    ("unknown scene", ["run", "nosuchscene"], ["unknown scene 'nosuchscene'", "square-drop, sessile"]),
+    ("--out is a file", ["run", "sessile", "--out", "{tmp}/a_file"], ["--out", "a_file", "not a directory"]),
+    # scene TOML files
+    ("TOML missing", ["run", "{tmp}/missing.toml"], ["missing.toml", "cannot be read", "No such file"]),
+    ("TOML is a directory", ["run", "{tmp}/folder.toml"], ["folder.toml", "cannot be read"]),
+    ("TOML syntax error", ["run", "{tmp}/syntax.toml"], ["syntax.toml", "not valid TOML"]),
+    ("TOML not UTF-8", ["run", "{tmp}/binary.toml"], ["binary.toml", "not UTF-8"]),
+    ("TOML unknown key", ["run", "{tmp}/unknown.toml"], ["unknown.toml", "unknown field(s) 'bogus_key'"]),
+    ("TOML table", ["run", "{tmp}/table.toml"], ["table.toml", "unknown field(s) 'fluids'"]),
+    ("TOML string for an integer", ["run", "{tmp}/nx_string.toml"], ["nx = 'fifty'", "must be an integer", "[8, 4000]"]),
+    ("TOML float for an integer", ["run", "{tmp}/nx_float.toml"], ["nx = 50.5", "must be an integer"]),
+    ("TOML string for a number", ["run", "{tmp}/sigma_string.toml"], ["sigma = '0.07'", "must be a number"]),
+    ("TOML integer for a bool", ["run", "{tmp}/bool_int.toml"], ["contact_angle = 1", "true or false"]),
+    ("TOML nan", ["run", "{tmp}/theta_nan.toml"], ["theta_eq_deg = nan", "must be finite"]),
+    ("TOML theta_eq out of range", ["run", "{tmp}/theta_200.toml"], ["theta_eq_deg = 200.0", "(0.0, 180.0)"]),
+    ("TOML unknown base", ["run", "{tmp}/base_unknown.toml"], ["base = 'nosuch'", "'square-drop', 'sessile'"]),
+    ("TOML base not a string", ["run", "{tmp}/base_int.toml"], ["base = 5", "'square-drop', 'sessile'"]),
+    # checkpoints (--resume)
+    ("checkpoint missing", ["run", "--resume", "{tmp}/missing.npz"], ["checkpoint", "missing.npz", "no such file"]),
+    ("checkpoint is a directory", ["run", "--resume", "{tmp}"], ["checkpoint", "is a directory"]),
+    ("checkpoint empty", ["run", "--resume", "{tmp}/empty.npz"], ["empty.npz", "not a refsph checkpoint", "empty"]),
+    ("checkpoint text", ["run", "--resume", "{tmp}/text.npz"], ["text.npz", "not a refsph checkpoint"]),
+    ("checkpoint truncated", ["run", "--resume", "{tmp}/truncated.npz"], ["truncated.npz", "not a refsph checkpoint"]),
+    ("checkpoint bit flip", ["run", "--resume", "{tmp}/flipped.npz"], ["flipped.npz", "corrupt"]),
+    ("state.npz as checkpoint", ["run", "--resume", "{tmp}/state.npz"], ["state.npz", "not a refsph checkpoint"]),
+    ("checkpoint foreign format", ["run", "--resume", "{tmp}/foreign.npz"], ["foreign.npz", "format 'other'"]),
+    ("checkpoint newer version", ["run", "--resume", "{tmp}/version.npz"], ["version.npz", "format version 99",
+                                                                            "reads version 1"]),
+    ("checkpoint wrong shape", ["run", "--resume", "{tmp}/shape.npz"], ["shape.npz", "array 'x' has shape"]),
+    ("checkpoint non-finite", ["run", "--resume", "{tmp}/nan.npz"], ["nan.npz", "array 'u' is not finite"]),
+    ("checkpoint ids not a permutation", ["run", "--resume", "{tmp}/ids.npz"], ["ids.npz", "'ids' is not a permutation"]),
+    ("checkpoint invalid scene", ["run", "--resume", "{tmp}/scene.npz"], ["scene.npz", "scene is not valid",
+                                                                        "nx = 3"]),
+    ("checkpoint and a scene", ["run", "sessile", "--resume", "{tmp}/good.npz"], ["--resume", "no SCENE"]),
+]
+
+TOML_FILES = {
+    "syntax.toml": b"nx = [50\n", "binary.toml": b"\xff\xfe\x00\x01", "unknown.toml": b"bogus_key = 1\n",
+    "table.toml": b"[fluids]\nrho_l = 1000\n", "nx_string.toml": b'nx = "fifty"\n', "nx_float.toml": b"nx = 50.5\n",
+    "sigma_string.toml": b'sigma = "0.07"\n', "bool_int.toml": b"contact_angle = 1\n",
+    "theta_nan.toml": b"theta_eq_deg = nan\n", "theta_200.toml": b'base = "sessile"\ntheta_eq_deg = 200\n',
+    "base_unknown.toml": b'base = "nosuch"\n', "base_int.toml": b"base = 5\n", "a_file": b"",
+    "empty.npz": b"", "text.npz": b"not a checkpoint\n",
+}
+
+
+def _rewrite(src, dst, arrays=None, meta=None):
+    """Copy checkpoint `src` to `dst` with some arrays or meta entries replaced."""
+    with np.load(src) as z:
+        d = {k: z[k] for k in z.files}
+    m = json.loads(str(d["meta"]))
+    m.update(meta or {})
+    d.update(arrays or {})
+    d["meta"] = np.array(json.dumps(m))
+    with open(dst, "wb") as f:
+        np.savez(f, **d)
+
+
+def make_bad_files(tmp):
+    """Write the bad TOML files and the broken checkpoints of CASES into the folder `tmp`."""
+    from refsph.checkpoint import save_checkpoint
+    from refsph.scenes import builtin_scene
+    from refsph.simulation import Simulation
+    for name, data in TOML_FILES.items():
+        (tmp / name).write_bytes(data)
+    (tmp / "folder.toml").mkdir()
+    sim = Simulation(builtin_scene("square-drop").replace(nx=24, box_x=2.4e-3, box_y=2.4e-3, lump_x=1.2e-3,
+                                                          lump_y=1.2e-3))
+    sim.step()
+    good = save_checkpoint(tmp / "good.npz", sim)
+    raw = good.read_bytes()
+    (tmp / "truncated.npz").write_bytes(raw[: len(raw) // 2])
+    with zipfile.ZipFile(good) as z:                       # flip a byte inside the stored array 'u'
+        info = z.getinfo("u.npy")
+    off = info.header_offset + 30 + len(info.filename) + len(info.extra) + 200
+    (tmp / "flipped.npz").write_bytes(raw[:off] + bytes([raw[off] ^ 0x55]) + raw[off + 1:])
+    np.savez(tmp / "state.npz", **sim.state_arrays())
+    _rewrite(good, tmp / "foreign.npz", meta=dict(format="other"))
+    _rewrite(good, tmp / "version.npz", meta=dict(version=99))
+    _rewrite(good, tmp / "shape.npz", arrays=dict(x=sim.x[:-1]))
+    _rewrite(good, tmp / "nan.npz", arrays=dict(u=np.full_like(sim.u, np.nan)))
+    _rewrite(good, tmp / "ids.npz", arrays=dict(ids=np.zeros(sim.nf, np.int64)))
+    _rewrite(good, tmp / "scene.npz", meta=dict(scene=dict(sim.scene.to_dict(), nx=3)))
+    return tmp
+
+
+@pytest.fixture(scope="module")
+def bad_files(tmp_path_factory):
+    return make_bad_files(tmp_path_factory.mktemp("bad"))
+
+
+def run_case(argv, tmp, capsys):
+    """main(argv) in-process: (exit code, stderr + stdout)."""
+    argv = [a.replace("{tmp}", str(tmp)) for a in argv]
+    try:
+        rc = main(argv)
+    except SystemExit as e:                                  # argparse errors exit with 2
+        rc = e.code
+    cap = capsys.readouterr()
+    return rc, cap.err + cap.out
+
+
+def test_at_least_thirty_distinct_bad_inputs():
+    assert len(CASES) >= 30 and len({c[0] for c in CASES}) == len(CASES)
+
+
+@pytest.mark.parametrize("argv, texts", [c[1:] for c in CASES], ids=[c[0] for c in CASES])
+def test_bad_input_gives_a_clear_error(argv, texts, bad_files, capsys, tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)                              # nothing may be written into the repository
+    rc, text = run_case(argv, bad_files, capsys)
+    assert rc not in (0, None)
+    assert "Traceback" not in text
+    errors = [ln for ln in text.splitlines() if "error:" in ln]
+    assert len(errors) == 1, text                            # one error line (argparse adds its usage lines)
+    for t in texts:
+        assert t in errors[0], f"{t!r} not in {errors[0]!r}"
+    assert not list(tmp_path.iterdir())                      # stopped before writing any output
