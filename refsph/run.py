@@ -47,7 +47,8 @@ def run(scene: Scene, out_dir: str | Path, t_end: float | None = None, steps: in
     rec = None
     if record:
         from .recording import STAGES, Recorder
-        rec = Recorder(out / ("run.rrd" if resumed is None else f"run-from-step-{step0}.rrd"), sim, log_every, stages or STAGES)
+        rec_name = "run.rrd" if resumed is None else f"run-from-step-{step0}.rrd"
+        rec = Recorder(out / rec_name, sim, log_every, stages or STAGES)
     if progress:
         print(f"refsph {__version__}: scene {scene.name!r} ({scene.kind}), {sim.nf} fluid + {sim.nw} dummy "
               f"particles, dx = {scene.dx:g} m", flush=True)
@@ -128,7 +129,7 @@ def run(scene: Scene, out_dir: str | Path, t_end: float | None = None, steps: in
         rec.close(f"{status}: {reason}")
     if progress:
         print(f"{status}: {reason}; {sim.step_count} steps, t = {sim.time:.5f} s, wall {wall:.1f} s; "
-              f"wrote {out}/summary.json, state.npz" + (", run.rrd" if rec else ""), flush=True)
+              f"wrote {out}/summary.json, state.npz" + (f", {rec_name}" if rec else ""), flush=True)
     summary["simulation"] = sim
     return summary
 
