@@ -94,7 +94,7 @@ def wall_pressure(fluid_idx, wall_idx, W, rx, ry, P, rho, gravity_vec, n_wall, w
     """
     k = wall_idx - wall_offset
     sw = np.bincount(k, W, n_wall)
-    num = np.bincount(k, P[fluid_idx] * W, n_wall)
+    num = np.bincount(k, P[fluid_idx] * W, n_wall).astype(np.float64, copy=False)   # int64 if no pair (NumPy)
     if gravity_vec is not None:
         rw = rho[fluid_idx] * W
         num += gravity_vec[0] * np.bincount(k, -rx * rw, n_wall) + gravity_vec[1] * np.bincount(k, -ry * rw, n_wall)

@@ -1,0 +1,151 @@
+"""Fuzzed scenes (hypothesis): random small scenes over theta_eq 20-160 deg, density ratios 1-1000, viscosity
+ratios 1-100, surface tension, gravity on/off, lump sizes and positions, periodic and walled boxes, small
+random position perturbations.  Each must keep every invariant (Simulation.check_invariants every step, the
+dt floor) and keep its kinetic energy below the energy it can release:
+
+    E_release = sigma L_interface + sum_i m_i g (y_i - y_floor) + sum_i V_i (P_i - P_b)^2 / (2 rho_i c_i^2)
+
+(surface energy of the initial lump, gravitational energy above the floor, acoustic energy of the initial
+density deviations).  The default run takes a small sample (few scenes, few steps); `pytest -m fuzz` runs
+many scenes for thousands of steps and prints the figures."""
+import math
+import os
+import time
+
+import numpy as np
+import pytest
+from hypothesis import HealthCheck, Phase, given, settings, strategies as st
+
+from refsph import LIQUID
+from refsph.scene import Scene, SceneError
+from refsph.simulation import InstabilityError, Simulation
+
+DX = 1e-4
+
+
+@st.composite
+def scenes(draw, max_cells=36):
+    """A valid small Scene (a few hundred to about a thousand fluid particles)."""
+    layout = draw(st.sampled_from(["periodic drop", "box drop", "sessile"]))
+    nx = draw(st.integers(16, max_cells))
+    ny = draw(st.integers(16, max_cells))
+    lx = draw(st.integers(5, nx - 5))
+    ly = draw(st.integers(5, ny - (0 if layout == "sessile" else 5)))
+    free = (nx - lx) // 2
+    off = draw(st.integers(-free, free))
+    ratio = 10 ** draw(st.floats(0.0, 3.0))
+    visc_ratio = 10 ** draw(st.floats(0.0, 2.0))
+    gravity = 0.0 if layout == "periodic drop" else draw(st.sampled_from([0.0, 9.81]))
+    kw = dict(kind="sessile" if layout == "sessile" else "square-drop", name="fuzz",
+              boundary="periodic" if layout == "periodic drop" else "box",
+              box_x=nx * DX, box_y=ny * DX, nx=nx, lump_x=lx * DX, lump_y=ly * DX, lump_offset_x=off * DX,
+              rho_l=1000.0, rho_g=1000.0 / ratio, mu_l=1e-3, mu_g=1e-3 / visc_ratio,
+              sigma=draw(st.floats(0.01, 0.1)), gravity=gravity,
+              perturbation=draw(st.sampled_from([0.0, 0.02, 0.05, 0.1])), seed=draw(st.integers(0, 2 ** 16)))
+    if layout == "sessile":
+        kw.update(contact_angle=draw(st.booleans()), theta_eq_deg=draw(st.floats(20.0, 160.0)))
+    try:
+        return Scene(**kw)
+    except SceneError as e:                   # the strategy only builds valid scenes: a rejection is a bug here
+        raise AssertionError(f"strategy built an invalid scene: {e}") from None
+
+
+def interface_length(scene: Scene) -> float:
+    """Length per unit depth of the initial liquid-gas interface of the rectangular lump (m); a sessile lump
+    has no interface along the floor."""
+    return 2 * scene.lump_x + 2 * scene.lump_y - (scene.lump_x if scene.kind == "sessile" else 0.0)
+
+
+def releasable_energy(sim: Simulation) -> float:
+    """E_release (J/m) at the initial state: surface + gravitational (above the floor) + acoustic energy."""
+    s, fp = sim.scene, sim.fluid_props
+    e = s.sigma * interface_length(s)
+    if sim.gravity_vec is not None:
+        e += float(np.sum(fp["mass"] * s.gravity * (sim.x[:, 1] - sim.walls.fluid_region[2])))
+    ev = sim.evaluate(sim.x, sim.u)
+    rho, P = ev.density[:sim.nf], ev.pressure[:sim.nf]
+    e += float(np.sum(ev.volume[:sim.nf] * (P - s.p_b) ** 2 / (2 * rho * fp["c"] ** 2)))
+    return e
+
+
+def kinetic_energy(sim: Simulation) -> float:
+    ke = sim.kinetic_energy()
+    return ke["liquid"] + ke["gas"]
+
+
+def run_fuzzed(scene: Scene, steps: int) -> dict:
+    """Run `steps` steps with every invariant checked each step; raise AssertionError with the scene on any
+    violation or once the kinetic energy exceeds E_release."""
+    sim = Simulation(scene)
+    e_rel = releasable_energy(sim)
+    assert e_rel > 0
+    ke_max = 0.0
+    try:
+        for _ in range(steps):
+            sim.step()
+            ke = kinetic_energy(sim)
+            ke_max = max(ke_max, ke)
+            assert ke <= e_rel, (f"step {sim.step_count}: kinetic energy {ke:.4g} J/m exceeds the releasable "
+                                 f"energy {e_rel:.4g} J/m; scene {scene}")
+    except InstabilityError as e:
+        raise AssertionError(f"{e}; scene {scene}") from None
+    sim.check_invariants()
+    return dict(steps=sim.step_count, ke_ratio=ke_max / e_rel, time=sim.time, nf=sim.nf)
+
+
+def test_closed_box_drop_under_gravity_away_from_the_walls():
+    """Found by the fuzzer (a tall column pulled off the floor and ceiling by surface tension): a phase without
+    any fluid-wall pair made np.bincount return int64 and the gravity term of the wall pressure (Adami 2012)
+    raised a NumPy casting error inside the step."""
+    sc = Scene(kind="square-drop", name="fuzz", boundary="box", box_x=32 * DX, box_y=32 * DX, nx=32,
+               lump_x=8 * DX, lump_y=8 * DX, gravity=9.81)
+    sim = Simulation(sc)
+    ev = sim.evaluate(sim.x, sim.u)
+    fluid_rows = ev.pairs.index.i[sim.fw]
+    assert not (sim.fluid_props["phase"][fluid_rows] == LIQUID).any()      # the liquid touches no dummy
+    r = run_fuzzed(sc, 5)
+    assert r["steps"] == 5
+
+
+@settings(max_examples=6, deadline=None, derandomize=True, suppress_health_check=[HealthCheck.too_slow])
+@given(scenes(max_cells=24))
+def test_fuzzed_scene_sample_keeps_invariants(scene):
+    """Default run: a small derandomized sample, 15 steps each."""
+    r = run_fuzzed(scene, 15)
+    assert r["steps"] == 15
+
+
+FUZZ_EXAMPLES = int(os.environ.get("REFSPH_FUZZ_EXAMPLES", "60"))
+FUZZ_STEPS = int(os.environ.get("REFSPH_FUZZ_STEPS", "2000"))
+FUZZ_LOG = []
+
+
+@pytest.mark.fuzz
+@settings(max_examples=FUZZ_EXAMPLES, deadline=None, derandomize=True, phases=[Phase.generate],
+          suppress_health_check=list(HealthCheck))
+@given(scenes())
+def test_fuzzed_scenes_long(scene):
+    """Marked group (pytest -m fuzz): REFSPH_FUZZ_EXAMPLES scenes (60), REFSPH_FUZZ_STEPS steps each (2000).
+    Every scene runs; failures are collected and reported by test_fuzz_report (which fails on any)."""
+    t0 = time.perf_counter()
+    try:
+        r = run_fuzzed(scene, FUZZ_STEPS)
+        FUZZ_LOG.append(dict(ok=True, **r, wall=time.perf_counter() - t0))
+    except AssertionError as e:
+        FUZZ_LOG.append(dict(ok=False, reason=str(e)))
+
+
+@pytest.mark.fuzz
+def test_fuzz_report():
+    """The figures of the marked group; fails if any fuzzed scene failed."""
+    if not FUZZ_LOG:
+        pytest.fail("test_fuzzed_scenes_long did not run: pytest -m fuzz tests/test_fuzz.py")
+    ok = [r for r in FUZZ_LOG if r["ok"]]
+    bad = [r["reason"] for r in FUZZ_LOG if not r["ok"]]
+    lines = [f"fuzz: {len(FUZZ_LOG)} scenes x {FUZZ_STEPS} steps: {len(ok)} kept every invariant, {len(bad)} failed; "
+             f"{sum(r['steps'] for r in ok)} steps in the passing runs ({sum(r['nf'] for r in ok)} fluid particles "
+             f"in all), max KE/E_release {max((r['ke_ratio'] for r in ok), default=math.nan):.3g}, "
+             f"wall {sum(r['wall'] for r in ok):.0f} s"]
+    lines += [f"  FAILED: {b}" for b in bad]
+    print("\n".join(lines))
+    assert not bad, "\n".join(lines)
