@@ -48,7 +48,8 @@ def main(argv=None):
             from .checkpoint import read_checkpoint
             if a.scene is not None or a.set:
                 raise SceneError("--resume takes the scene from the checkpoint: give no SCENE and no --set")
-            scene = read_checkpoint(a.resume)[1]["scene"]
+            read_checkpoint(a.resume)                     # a clear error now for a missing or broken file
+            scene = None                                  # run() takes the scene from the checkpoint
         elif (a.scene or "sessile").endswith(".toml"):
             scene = load_toml(a.scene)
         else:

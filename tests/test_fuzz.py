@@ -90,7 +90,15 @@ def run_fuzzed(scene: Scene, steps: int) -> dict:
     except InstabilityError as e:
         raise AssertionError(f"{e}; scene {scene}") from None
     sim.check_invariants()
-    return dict(steps=sim.step_count, ke_ratio=ke_max / e_rel, time=sim.time, nf=sim.nf)
+    return dict(steps=sim.step_count, ke_ratio=ke_max / e_rel, time=sim.time, nf=sim.nf, scene=describe(scene))
+
+
+def describe(s: Scene) -> str:
+    """One line: layout, size, density and viscosity ratios, sigma, g, contact angle, perturbation."""
+    layout = "periodic drop" if s.boundary == "periodic" else ("box drop" if s.kind == "square-drop" else "sessile")
+    ca = f", theta_eq {s.theta_eq_deg:.0f}" if s.contact_angle else ""
+    return (f"{layout} {s.nx}x{s.ny} lump {s.lump_x / s.dx:.0f}x{s.lump_y / s.dx:.0f}, rho {s.rho_l / s.rho_g:.3g}:1, "
+            f"mu {s.mu_l / s.mu_g:.3g}:1, sigma {s.sigma:.3g}, g {s.gravity:g}{ca}, pert {s.perturbation:g}")
 
 
 def test_closed_box_drop_under_gravity_away_from_the_walls():
@@ -107,12 +115,12 @@ def test_closed_box_drop_under_gravity_away_from_the_walls():
     assert r["steps"] == 5
 
 
-@settings(max_examples=6, deadline=None, derandomize=True, suppress_health_check=[HealthCheck.too_slow])
+@settings(max_examples=10, deadline=None, derandomize=True, suppress_health_check=[HealthCheck.too_slow])
 @given(scenes(max_cells=24))
 def test_fuzzed_scene_sample_keeps_invariants(scene):
-    """Default run: a small derandomized sample, 15 steps each."""
-    r = run_fuzzed(scene, 15)
-    assert r["steps"] == 15
+    """Default run: a small derandomized sample, 20 steps each."""
+    r = run_fuzzed(scene, 20)
+    assert r["steps"] == 20
 
 
 FUZZ_EXAMPLES = int(os.environ.get("REFSPH_FUZZ_EXAMPLES", "60"))
@@ -132,7 +140,7 @@ def test_fuzzed_scenes_long(scene):
         r = run_fuzzed(scene, FUZZ_STEPS)
         FUZZ_LOG.append(dict(ok=True, **r, wall=time.perf_counter() - t0))
     except AssertionError as e:
-        FUZZ_LOG.append(dict(ok=False, reason=str(e)))
+        FUZZ_LOG.append(dict(ok=False, reason=f"{describe(scene)}: {str(e).split('; scene')[0]}"))
 
 
 @pytest.mark.fuzz
@@ -146,6 +154,7 @@ def test_fuzz_report():
              f"{sum(r['steps'] for r in ok)} steps in the passing runs ({sum(r['nf'] for r in ok)} fluid particles "
              f"in all), max KE/E_release {max((r['ke_ratio'] for r in ok), default=math.nan):.3g}, "
              f"wall {sum(r['wall'] for r in ok):.0f} s"]
+    lines += [f"  ok  KE/E_release {r['ke_ratio']:.3f}  {r['scene']}" for r in ok]
     lines += [f"  FAILED: {b}" for b in bad]
     print("\n".join(lines))
     assert not bad, "\n".join(lines)
