@@ -45,6 +45,16 @@ def equation_of_state(rho, rho0, c, gamma, p_b):
     return (c * c * rho0 / gamma) * ((rho / rho0) ** gamma - 1.0) + p_b
 
 
+def tait_internal_energy(n, n0, B, gamma, p_b):
+    """Internal energy per particle (J/m in 2D) of the Eq. (5) law in number-density form,
+    P = B ((n/n0)^gamma - 1) + P_b:   u(n) = int P/n^2 dn = B n0^-gamma n^(gamma-1)/(gamma - 1) + (B - P_b)/n.
+
+    du/dn = P/n^2, so Eq. (7) with V = 1/n is -grad of sum_k u(n_k): with the summation wall (D15) the
+    inviscid system conserves kinetic + internal (+ gravitational) energy; `tests/test_energy.py` checks it.
+    """
+    return B * n0 ** (-gamma) * n ** (gamma - 1.0) / (gamma - 1.0) + (B - p_b) / n
+
+
 def density_from_pressure(P, rho0, c, gamma, p_b):
     """Inverse of Eq. (5): rho = rho_0 (1 + gamma (P - P_b)/(c^2 rho_0))^(1/gamma)."""
     return rho0 * (1.0 + gamma * (P - p_b) / (c * c * rho0)) ** (1.0 / gamma)
@@ -117,3 +127,17 @@ def harmonic_mean_viscosity(mu_i, mu_j):
     """mu_ij = 2 mu_i mu_j/(mu_i + mu_j) (Eq. 8); 0 when both are 0."""
     s = mu_i + mu_j
     return np.divide(2.0 * mu_i * mu_j, s, out=np.zeros_like(s, dtype=np.float64), where=s > 0)
+
+
+def accelerations(f_pair, mass, f_surface=None, rho=None, gravity=None):
+    """Eq. (7) solved for du_i/dt: a_i = F_i/m_i + f^S_i/rho_i + g.
+
+    f_pair (n, 2): pressure + viscous pair force per particle (N/m, per unit depth); f_surface (n, 2): surface
+    tension (+ adjusting) force per volume (N/m^3, deviation D2) or None; gravity (2,) m/s^2 or None.
+    """
+    acc = f_pair / mass[:, None]
+    if f_surface is not None:
+        acc += f_surface / rho[:, None]
+    if gravity is not None:
+        acc += gravity
+    return acc
