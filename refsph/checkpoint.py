@@ -10,13 +10,14 @@ which is the spatial-sort order, not the id order of state.npz):
   a (Nf, 2)           kick-drift-kick only: the acceleration of the last force evaluation (m/s^2)
   ids (Nf,)           particle id of each row: the accumulated spatial-sort permutation (the per-particle
                       constants mass, rho0, gamma, c, mu, phase are rebuilt from the scene and permuted by it)
+  phase (Nf,)         int8 phase of each row and wall_x (Nw, 2) the dummy positions: checked on load against the
+                      scene's builder (a Simulation built from other particles cannot be restored from its scene)
   wall_colour (Nw,)   int8 dummy colour types (re-typed each step by the contact-line stage)
   time, dt0, last_dt  () float64: physical time, first dt (reference of the dt floor), last dt (NaN if none)
   x_build (N, 2)      all positions at the last neighbour build (Verlet reference); the pair list is rebuilt
                       from them, which gives the identical pair order, image shifts and band lists
-  x_eval (Nf, 2)      fluid positions of the last force evaluation; re-evaluated on load so that the stage
-                      outputs the next step reads (interface flags for the triple points, density, pressure)
-                      are the same arrays
+  x_eval, u_eval      (Nf, 2) fluid positions and velocities of the last force evaluation; re-evaluated on load
+                      so that its stage outputs (interface flags, density, pressure, ...) are the same arrays
   contact_*           the contact points of the last contact-line update (side, drop, l, g, p, p', tau, n)
 
 meta also holds the step count, whether a spatial re-sort is pending, the force-evaluation and neighbour-
@@ -58,7 +59,8 @@ def _unopt(a):
 
 def simulation_state(sim) -> tuple[dict, dict]:
     """(arrays, meta) holding the complete state of `sim` between two steps; reads, never changes, `sim`."""
-    arrays = dict(x=sim.x, u=sim.u, ids=sim.fluid_props["ids"], wall_colour=sim.wall_colour,
+    arrays = dict(x=sim.x, u=sim.u, ids=sim.fluid_props["ids"], phase=sim.fluid_props["phase"], wall_x=sim.wall_x,
+                  wall_colour=sim.wall_colour,
                   time=np.float64(sim.time), dt0=_opt(sim.dt0), last_dt=_opt(sim.last_dt))
     if sim.a is not None:
         arrays["a"] = sim.a
@@ -67,6 +69,7 @@ def simulation_state(sim) -> tuple[dict, dict]:
     ev = getattr(sim, "last_eval", None)
     if ev is not None:
         arrays["x_eval"] = ev.extra["x"]
+        arrays["u_eval"] = ev.extra.get("u", sim.u)
     cs = sim.contacts
     if cs:
         arrays["contact_side"] = np.array([c.side for c in cs], np.int64)
@@ -137,17 +140,17 @@ def read_checkpoint(path) -> tuple[dict, dict]:
         raise CheckpointError(f"{where}: checkpoint format version {meta.get('version')!r}; this refsph "
                               f"({__version__}) reads version {VERSION}")
     need = ("scene", "nf", "nw", "step", "resort_pending", "evaluations", "neighbour_builds")
-    missing = [k for k in need if k not in meta] + [k for k in ("x", "u", "ids", "wall_colour", "time", "dt0",
-                                                             "last_dt") if k not in arrays]
+    missing = [k for k in need if k not in meta] + [k for k in ("x", "u", "ids", "phase", "wall_x", "wall_colour",
+                                                             "time", "dt0", "last_dt") if k not in arrays]
     if missing:
         raise CheckpointError(f"{where}: incomplete checkpoint (missing {', '.join(missing)})")
     nf, nw = int(meta["nf"]), int(meta["nw"])
-    shapes = dict(x=(nf, 2), u=(nf, 2), a=(nf, 2), ids=(nf,), wall_colour=(nw,), x_build=(nf + nw, 2),
-                  x_eval=(nf, 2), time=(), dt0=(), last_dt=())
+    shapes = dict(x=(nf, 2), u=(nf, 2), a=(nf, 2), ids=(nf,), phase=(nf,), wall_x=(nw, 2), wall_colour=(nw,),
+                  x_build=(nf + nw, 2), x_eval=(nf, 2), u_eval=(nf, 2), time=(), dt0=(), last_dt=())
     for k, shp in shapes.items():
         if k in arrays and arrays[k].shape != shp:
             raise CheckpointError(f"{where}: array {k!r} has shape {arrays[k].shape}, expected {shp}")
-    for k in ("x", "u", "a", "x_build", "x_eval", "time"):
+    for k in ("x", "u", "a", "x_build", "x_eval", "u_eval", "time"):
         if k in arrays and not (arrays[k].dtype == np.float64 and np.isfinite(arrays[k]).all()):
             raise CheckpointError(f"{where}: array {k!r} is not finite float64")
     ids = arrays["ids"]
@@ -173,6 +176,9 @@ def restore_simulation(arrays: dict, meta: dict, where: str = "checkpoint"):
     fp = sim.fluid_props
     for k in _FLUID_KEYS:                 # the initial (id-ordered) constants, permuted to the saved order
         fp[k] = fp[k][ids]
+    if not (np.array_equal(fp["phase"], arrays["phase"]) and np.array_equal(sim.wall_x, arrays["wall_x"])):
+        raise CheckpointError(f"{where}: its scene builds not the particles it holds (phases or dummy positions "
+                              f"differ: a run from custom particles cannot be resumed from its scene)")
     sim.x, sim.u = arrays["x"].copy(), arrays["u"].copy()
     sim.a = arrays["a"].copy() if "a" in arrays else None
     sim._set_wall_colour(arrays["wall_colour"])
@@ -191,9 +197,8 @@ def restore_simulation(arrays: dict, meta: dict, where: str = "checkpoint"):
         # dummy typing of the moment
         sim._build_pairs(arrays["x_build"].copy())
     if "x_eval" in arrays:
-        # the next step reads the last evaluation's position-dependent outputs (interface flags, density,
-        # pressure); its velocity-dependent ones (viscous force, ghost velocity) are not read again
-        sim.evaluate(arrays["x_eval"].copy(), sim.u)
+        # observers and the next step read the last evaluation's outputs (interface flags, density, pressure)
+        sim.evaluate(arrays["x_eval"].copy(), arrays["u_eval"].copy() if "u_eval" in arrays else sim.u)
     sim._resort_pending = bool(meta["resort_pending"])
     sim.evaluations = int(meta["evaluations"])
     sim.verlet.builds = int(meta["neighbour_builds"])

@@ -113,6 +113,15 @@ CASES = [
     ("checkpoint invalid scene", ["run", "--resume", "{tmp}/scene.npz"], ["scene.npz", "scene is not valid",
                                                                         "nx = 3"]),
     ("checkpoint and a scene", ["run", "sessile", "--resume", "{tmp}/good.npz"], ["--resume", "no SCENE"]),
+    ("checkpoint of custom particles", ["run", "--resume", "{tmp}/custom.npz"], ["custom.npz", "not the particles"]),
+    # port conformance kit (golden data)
+    ("golden dir missing", ["compare", "{tmp}/no_golden", "{tmp}"], ["golden directory", "no_golden", "no manifest"]),
+    ("golden manifest not JSON", ["compare", "{tmp}/golden_garbage", "{tmp}"], ["manifest.json", "not valid JSON"]),
+    ("golden manifest foreign", ["compare", "{tmp}/golden_foreign", "{tmp}"], ["manifest.json",
+                                                                             "not a refsph golden manifest"]),
+    ("golden unknown case", ["golden", "{tmp}/g", "--case", "nosuch"], ["--case 'nosuch'", "allowed:"]),
+    ("golden output is a file", ["golden", "{tmp}/a_file"], ["a_file", "cannot write golden data"]),
+    ("compare without arguments", ["compare"], ["golden_dir, port_dir"]),
 ]
 
 TOML_FILES = {
@@ -122,6 +131,7 @@ TOML_FILES = {
     "theta_nan.toml": b"theta_eq_deg = nan\n", "theta_200.toml": b'base = "sessile"\ntheta_eq_deg = 200\n',
     "base_unknown.toml": b'base = "nosuch"\n', "base_int.toml": b"base = 5\n", "a_file": b"",
     "empty.npz": b"", "text.npz": b"not a checkpoint\n",
+    "golden_garbage/manifest.json": b"garbage{", "golden_foreign/manifest.json": b'{"cases": 5}',
 }
 
 
@@ -143,6 +153,7 @@ def make_bad_files(tmp):
     from refsph.scenes import builtin_scene
     from refsph.simulation import Simulation
     for name, data in TOML_FILES.items():
+        (tmp / name).parent.mkdir(exist_ok=True)
         (tmp / name).write_bytes(data)
     (tmp / "folder.toml").mkdir()
     sim = Simulation(builtin_scene("square-drop").replace(nx=24, box_x=2.4e-3, box_y=2.4e-3, lump_x=1.2e-3,
@@ -162,6 +173,8 @@ def make_bad_files(tmp):
     _rewrite(good, tmp / "nan.npz", arrays=dict(u=np.full_like(sim.u, np.nan)))
     _rewrite(good, tmp / "ids.npz", arrays=dict(ids=np.zeros(sim.nf, np.int64)))
     _rewrite(good, tmp / "scene.npz", meta=dict(scene=dict(sim.scene.to_dict(), nx=3)))
+    flipped_phase = sim.fluid_props["phase"] ^ 1                       # as if built from other particles
+    _rewrite(good, tmp / "custom.npz", arrays=dict(phase=flipped_phase))
     return tmp
 
 

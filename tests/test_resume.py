@@ -15,6 +15,8 @@ from refsph.run import run
 from refsph.scenes import builtin_scene
 from refsph.simulation import Simulation
 
+EVAL_FIELDS = ("density", "pressure", "volume", "ghost_velocity", "has_normal", "curvature", "f_surface", "f_pair",
+               "acceleration")
 FIELDS = ("positions", "velocities", "density", "pressure", "colour", "time", "step")
 
 
@@ -31,7 +33,7 @@ def walled_sessile(**kw):
 
 
 SCENES = {"periodic": periodic_drop(), "sessile-contact": walled_sessile(),
-          "sessile-pc-dilts": walled_sessile(integrator="pc", contact_detection="dilts")}
+          "sessile-pc-dilts-adami": walled_sessile(integrator="pc", contact_detection="dilts", wall_pressure="adami")}
 
 
 def assert_same_state(a: Simulation, b: Simulation):
@@ -56,11 +58,15 @@ def test_resume_from_every_kind_of_step_is_bit_identical(name, tmp_path):
         if 20 <= ref.step_count <= 45:
             kind = "resort pending" if ref._resort_pending else "no resort pending"
             if kind not in saved:
-                saved[kind] = (save_checkpoint(tmp_path / f"{ref.step_count}.npz", ref), ref.verlet.builds)
+                ev = ref.last_eval
+                outputs = {k: getattr(ev, k).copy() for k in EVAL_FIELDS if getattr(ev, k) is not None}
+                saved[kind] = (save_checkpoint(tmp_path / f"{ref.step_count}.npz", ref), ref.verlet.builds, outputs)
     assert set(saved) == {"resort pending", "no resort pending"}
-    for kind, (path, builds) in saved.items():
+    for kind, (path, builds, outputs) in saved.items():
         sim, _ = load_checkpoint(path)
         assert sim.verlet.builds == builds
+        for k, v in outputs.items():                # the last evaluation, as observers saw it before the save
+            assert np.array_equal(getattr(sim.last_eval, k), v), k
         while sim.step_count < n_end:
             sim.step()
         assert sim.verlet.builds > builds, "no neighbour rebuild between checkpoint and end"
