@@ -20,7 +20,7 @@ import pytest
 from hypothesis import HealthCheck, Phase, given, settings, strategies as st
 
 from refsph import LIQUID
-from refsph.scene import Scene, SceneError
+from refsph.scene import Scene, SceneError, apply_overrides
 from refsph.simulation import InstabilityError, Simulation
 
 DX = 1e-4
@@ -132,6 +132,7 @@ def test_fuzzed_scene_sample_keeps_invariants(scene):
 
 FUZZ_EXAMPLES = int(os.environ.get("REFSPH_FUZZ_EXAMPLES", "60"))
 FUZZ_STEPS = int(os.environ.get("REFSPH_FUZZ_STEPS", "2000"))
+FUZZ_SET = [a for a in os.environ.get("REFSPH_FUZZ_SET", "").split(",") if a]   # e.g. "wall_pressure=adami"
 FUZZ_LOG = []
 
 
@@ -140,9 +141,11 @@ FUZZ_LOG = []
           suppress_health_check=list(HealthCheck))
 @given(scenes())
 def test_fuzzed_scenes_long(scene):
-    """Marked group (pytest -m fuzz): REFSPH_FUZZ_EXAMPLES scenes (60), REFSPH_FUZZ_STEPS steps each (2000).
+    """Marked group (pytest -m fuzz): REFSPH_FUZZ_EXAMPLES scenes (60), REFSPH_FUZZ_STEPS steps each (2000),
+    REFSPH_FUZZ_SET comma-separated FIELD=VALUE overrides applied to every scene.
     Every scene runs; failures are collected and reported by test_fuzz_report (which fails on any)."""
     t0 = time.perf_counter()
+    scene = apply_overrides(scene, FUZZ_SET)
     try:
         r = run_fuzzed(scene, FUZZ_STEPS)
         FUZZ_LOG.append(dict(ok=True, **r, wall=time.perf_counter() - t0))
@@ -157,7 +160,7 @@ def test_fuzz_report():
         pytest.fail("test_fuzzed_scenes_long did not run: pytest -m fuzz tests/test_fuzz.py")
     ok = [r for r in FUZZ_LOG if r["ok"]]
     bad = [r["reason"] for r in FUZZ_LOG if not r["ok"]]
-    lines = [f"fuzz: {len(FUZZ_LOG)} scenes x {FUZZ_STEPS} steps: {len(ok)} kept every invariant, {len(bad)} failed; "
+    lines = [f"fuzz{' (' + ','.join(FUZZ_SET) + ')' if FUZZ_SET else ''}: {len(FUZZ_LOG)} scenes x {FUZZ_STEPS} steps: {len(ok)} kept every invariant, {len(bad)} failed; "
              f"{sum(r['steps'] for r in ok)} steps in the passing runs ({sum(r['nf'] for r in ok)} fluid particles "
              f"in all), max KE/E_release {max((r['ke_ratio'] for r in ok), default=math.nan):.3g} "
              f"(above 1 in {sum(r['ke_ratio'] > 1 for r in ok)}), wall {sum(r['wall'] for r in ok):.0f} s"]
