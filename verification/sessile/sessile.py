@@ -48,6 +48,14 @@ def equilibrium_time(hist, ke_frac=1e-3, dtheta=0.5, window=5e-3):
     return None
 
 
+def cap_angle_deg(area, height):
+    """Contact angle of the circular cap with this area and height (exact at g = 0, a shape-based estimate that
+    needs no interface fit): H^2/A = (1 - cos t)^2/(t - sin t cos t), monotonic in t."""
+    from scipy.optimize import brentq
+    f = lambda t: (1 - np.cos(t)) ** 2 / (t - np.sin(t) * np.cos(t)) - height * height / area
+    return float(np.degrees(brentq(f, 1e-4, np.pi - 1e-4)))
+
+
 def run_case(scene, t_end, samples=200):
     sim = Simulation(scene)
     t0 = time.perf_counter()
@@ -76,7 +84,9 @@ def run_case(scene, t_end, samples=200):
                 theta_left=tl, theta_right=tr, err_left=tl - scene.theta_eq_deg, err_right=tr - scene.theta_eq_deg,
                 asym=tl - tr, t_equilibrium=equilibrium_time(hist),
                 com_x_offset_dx=float((xl[:, 0].mean() - 0.5 * scene.box_x) / scene.dx),
-                height=float(xl[:, 1].max() + 0.5 * scene.dx), history=hist.tolist(),
+                height=float(xl[:, 1].max() + 0.5 * scene.dx),
+                theta_cap=cap_angle_deg(len(xl) * scene.dx ** 2, float(xl[:, 1].max() + 0.5 * scene.dx)),
+                history=hist.tolist(),
                 liquid_positions=xl.tolist())
 
 
