@@ -1,0 +1,31 @@
+"""Run the plain-loop port (tests/loop_reference.py) on every case of a golden directory and write its outputs
+in the port layout, so `refsph compare` can be run on it by hand:
+
+    refsph golden logs/golden && python tests/loop_port.py logs/golden logs/loop_port
+    refsph compare logs/golden logs/loop_port
+"""
+import json
+import sys
+from pathlib import Path
+
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).parent))
+import loop_reference as loops  # noqa: E402
+
+
+def main(golden, port):
+    m = json.loads((Path(golden) / "manifest.json").read_text())
+    for case, c in m["cases"].items():
+        inp = dict(np.load(Path(golden) / case / "input.npz"))
+        contact = None
+        if "triple_points" in c["stages"]:    # upstream golden outputs of the stages the loops do not re-implement
+            contact = dict(wall_colour=np.load(Path(golden) / case / "dummy_typing.npz")["wall_colour"].tolist(),
+                           triple_points={k: v.tolist() for k, v in
+                                          np.load(Path(golden) / case / "triple_points.npz").items()})
+        loops.write_port(loops.run_step(inp, c["scene"], contact), port, case)
+        print(f"wrote {port}/{case}")
+
+
+if __name__ == "__main__":
+    main(*sys.argv[1:3])
