@@ -87,8 +87,15 @@ CASES: tuple[GoldenCase, ...] = (
         builtin_scene("sessile").replace(name="golden-sessile-adami", box_x=5e-3, box_y=2.5e-3, nx=40,
                                          wall_pressure="adami"),
         steps=400),
-    # drop in a groove: to be added when curved walls land, as one more entry here (e.g. the groove scene at
-    # small resolution, contact angle on, some tens of steps)
+    GoldenCase(
+        "groove-mid",
+        "drop relaxing in a sinusoidal groove (Eq. 28, b = 0.3 mm, L = 3.63 mm, groove bottom at the box centre): "
+        "2.0 x 1.0 mm lump in a 4 x 2 mm box at 40 x 20, theta_eq = 60 deg against the local tangent, gravity, "
+        "summation wall on the curved floor; state after 200 steps",
+        builtin_scene("groove").replace(name="golden-groove", box_x=4e-3, box_y=2e-3, nx=40, lump_x=2.0e-3,
+                                        lump_y=1.0e-3, groove_amplitude=0.3e-3, groove_wavelength=3.63e-3,
+                                        theta_eq_deg=60.0),
+        steps=200),
 )
 CASE_BY_NAME = {c.name: c for c in CASES}
 

@@ -255,7 +255,10 @@ class Simulation:
             bi, bj = i[self.band_pairs], j[self.band_pairs]
             if self.contact_on:
                 di, dj = self.dd_pairs[0], self.dd_pairs[1]
-                self.band_dd = np.nonzero(band[di] & band[dj])[0]
+                # every dummy-dummy pair: a dummy outside the band (no fluid neighbour) may differ in colour from
+                # its neighbour dummies, whose colour gradient (and so the normals the fluid's curvature uses)
+                # needs that pair; the band test would drop it (measured on a curved floor: 1.3% in f^S)
+                self.band_dd = np.arange(len(di))
                 bi, bj = np.concatenate([bi, di[self.band_dd]]), np.concatenate([bj, dj[self.band_dd]])
             self.band_index = PairIndex(bi, bj, n)
         self.pair_count = len(i)

@@ -103,7 +103,8 @@ def test_manifest_lists_stages_arrays_units_and_small_files(gold):
     assert m["cases"]["sessile-adami"]["scene"]["wall_pressure"] == "adami"
     walls = {case: [s for s in c["stages"] if s.startswith("wall_") and s != "wall_pairs"]
              for case, c in m["cases"].items()}
-    assert walls == {"disk-periodic": [], "sessile-mid": ["wall_summation"], "sessile-adami": ["wall_extrapolation"]}
+    assert walls == {"disk-periodic": [], "sessile-mid": ["wall_summation"], "sessile-adami": ["wall_extrapolation"],
+                     "groove-mid": ["wall_summation"]}
     constants = {"wall_n0", "wall_static_number_density", "wall_B"}
     assert constants <= set(m["cases"]["sessile-mid"]["files"]["input"]["arrays"])
     assert not constants & set(m["cases"]["sessile-adami"]["files"]["input"]["arrays"])
