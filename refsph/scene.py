@@ -85,6 +85,8 @@ class Scene:
     adjust_radius: float = _f(3.0, "h", "radius r_v of the adjusting-force region around p' (Eqs. 20-21)", lo=0.5,
                               hi=6.0)
     adjust_delta: float = _f(1.0, "sigma", "delta of Eq. 21 in units of sigma (paper: 1)", lo=0.0, hi=10.0)
+    adjust_variant: str = _f("paper", "-", "'paper' (Eq. 21 with kappa_i) or 'kink' (kappa_i minus the drop's own "
+                             "curvature next to the region, deviation D16)", choices=("paper", "kink"))
     contact_detection: str = _f("first-layer", "-", "how l and g are found: 'first-layer' rule or 'dilts' "
                                 "(arc coverage, section 3.3)", choices=("first-layer", "dilts"))
     dilts_radius: float = _f(1.5, "h", "coverage radius of the Dilts test (paper: 3h)", lo=0.5, hi=3.0)

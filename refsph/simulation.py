@@ -33,7 +33,7 @@ from .surface_tension import (colour_gradient, colour_pairs, curvature, curvatur
 from .timestep import select_time_step, time_step_criteria
 from .walls import dummy_pressure, dummy_static_number_density, wall_ghost_velocity, wall_pressure_by_phase
 from .integrator import kick_drift_kick_step, predictor_corrector_step
-from .contact.virtual_interface import adjusting_force, type_dummies
+from .contact.virtual_interface import adjusting_force, drop_curvature_near, type_dummies
 
 
 class InstabilityError(RuntimeError):
@@ -407,8 +407,13 @@ class Simulation:
             liq = np.zeros(self.n, bool)
             liq[:nf] = self.fluid_props["phase"] == LIQUID
             xall = self.all_positions(ev.extra["x"])
+            r_v = s.adjust_radius * self.h
+            kref = None
+            if s.adjust_variant == "kink":                                  # deviation D16
+                kref = drop_curvature_near(xall, liq, has, kappa, self.contacts, r_v)
+                ev.extra["adjust_kappa_ref"] = np.array(kref)
             fa, members = adjusting_force(xall, liq, has, kappa, np.linalg.norm(gradC, axis=1), self.contacts,
-                                          s.adjust_radius * self.h, s.adjust_delta * s.sigma)
+                                          r_v, s.adjust_delta * s.sigma, kref)
             ev.f_adjust = fa
             ev.extra["adjust_members"] = members
             ev.f_surface = fs + fa

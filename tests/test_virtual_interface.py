@@ -82,3 +82,31 @@ def test_eq19_sign():
     # theta > theta_eq: positive (outward) unbalanced Young force
     assert young_force_eq19(0.072, 60.0, 80.0) > 0 and young_force_eq19(0.072, 60.0, 40.0) < 0
     assert young_force_eq19(0.072, 60.0, 60.0) == pytest.approx(0.0, abs=1e-15)
+
+
+def test_kink_variant_removes_the_drops_own_curvature():
+    """D16: on an interface of constant curvature (no kink at p') Eq. 21 as printed pushes the contact line
+    inwards (-tau) by delta kappa |gradC|; the 'kink' variant, referred to the drop's own curvature measured on
+    the ring r_v..2 r_v, gives no force; a kink (kappa below the drop's) gives a force along +tau (spreading)."""
+    from refsph.contact.virtual_interface import ContactPoint, adjusting_force, drop_curvature_near
+    rng = np.random.default_rng(0)
+    pts = rng.uniform(-6e-4, 6e-4, (400, 2))
+    pts[:, 1] = np.abs(pts[:, 1])
+    n = len(pts)
+    liq, has = np.ones(n, bool), np.ones(n, bool)
+    kap = np.full(n, 500.0)                                    # 1/R with R = 2 mm everywhere
+    gmag = np.full(n, 1e4)
+    c = ContactPoint(1, 0, 0, 1, np.zeros(2), np.zeros(2), np.array([1.0, 0.0]), np.array([0.0, 1.0]))
+    r_v, delta = 3e-4, 0.072
+    f_paper, members = adjusting_force(pts, liq, has, kap, gmag, [c], r_v, delta)
+    idx = members[0]
+    assert len(idx) > 10
+    np.testing.assert_allclose(f_paper[idx, 0], -delta * 500.0 * 1e4)        # inwards along -tau
+    ref = drop_curvature_near(pts, liq, has, kap, [c], r_v)
+    assert ref == [500.0]
+    f_kink, _ = adjusting_force(pts, liq, has, kap, gmag, [c], r_v, delta, ref)
+    np.testing.assert_array_equal(f_kink, 0.0)
+    kap2 = kap.copy()
+    kap2[np.linalg.norm(pts, axis=1) < 1e-4] = -2000.0          # a re-entrant kink at p' (theta > theta_eq)
+    f2, _ = adjusting_force(pts, liq, has, kap2, gmag, [c], r_v, delta, drop_curvature_near(pts, liq, has, kap2, [c], r_v))
+    assert f2[:, 0].max() > 0 and f2[:, 0].min() == 0.0 and np.all(f2[:, 1] == 0)

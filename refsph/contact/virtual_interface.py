@@ -76,21 +76,34 @@ def type_dummies(dummy_positions, contacts: list[ContactPoint], theta_input_deg:
 
 
 def adjusting_force(positions, is_liquid, has_normal, kappa, grad_c_mag, contacts: list[ContactPoint],
-                    r_v: float, delta: float):
+                    r_v: float, delta: float, kappa_ref=None):
     """Eq. (21): f^a_i = -delta kappa_i |gradC_i| tau_w on liquid particles with normals within r_v of p'.
 
     Force per volume (N/m^3), shape (n, 2); also returns, per contact point, the indices it acts on.
     A particle within r_v of two contact points receives both contributions.
+    kappa_ref (one value per contact point, or None): use kappa_i - kappa_ref instead of kappa_i (variant
+    'kink', deviation D16: only the kink at p' drives the contact line, not the drop's own curvature).
     """
     f = np.zeros((len(positions), 2))
     members = []
-    base = -delta * kappa * grad_c_mag
-    for c in contacts:
+    for k, c in enumerate(contacts):
         near = is_liquid & has_normal & (np.linalg.norm(positions - c.p_wall, axis=1) < r_v)
         idx = np.nonzero(near)[0]
-        f[idx] += base[idx, None] * c.tangent[None, :]
+        kap = kappa[idx] if kappa_ref is None else kappa[idx] - kappa_ref[k]
+        f[idx] += (-delta * kap * grad_c_mag[idx])[:, None] * c.tangent[None, :]
         members.append(idx)
     return f, members
+
+
+def drop_curvature_near(positions, is_liquid, has_normal, kappa, contacts: list[ContactPoint], r_v: float):
+    """Deviation D16 (variant 'kink'): the drop's own interface curvature next to each contact region, the median
+    kappa of the liquid particles with normals at r_v <= |r - p'| < 2 r_v (0 if there are none)."""
+    out = []
+    for c in contacts:
+        d = np.linalg.norm(positions - c.p_wall, axis=1)
+        ring = is_liquid & has_normal & (d >= r_v) & (d < 2.0 * r_v)
+        out.append(float(np.median(kappa[ring])) if ring.any() else 0.0)
+    return out
 
 
 def young_force_eq19(sigma: float, theta_eq_deg: float, theta_deg: float) -> float:
