@@ -307,38 +307,30 @@ class Simulation:
         uall[:nf] = u
         p_override = u_override = None
         kept = {}                            # intermediate stage outputs kept for observers (port kit)
-        if nw and self.summation_wall:
-            # dummies: fixed particles with their own number density and Tait law (D15)
-            n_w = nd[nf:] + self.wall_nd_static
-            P[nf:] = dummy_pressure(n_w, self.wall_n0, self.wall_B, s.gamma_g, s.p_b)
-            V[nf:] = 1.0 / n_w
-            kept["wall_number_density"] = n_w
-            if s.wall_slip == "no-slip":
-                fw = self.fw
-                fi, wj, Wfw = i[fw], j[fw], pg.W[fw]
-                k = wj - nf
-                liq_pair = fp["phase"][fi] == LIQUID
-                swl = np.bincount(k[liq_pair], Wfw[liq_pair], nw)
-                swg = np.bincount(k[~liq_pair], Wfw[~liq_pair], nw)
-                gl = wall_ghost_velocity(fi[liq_pair], wj[liq_pair], Wfw[liq_pair], uall, swl, nw, nf)
-                gg = wall_ghost_velocity(fi[~liq_pair], wj[~liq_pair], Wfw[~liq_pair], uall, swg, nw, nf)
-                ghost = np.where((swl > 0)[:, None], gl, gg)
-                kept["ghost_velocity_by_phase"] = {LIQUID: gl, GAS: gg}
-                u_override = (fw, np.where(liq_pair[:, None], gl[k], gg[k]))
-            uall[nf:] = 0.0
-        elif nw:
-            # dummies: one pressure (and ghost velocity) per fluid phase, each fluid particle sees its own (D14)
+        if nw:
             fw = self.fw
             fi, wj, Wfw = i[fw], j[fw], pg.W[fw]
-            byp = wall_pressure_by_phase(fi, wj, Wfw, pg.rx[fw], pg.ry[fw], P, rho, self.gravity_vec, nw, nf,
-                                         fp["phase"])
             k = wj - nf
             liq_pair = fp["phase"][fi] == LIQUID
-            (Pl, swl), (Pg, swg) = byp[LIQUID], byp[GAS]
-            P[nf:] = np.where(swl > 0, Pl, Pg)                       # reported: the liquid's where it sees liquid
-            kept["wall_pressure_by_phase"] = byp
-            p_override = (fw, np.where(liq_pair, Pl[k], Pg[k]) * V[nf] ** 2)
+            if self.summation_wall:
+                # dummies: fixed particles with their own number density and Tait law (D15)
+                n_w = nd[nf:] + self.wall_nd_static
+                P[nf:] = dummy_pressure(n_w, self.wall_n0, self.wall_B, s.gamma_g, s.p_b)
+                V[nf:] = 1.0 / n_w
+                kept["wall_number_density"] = n_w
+                if s.wall_slip == "no-slip":
+                    swl = np.bincount(k[liq_pair], Wfw[liq_pair], nw)
+                    swg = np.bincount(k[~liq_pair], Wfw[~liq_pair], nw)
+            else:
+                # dummies: one pressure (and ghost velocity) per fluid phase, each fluid particle sees its own (D14)
+                byp = wall_pressure_by_phase(fi, wj, Wfw, pg.rx[fw], pg.ry[fw], P, rho, self.gravity_vec, nw, nf,
+                                             fp["phase"])
+                (Pl, swl), (Pg, swg) = byp[LIQUID], byp[GAS]
+                P[nf:] = np.where(swl > 0, Pl, Pg)                   # reported: the liquid's where it sees liquid
+                kept["wall_pressure_by_phase"] = byp
+                p_override = (fw, np.where(liq_pair, Pl[k], Pg[k]) * V[nf] ** 2)
             if s.wall_slip == "no-slip":
+                # ghost velocity per fluid phase (D14), used in the viscous term only
                 gl = wall_ghost_velocity(fi[liq_pair], wj[liq_pair], Wfw[liq_pair], uall, swl, nw, nf)
                 gg = wall_ghost_velocity(fi[~liq_pair], wj[~liq_pair], Wfw[~liq_pair], uall, swg, nw, nf)
                 ghost = np.where((swl > 0)[:, None], gl, gg)
