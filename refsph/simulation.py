@@ -579,7 +579,9 @@ class Simulation:
         """Energy per unit depth (J/m) at the current state: kinetic, internal (Tait law of every fluid particle
         and, with the summation wall, every dummy), gravitational (m g y).  Surface energy is not included.
         Without viscosity, surface tension and contact forces the sum is conserved up to the integrator's
-        O(dt^2) error when the walls are 'summation' (D15); the Adami extrapolation does not conserve it."""
+        O(dt^2) error when the walls are 'summation' (D15); the Adami extrapolation does not conserve it.
+        For tests and verification: it runs one extra force evaluation (last_eval, the evaluation count and a
+        pending neighbour rebuild may change), so a run that calls it is not bit-identical to one that does not."""
         ev = self.evaluate(self.x, self.u)
         s, fp, nf = self.scene, self.fluid_props, self.nf
         n_f = ev.number_density[:nf]

@@ -26,7 +26,8 @@ import numpy as np
 from .. import GAS, LIQUID, WALL
 from ..walls import CurvedSurface, project_on_curve
 from .boundary import CONTACT_DTYPE, LEFT, RIGHT, first_layer_runs, lowest_interface_particles
-from .virtual_interface import ContactPoint, desired_line_direction, liquid_side_of_line, type_dummies
+from .virtual_interface import (ContactPoint, contacts_by_drop, desired_line_direction, liquid_side_of_line,
+                                type_dummies)
 
 # contact points on a curve: the flat fields plus the arc length of p' and the wall frame there
 CURVED_CONTACT_DTYPE = np.dtype(CONTACT_DTYPE.descr + [
@@ -143,10 +144,7 @@ def type_dummies_curved(walls, contacts: list[ContactPoint], theta_input_deg: fl
     colour[~on] = type_dummies(walls.positions[~on], contacts, theta_input_deg, reach)
     fs, dep = foot[on], walls.depth[on]
     sub = np.full(len(fs), GAS, np.int8)
-    drops = {}
-    for c in contacts:
-        drops.setdefault(c.drop, []).append(c)
-    for cs in drops.values():
+    for cs in contacts_by_drop(contacts):
         liquid = np.ones(len(fs), bool)
         arcs = []
         for c in cs:

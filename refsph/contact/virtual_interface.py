@@ -49,16 +49,21 @@ def liquid_side_of_line(points, p_wall, t_up, tangent, normal):
     return s * ref > 0
 
 
+def contacts_by_drop(contacts: list[ContactPoint]) -> list[list[ContactPoint]]:
+    """The contact points grouped by drop (in order of first appearance): one list per drop."""
+    drops: dict[int, list[ContactPoint]] = {}
+    for c in contacts:
+        drops.setdefault(c.drop, []).append(c)
+    return list(drops.values())
+
+
 def type_dummies(dummy_positions, contacts: list[ContactPoint], theta_input_deg: float, reach: float):
     """Virtual-interface typing of the dummies (section 3.2): colour LIQUID for dummies on the liquid side
     of the desired lines of both contact points of a drop and within `reach` of the wetted wall segment
     [p'_left, p'_right]; GAS otherwise.  Returns an int8 colour array."""
     x = np.asarray(dummy_positions)
     colour = np.full(len(x), GAS, np.int8)
-    drops = {}
-    for c in contacts:
-        drops.setdefault(c.drop, []).append(c)
-    for cs in drops.values():
+    for cs in contacts_by_drop(contacts):
         liquid = np.ones(len(x), bool)
         for c in cs:
             t = desired_line_direction(theta_input_deg, c.tangent, c.normal)
