@@ -87,6 +87,9 @@ class Scene:
     adjust_delta: float = _f(1.0, "sigma", "delta of Eq. 21 in units of sigma (paper: 1)", lo=0.0, hi=10.0)
     adjust_variant: str = _f("paper", "-", "'paper' (Eq. 21 with kappa_i) or 'kink' (kappa_i minus the drop's own "
                              "curvature next to the region, deviation D16)", choices=("paper", "kink"))
+    virtual_line_anchor: str = _f("p", "-", "where the desired contact line of the dummy typing is anchored: 'p' "
+                                  "(through p, the l-g midpoint, deviation D17) or 'p_wall' (through p', as printed)",
+                                  choices=("p", "p_wall"))
     contact_detection: str = _f("first-layer", "-", "how l and g are found: 'first-layer' rule or 'dilts' "
                                 "(arc coverage, section 3.3)", choices=("first-layer", "dilts"))
     dilts_radius: float = _f(1.5, "h", "coverage radius of the Dilts test (paper: 3h)", lo=0.5, hi=3.0)

@@ -33,7 +33,7 @@ from .surface_tension import (colour_gradient, colour_pairs, curvature, curvatur
 from .timestep import select_time_step, time_step_criteria
 from .walls import dummy_pressure, dummy_static_number_density, wall_ghost_velocity, wall_pressure_by_phase
 from .integrator import kick_drift_kick_step, predictor_corrector_step
-from .contact.virtual_interface import adjusting_force, drop_curvature_near, type_dummies
+from .contact.virtual_interface import adjusting_force, anchor_through_p, drop_curvature_near, type_dummies
 
 
 class InstabilityError(RuntimeError):
@@ -430,10 +430,20 @@ class Simulation:
             self.a = ev.acceleration
         self.contacts = self.find_contact_points(ev)
         theta_in = s.theta_eq_deg + s.delta_theta_deg                 # Eq. 27
-        colour = type_dummies(self.wall_x, self.contacts, theta_in, reach=SUPPORT * self.h + s.wall_layers * self.dx)
+        lines = self.contacts
+        if s.virtual_line_anchor == "p":                              # deviation D17: the line passes through p
+            if self.walls.curve is not None:
+                from .contact.curved import anchor_through_p_curved
+                lines = [anchor_through_p_curved(c, theta_in, self.walls.curve) for c in self.contacts]
+            else:
+                lines = [anchor_through_p(c, theta_in) for c in self.contacts]
+        self.contact_lines = lines
+        reach = SUPPORT * self.h + s.wall_layers * self.dx
         if self.walls.curve is not None:                              # curved floor (section 4.3)
             from .contact.curved import type_dummies_curved
-            colour = type_dummies_curved(self.walls, self.contacts, theta_in, SUPPORT * self.h + s.wall_layers * self.dx)
+            colour = type_dummies_curved(self.walls, lines, theta_in, reach)
+        else:
+            colour = type_dummies(self.wall_x, lines, theta_in, reach=reach)
         self._set_wall_colour(colour)
 
     def find_contact_points(self, ev):

@@ -110,3 +110,36 @@ def test_kink_variant_removes_the_drops_own_curvature():
     kap2[np.linalg.norm(pts, axis=1) < 1e-4] = -2000.0          # a re-entrant kink at p' (theta > theta_eq)
     f2, _ = adjusting_force(pts, liq, has, kap2, gmag, [c], r_v, delta, drop_curvature_near(pts, liq, has, kap2, [c], r_v))
     assert f2[:, 0].max() > 0 and f2[:, 0].min() == 0.0 and np.all(f2[:, 1] == 0)
+
+
+@pytest.mark.parametrize("theta", [30.0, 60.0, 90.0, 120.0, 150.0])
+@pytest.mark.parametrize("side", [-1, 1])
+def test_anchor_through_p_puts_p_on_the_desired_line(theta, side):
+    """D17: the typing line passes through p itself (an interface point half a layer above the wall), meets the
+    wall at p' + tau |p - p'| cot(theta), and equals the paper's line through p' at 90 deg."""
+    from refsph.contact.virtual_interface import anchor_through_p
+    up = np.array([0.0, 1.0])
+    c = ContactPoint(side, 0, -1, -1, np.array([3 * DX, 0.5 * DX]), np.array([3 * DX, 0.0]),
+                     np.array([float(side), 0.0]), up)
+    a = anchor_through_p(c, theta)
+    t = desired_line_direction(theta, c.tangent, c.normal)
+    d = c.p - a.p_wall
+    assert abs(t[0] * d[1] - t[1] * d[0]) < 1e-12 * DX          # p lies on the line through the new anchor
+    assert a.p_wall[1] == 0.0                                     # the anchor is on the wall
+    assert np.isclose(a.p_wall[0] - c.p_wall[0], side * 0.5 * DX / np.tan(np.deg2rad(theta)), atol=1e-15)
+    assert np.array_equal(a.p, c.p) and np.array_equal(a.tangent, c.tangent)
+
+
+def test_anchor_through_p_on_a_curve_stays_on_the_curve():
+    from refsph.contact.curved import anchor_through_p_curved
+    from refsph.walls import curved_floor_walls, project_on_curve, sinusoid
+    w = curved_floor_walls(4e-3, 3e-3, DX, 3, sinusoid(1e-3, 3.63e-3, x_centre=2e-3))
+    pr = project_on_curve(np.array([[2.6e-3, 2e-3]]), w.curve)
+    foot, n, tan = pr["foot"][0], pr["normal"][0], pr["tangent"][0]
+    c = ContactPoint(1, 0, -1, -1, foot + 0.5 * DX * n, foot, tan, n)
+    a = anchor_through_p_curved(c, 60.0, w.curve)
+    back = project_on_curve(a.p_wall[None], w.curve)
+    assert back["distance"][0] == pytest.approx(0.0, abs=1e-3 * DX)
+    # moved towards the gas (along tau) by about 0.5 dx cot(60 deg)
+    assert np.dot(a.p_wall - foot, tan) == pytest.approx(0.5 * DX / np.tan(np.pi / 3), rel=0.05)
+    assert np.dot(a.tangent, tan) > 0.99

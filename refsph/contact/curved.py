@@ -125,6 +125,16 @@ def find_contact_points_curved(sim, ev):
     return out
 
 
+def anchor_through_p_curved(c: ContactPoint, theta_input_deg: float, curve: CurvedSurface) -> ContactPoint:
+    """Deviation D17 on a curved floor: as `virtual_interface.anchor_through_p`, the point p' + tau_w |p - p'|
+    cot(theta'_eq) projected back onto the curve, with the local tau_w (liquid -> gas) and n there."""
+    from dataclasses import replace
+    from .virtual_interface import anchor_through_p
+    moved = anchor_through_p(c, theta_input_deg)
+    pr = project_on_curve(moved.p_wall[None], curve)
+    return replace(c, p_wall=pr["foot"][0], tangent=c.side * pr["tangent"][0], normal=pr["normal"][0])
+
+
 def unrolled_positions(foot_s, depth, p_wall, s_wall, curve_tangent, normal):
     """Curve dummies (foot arc length s_f, depth d) placed in the flat wall-tangent frame of a contact point:
     u = p' + (s_f - s_p') t_c - d n (t_c: curve tangent at p', left -> right; n: normal into the fluid)."""

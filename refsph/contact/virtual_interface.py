@@ -49,6 +49,18 @@ def liquid_side_of_line(points, p_wall, t_up, tangent, normal):
     return s * ref > 0
 
 
+def anchor_through_p(c: ContactPoint, theta_input_deg: float) -> ContactPoint:
+    """Deviation D17: the desired line of the dummy typing passes through p (an interface point, midway between
+    l and g, |p - p'| above the wall), not through its projection p'.  It meets a flat wall at
+    p' + tau_w |p - p'| cot(theta'_eq); returns a copy of c with that point as p_wall (the adjusting-force
+    region stays centred on the paper's p').  Through p' (as printed) the line is offset from the interface
+    by |p - p'| cos(theta') and the drop stays pinned near its initial 90 deg (verification/RESULTS.md)."""
+    from dataclasses import replace
+    height = float(np.dot(np.asarray(c.p) - c.p_wall, c.normal))
+    shift = height / np.tan(np.deg2rad(theta_input_deg))
+    return replace(c, p_wall=np.asarray(c.p_wall) + shift * np.asarray(c.tangent))
+
+
 def contacts_by_drop(contacts: list[ContactPoint]) -> list[list[ContactPoint]]:
     """The contact points grouped by drop (in order of first appearance): one list per drop."""
     drops: dict[int, list[ContactPoint]] = {}

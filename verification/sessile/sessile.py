@@ -5,8 +5,9 @@ angles, time to equilibrium, wall time) to --out.
 
     python verification/sessile/sessile.py --theta 60 --delta 0 --nx 50 --t-end 0.08 [--g 0] [--variant scaled]
 
-Time to equilibrium: the first time after which the kinetic energy stays below 1e-3 of its peak and both
-measured contact angles change by less than 0.5 deg over the following 5 ms (None if not reached).
+Time to equilibrium: the first time after which the kinetic energy stays below 1e-3 of its peak and the cap
+angle (from the drop's area and height) changes by less than 0.5 deg over the following 5 ms (None if not
+reached).
 """
 from __future__ import annotations
 
@@ -33,8 +34,19 @@ def angles(sim):
     return m["left_deg"], m["right_deg"]
 
 
+def shape_angles(sim):
+    """(cap angle from the liquid's area and height, circle-fit angle): two shape-based estimates, exact for a
+    circular cap (g = 0) and less noisy than the local fit."""
+    liq = sim.fluid_props["phase"] == LIQUID
+    xl = sim.x[liq]
+    y0 = sim.walls.fluid_region[2]
+    cap = cap_angle_deg(len(xl) * sim.dx ** 2, float(xl[:, 1].max() - y0 + 0.5 * sim.dx))
+    c = measure_contact_angles(sim.x, sim.fluid_props["phase"], y0, sim.h, sim.dx, method="circle")
+    return cap, 0.5 * (c["left_deg"] + c["right_deg"])
+
+
 def equilibrium_time(hist, ke_frac=1e-3, dtheta=0.5, window=5e-3):
-    t, ke, tl, tr = hist.T
+    t, ke, th = hist[:, 0], hist[:, 1], hist[:, 4]      # the cap angle: the local fit swings by +-20 deg
     peak = ke.max()
     for k in range(len(t)):
         later = t >= t[k]
@@ -43,7 +55,7 @@ def equilibrium_time(hist, ke_frac=1e-3, dtheta=0.5, window=5e-3):
         win = later & (t <= t[k] + window)
         if t[-1] < t[k] + window:
             return None
-        if np.nanmax(tl[win]) - np.nanmin(tl[win]) < dtheta and np.nanmax(tr[win]) - np.nanmin(tr[win]) < dtheta:
+        if np.nanmax(th[win]) - np.nanmin(th[win]) < dtheta:
             return float(t[k])
     return None
 
@@ -65,17 +77,18 @@ def run_case(scene, t_end, samples=200):
             sim.step()
             if sim.time >= next_t:
                 ke = sim.kinetic_energy()
-                hist.append((sim.time, ke["liquid"] + ke["gas"], *angles(sim)))
+                hist.append((sim.time, ke["liquid"] + ke["gas"], *angles(sim), *shape_angles(sim)))
                 next_t += t_end / samples
                 if len(hist) % 10 == 0:
                     print(f"  t = {sim.time:.4f} s  KE = {hist[-1][1]:.3e} J/m  theta L/R = {hist[-1][2]:.1f} / "
-                          f"{hist[-1][3]:.1f} deg", flush=True)
+                          f"{hist[-1][3]:.1f} deg  cap {hist[-1][4]:.1f}  circle {hist[-1][5]:.1f}", flush=True)
     except InstabilityError as e:
         status = f"unstable: {e}"
     wall = time.perf_counter() - t0
     hist = np.array(hist, dtype=float)
     last = hist[hist[:, 0] >= 0.8 * hist[-1, 0]]
     tl, tr = float(np.nanmean(last[:, 2])), float(np.nanmean(last[:, 3]))
+    cap_mean, circle_mean = float(np.nanmean(last[:, 4])), float(np.nanmean(last[:, 5]))
     liq = sim.fluid_props["phase"] == LIQUID
     xl = sim.x[liq]
     return dict(theta_eq=scene.theta_eq_deg, delta=scene.delta_theta_deg, nx=scene.nx, gravity=scene.gravity,
@@ -86,6 +99,7 @@ def run_case(scene, t_end, samples=200):
                 com_x_offset_dx=float((xl[:, 0].mean() - 0.5 * scene.box_x) / scene.dx),
                 height=float(xl[:, 1].max() + 0.5 * scene.dx),
                 theta_cap=cap_angle_deg(len(xl) * scene.dx ** 2, float(xl[:, 1].max() + 0.5 * scene.dx)),
+                theta_cap_mean=cap_mean, theta_circle_mean=circle_mean,
                 history=hist.tolist(),
                 liquid_positions=xl.tolist())
 
@@ -108,7 +122,8 @@ def main(argv=None):
     with open(a.out, "a") as f:
         f.write(json.dumps(r) + "\n")
     print(f"theta_eq {a.theta:g} delta {a.delta:g} nx {a.nx} g {a.g:g} {a.set}: left {r['theta_left']:.2f} right "
-          f"{r['theta_right']:.2f} (err {r['err_left']:+.2f}/{r['err_right']:+.2f}) t_eq {r['t_equilibrium']} "
+          f"{r['theta_right']:.2f} (err {r['err_left']:+.2f}/{r['err_right']:+.2f}) cap {r['theta_cap_mean']:.2f} "
+          f"circle {r['theta_circle_mean']:.2f} t_eq {r['t_equilibrium']} "
           f"steps {r['steps']} wall {r['wall_time']:.0f} s {r['status'][:60]}", flush=True)
 
 
