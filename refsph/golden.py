@@ -78,14 +78,15 @@ CASES: tuple[GoldenCase, ...] = (
         "5 x 2.5 mm box at 40 x 20 (800 fluid particles, 3 dummy layers), gravity, contact angle on; state after "
         "400 steps (0.35 ms): the contact line has started to move, the angle is still far from theta_eq "
         "(contact_angle_deg: local fit, contact_angle_circle_deg: circle fit); default summation wall (D15)",
-        builtin_scene("sessile").replace(name="golden-sessile", box_x=5e-3, box_y=2.5e-3, nx=40),
+        builtin_scene("sessile").replace(name="golden-sessile", box_x=5e-3, box_y=2.5e-3, nx=40, h_factor=1.0,
+                                         wall_layers=3),
         steps=400),
     GoldenCase(
         "sessile-adami",
         "the sessile-mid scene with the Adami wall (wall_pressure = 'adami': extrapolated dummy pressure, D10/D14) "
         "instead of the summation wall, after the same 400 steps",
         builtin_scene("sessile").replace(name="golden-sessile-adami", box_x=5e-3, box_y=2.5e-3, nx=40,
-                                         wall_pressure="adami"),
+                                         wall_pressure="adami", h_factor=1.0, wall_layers=3),
         steps=400),
     GoldenCase(
         "groove-mid",

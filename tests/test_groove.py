@@ -133,7 +133,8 @@ def test_flat_groove_equals_sessile_contact_points_and_typing():
     contact points, l/g and dummy colours step by step."""
     ss = builtin_scene("sessile").replace(nx=40, box_x=4e-3, box_y=2e-3, lump_x=1.6e-3, lump_y=0.8e-3)
     g = builtin_scene("groove").replace(box_x=ss.box_x, box_y=ss.box_y, nx=ss.nx, lump_x=ss.lump_x,
-                                        lump_y=ss.lump_y, theta_eq_deg=ss.theta_eq_deg, groove_amplitude=0.0)
+                                        lump_y=ss.lump_y, theta_eq_deg=ss.theta_eq_deg, groove_amplitude=0.0,
+                                        h_factor=ss.h_factor, wall_layers=ss.wall_layers)
     a, b = Simulation(ss), Simulation(g)
     assert b.walls.curve is not None and np.array_equal(a.x, b.x)
     for _ in range(25):

@@ -65,6 +65,8 @@ def cap_angle_deg(area, height):
     needs no interface fit): H^2/A = (1 - cos t)^2/(t - sin t cos t), monotonic in t."""
     from scipy.optimize import brentq
     f = lambda t: (1 - np.cos(t)) ** 2 / (t - np.sin(t) * np.cos(t)) - height * height / area
+    if not f(1e-4) < 0 < f(np.pi - 1e-4):
+        return float("nan")                  # no cap has this height and area (a particle thrown off the drop)
     return float(np.degrees(brentq(f, 1e-4, np.pi - 1e-4)))
 
 
