@@ -25,7 +25,7 @@ from .fluid import accelerations
 from .kernel import SUPPORT, kernel, kernel_pair_values, lattice_kernel_sum
 from ._perf import tune_malloc
 from .neighbours import PairIndex, VerletList, spatial_order
-from .scene import Scene
+from .scene import Scene, SceneError
 from .scenes import build
 from .surface_tension import (colour_gradient, colour_pairs, curvature, curvature_at_interface, curvature_renormalised,
                               interface_distance, interface_particles, other_phase_fraction,
@@ -139,6 +139,9 @@ class Simulation:
         # also need the (static) dummy-dummy pairs
         self.contact_on = bool(s.contact_angle and walls is not None)
         self.contacts, self.contact_diag = [], {}
+        if self.contact_on and s.adjust_variant == "young" and walls.curve is not None:
+            raise SceneError("adjust_variant = 'young': the measured-angle force (D19) is implemented for flat "
+                             "floors only (allowed on a curved floor: 'paper', 'kink')")
         if self.contact_on:
             from .neighbours import find_pairs
             dd = find_pairs(self.wall_x, SUPPORT * self.h)
@@ -404,11 +407,30 @@ class Simulation:
             if s.adjust_variant == "kink":                                  # deviation D16
                 kref = drop_curvature_near(xall, liq, has, kappa, self.contacts, r_v)
                 ev.extra["adjust_kappa_ref"] = np.array(kref)
-            fa, members = adjusting_force(xall, liq, has, kappa, np.linalg.norm(gradC, axis=1), self.contacts,
-                                          r_v, s.adjust_delta * s.sigma, kref)
+            if s.adjust_variant == "young":                                 # deviation D19
+                fa, members, forces = self._young_force(ev, xall, liq, has, gradC, r_v)
+            else:
+                fa, members = adjusting_force(xall, liq, has, kappa, np.linalg.norm(gradC, axis=1), self.contacts,
+                                              r_v, s.adjust_delta * s.sigma, kref)
             ev.f_adjust = fa
             ev.extra["adjust_members"] = members
             ev.f_surface = fs + fa
+
+    def _young_force(self, ev, xall, liq, has, gradC, r_v):
+        """Variant 'young' (D19): the contact angles measured from this evaluation's liquid-gas pairs closer
+        than 1.5 dx (their midpoints, `contact.measure.interface_points`), then Eq. 19 spread over Omega_tri."""
+        from .contact.measure import interface_points
+        from .contact.virtual_interface import contact_angles_at, young_adjusting_force
+        s, nf, pg = self.scene, self.nf, ev.pairs
+        pi = pg.index
+        ff = (pi.i < nf) & (pi.j < nf) & (pg.r2 < (1.5 * self.dx) ** 2)
+        pts = interface_points(ev.extra["x"], self.fluid_props["phase"], pi.i[ff], pi.j[ff], self.dx)
+        th = contact_angles_at(pts, self.contacts, self.walls.fluid_region[2], self.dx)
+        fa, members, forces = young_adjusting_force(xall, liq, has, np.linalg.norm(gradC, axis=1), ev.volume,
+                                                    self.contacts, r_v, s.sigma, s.theta_eq_deg, th)
+        ev.extra["adjust_theta_measured"] = np.array(th)
+        ev.extra["adjust_young_force"] = np.array(forces)
+        return fa, members, forces
 
     # ------------------------------------------------------------------------------------------------
     def time_step(self):

@@ -143,3 +143,45 @@ def test_anchor_through_p_on_a_curve_stays_on_the_curve():
     # moved towards the gas (along tau) by about 0.5 dx cot(60 deg)
     assert np.dot(a.p_wall - foot, tan) == pytest.approx(0.5 * DX / np.tan(np.pi / 3), rel=0.05)
     assert np.dot(a.tangent, tan) > 0.99
+
+
+# --- variant 'young' (D19): Eq. 19 at the measured angle ---------------------------------------------------
+
+def _cap_points(theta_deg, R=25 * DX, n=400, xc=0.0):
+    """Points on the circular cap of a drop with contact angle theta on the floor y = 0 (ring-sampled)."""
+    th = np.deg2rad(theta_deg)
+    yc = -R * np.cos(th)
+    a = np.linspace(np.pi / 2 - th, np.pi / 2 + th, n)
+    return np.stack([xc + R * np.cos(a), yc + R * np.sin(a)], 1), R * np.sin(th)
+
+
+@pytest.mark.parametrize("theta", [40.0, 60.0, 90.0, 120.0, 140.0])
+def test_contact_angles_at_measures_a_cap(theta):
+    from refsph.contact.virtual_interface import contact_angles_at
+    pts, half = _cap_points(theta)
+    cs = floor_contacts(-half, half)
+    th = contact_angles_at(pts, cs, 0.0, DX)
+    assert np.allclose(th, theta, atol=1.5)       # the local quadratic fit: -1.1 deg at 40 deg, R = 25 dx
+
+
+def test_young_force_sums_to_eq19_along_tau_and_vanishes_at_theta_eq():
+    from refsph.contact.virtual_interface import young_adjusting_force
+    rng = np.random.default_rng(3)
+    cs = floor_contacts(-20 * DX, 20 * DX)
+    x = np.concatenate([rng.uniform([-23 * DX, 0], [-17 * DX, 3 * DX], (40, 2)),
+                        rng.uniform([17 * DX, 0], [23 * DX, 3 * DX], (40, 2))])
+    liq = np.ones(len(x), bool)
+    has = rng.uniform(size=len(x)) > 0.3
+    gmag = rng.uniform(1e3, 5e3, len(x))
+    V = rng.uniform(0.9, 1.1, len(x)) * DX * DX
+    sigma, r_v = 0.072, 3 * DX
+    for th, sign in ((80.0, +1), (40.0, -1)):          # theta > theta_eq spreads (+tau), < retracts (-tau)
+        f, members, F = young_adjusting_force(x, liq, has, gmag, V, cs, r_v, sigma, 60.0, [th, th])
+        for c, m, Fk in zip(cs, members, F):
+            assert Fk == pytest.approx(young_force_eq19(sigma, 60.0, th))
+            assert np.sign(Fk) == sign and len(m) > 0
+            tot = (f[m] * V[m, None]).sum(0)
+            assert np.allclose(tot, Fk * c.tangent, rtol=1e-12, atol=1e-18)
+            assert np.all(has[m]) and np.all(np.linalg.norm(x[m] - c.p_wall, axis=1) < r_v)
+    f, _, F = young_adjusting_force(x, liq, has, gmag, V, cs, r_v, sigma, 60.0, [60.0, np.nan])
+    assert np.allclose(F, 0.0) and not f.any()

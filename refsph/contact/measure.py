@@ -176,12 +176,14 @@ def measure_contact_angles(positions, phase, y_wall, h, dx, method="local", ymin
     Interface points: `interface_points` (liquid-gas midpoints, d < 1.5h).  method="local" (default):
     `contact_angle_local_fit` per side, sides split at the middle of the wetted first layer; method="circle":
     `contact_angle_circle_fit`.  Returns dict(left_deg, right_deg, x_left, x_right, method).
+    The interface points come from pairs closer than 1.5 dx (the lattice's axis and diagonal neighbours)
+    whatever h is; h stays in the signature for callers.
     """
     x = np.asarray(positions, dtype=np.float64)
     phase = np.asarray(phase)
     fluid = np.nonzero((phase == LIQUID) | (phase == GAS))[0]
-    pl = find_pairs(x[fluid], 1.5 * h)
-    pts = interface_points(x[fluid], phase[fluid], pl.i, pl.j, h)
+    pl = find_pairs(x[fluid], 1.5 * dx)      # the lattice's axis and diagonal neighbours, whatever h is
+    pts = interface_points(x[fluid], phase[fluid], pl.i, pl.j, dx)
     if method == "circle":
         r = contact_angle_circle_fit(pts, y_wall, dx, ymin)
         return dict(left_deg=r["left_deg"], right_deg=r["right_deg"], x_left=r["x_left"],
@@ -273,8 +275,8 @@ def measure_contact_angles_curved(positions, phase, curve, h, dx, dmin=None, dma
     x = np.asarray(positions, dtype=np.float64)
     phase = np.asarray(phase)
     fluid = np.nonzero((phase == LIQUID) | (phase == GAS))[0]
-    pl = find_pairs(x[fluid], 1.5 * h)
-    pts = interface_points(x[fluid], phase[fluid], pl.i, pl.j, h)
+    pl = find_pairs(x[fluid], 1.5 * dx)      # the lattice's axis and diagonal neighbours, whatever h is
+    pts = interface_points(x[fluid], phase[fluid], pl.i, pl.j, dx)
     pr = project_on_curve(x[fluid], curve)
     near = (phase[fluid] == LIQUID) & (pr["distance"] < layer * dx)
     nan = float("nan")

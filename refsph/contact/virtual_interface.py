@@ -127,3 +127,51 @@ def young_force_eq19(sigma: float, theta_eq_deg: float, theta_deg: float) -> flo
     """Eq. (19): F^a = sigma (cos theta_eq - cos theta), per unit contact-line length (N/m); diagnostic only
     (Eq. 21, not Eq. 19, is what acts)."""
     return sigma * (np.cos(np.deg2rad(theta_eq_deg)) - np.cos(np.deg2rad(theta_deg)))
+
+
+def contact_angles_at(points, contacts: list[ContactPoint], y_wall: float, dx: float, margin: float = 12.0):
+    """Variant 'young' (D19): the current contact angle at each contact point of a flat floor, by the local
+    interface fit of `contact.measure` (quadratic in the points' own frame, 1.5-6 dx above the wall,
+    extrapolated to the wall), using the interface points of that contact point's drop (x within `margin` dx
+    of its wetted segment) on its side of the drop's middle.  nan where the drop has one contact point or
+    too few points."""
+    from .measure import contact_angle_local_fit
+    pts = np.asarray(points, dtype=np.float64)
+    out = {}
+    for cs in contacts_by_drop(contacts):
+        if len(cs) != 2:
+            for c in cs:
+                out[id(c)] = np.nan
+            continue
+        xs = sorted(float(c.p_wall[0]) for c in cs)
+        mid = 0.5 * (xs[0] + xs[1])
+        own = pts[(pts[:, 0] > xs[0] - margin * dx) & (pts[:, 0] < xs[1] + margin * dx)]
+        for c in cs:
+            out[id(c)] = contact_angle_local_fit(own, c.side, y_wall, float(c.p_wall[0]), dx, x_split=mid)[0]
+    return [float(out[id(c)]) for c in contacts]
+
+
+def young_adjusting_force(positions, is_liquid, has_normal, grad_c_mag, volume, contacts: list[ContactPoint],
+                          r_v: float, sigma: float, theta_eq_deg: float, theta_deg):
+    """Variant 'young' (deviation D19): Eq. (19) made the force that acts.  Per contact point the unbalanced
+    Young force F = sigma (cos theta_eq - cos theta) (N/m, theta the measured angle) is spread along tau_w over
+    the liquid particles with normals within r_v of p', weighted by |gradC_i|:
+
+        f_i = F |gradC_i| / (sum_k |gradC_k| V_k) tau_w,   so that  sum_i f_i V_i = F tau_w.
+
+    F > 0 (theta > theta_eq) spreads the drop, F < 0 retracts it; F = 0 where theta is nan.  It needs no
+    correction angle: the force vanishes when the measured angle equals theta_eq.  Returns (force per volume
+    (n, 2), member indices per contact point, F per contact point)."""
+    f = np.zeros((len(positions), 2))
+    members, forces = [], []
+    for c, th in zip(contacts, theta_deg):
+        near = is_liquid & has_normal & (np.linalg.norm(positions - c.p_wall, axis=1) < r_v)
+        idx = np.nonzero(near)[0]
+        F = young_force_eq19(sigma, theta_eq_deg, th) if np.isfinite(th) else 0.0
+        w = grad_c_mag[idx]
+        norm = float(np.sum(w * volume[idx]))
+        if len(idx) and norm > 0 and F != 0.0:
+            f[idx] += (F * w / norm)[:, None] * c.tangent[None, :]
+        members.append(idx)
+        forces.append(float(F))
+    return f, members, forces
