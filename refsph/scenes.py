@@ -3,7 +3,7 @@
   square-drop : a square liquid lump relaxing in gas, g = 0, in a periodic box (or a closed box)
   sessile     : the paper's 2.6 x 1.3 mm lump resting on the floor of a 10 x 5 mm box (section 4), with the
                 virtual-interface contact angle (theta_eq = 60 deg, Fig. 9), resolution 100x50 (nx = 100;
-                --set resolution=50x25 / 200x100); h = 1.5 dx with 5 dummy layers (D18)
+                --set resolution=50x25 / 200x100); static angles: --set h_factor=1.5 --set wall_layers=5 (D18)
   groove      : paper section 4.3 (Fig. 19): a 5.2 mm wide lump resting in the groove of the sinusoidal floor
                 y = b (1 - cos(2 pi (x - box_x/2)/L)) (Eq. 28), b = 1 mm, L = 8 mm, theta_eq = 80 deg, in a
                 20 x 5 mm box at dx = 1e-4 m (nx = 200); liquid = lattice points above the floor (clearance
@@ -23,8 +23,7 @@ BUILTIN = {
     # paper Fig. 9 case at the paper's 100x50; 50x25 (lump 13 x 6.5 particles) was measured to tear the drop
     # apart within 0.03 s (gas pushed through the liquid), so it is not the default
     "sessile": dict(kind="sessile", name="sessile", boundary="box", box_x=10e-3, box_y=5e-3, nx=100,
-                    lump_x=2.6e-3, lump_y=1.3e-3, t_end=0.01, contact_angle=True, theta_eq_deg=60.0,
-                    h_factor=1.5, wall_layers=5),                 # D18: at h = dx the contact line pins
+                    lump_x=2.6e-3, lump_y=1.3e-3, t_end=0.01, contact_angle=True, theta_eq_deg=60.0),
     "groove": dict(kind="groove", name="groove", boundary="box", box_x=20e-3, box_y=5e-3, nx=200,
                    lump_x=5.2e-3, lump_y=2.6e-3, t_end=0.01, contact_angle=True, theta_eq_deg=80.0,
                    groove_amplitude=1e-3, groove_wavelength=8e-3),

@@ -21,15 +21,21 @@ def main():
     p.add_argument("--tag", default="sweep", help="prefix of the PNG and CSV files written")
     a = p.parse_args()
     rows = [json.loads(l) for f in a.sweep for l in open(f)]
-    print("| theta_eq | variant | delta_theta | g | nx | local fit L / R | L - R | cap | circle | cap - theta_eq | "
+    common = {"mu_l=0.1", "h_factor=1.5", "wall_layers=5"}
+
+    def other(r):      # the overrides beyond the variant and the common static-run settings
+        o = [x for x in r.get("overrides", []) if x not in common and not x.startswith("adjust_variant=")]
+        return ", ".join(o) if o else "-"
+    print("| theta_eq | variant | other settings | delta_theta | g | nx | local fit L / R | L - R | cap | circle | cap - theta_eq | "
           "t_eq (s) | KE end (J/m) | steps | wall s | status |")
-    print("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|")
-    for r in sorted(rows, key=lambda r: (r.get("variant", "paper"), r["delta"], r["gravity"], r["nx"], r["theta_eq"])):
+    print("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|")
+    for r in sorted(rows, key=lambda r: (r["nx"], r.get("variant", "paper"), other(r), r["delta"], r["gravity"],
+                                         r["theta_eq"])):
         teq = "not reached" if r["t_equilibrium"] is None else f"{r['t_equilibrium']:.3f}"
         cap = r.get("theta_cap_mean", float("nan"))
         circ = r.get("theta_circle_mean", float("nan"))
         ke = r["history"][-1][1]
-        print(f"| {r['theta_eq']:g} | {r.get('variant', 'paper')} | {r['delta']:g} | {r['gravity']:g} | {r['nx']} | "
+        print(f"| {r['theta_eq']:g} | {r.get('variant', 'paper')} | {other(r)} | {r['delta']:g} | {r['gravity']:g} | {r['nx']} | "
               f"{r['theta_left']:.1f} / {r['theta_right']:.1f} | {r['asym']:+.1f} | {cap:.1f} | {circ:.1f} | "
               f"{cap - r['theta_eq']:+.1f} | {teq} | {ke:.1e} | {r['steps']} | {r['wall_time']:.0f} | "
               f"{r['status'][:30]} |")
