@@ -91,6 +91,8 @@ class Scene:
     virtual_line_anchor: str = _f("p", "-", "where the desired contact line of the dummy typing is anchored: 'p' "
                                   "(through p, the l-g midpoint, deviation D17) or 'p_wall' (through p', as printed)",
                                   choices=("p", "p_wall"))
+    young_band: float = _f(1.5, "dx", "lower edge above the wall of the 4.5 dx tall local-fit band that measures the "
+                           "angle of the 'young' variant (D19)", lo=0.5, hi=20.0)
     contact_detection: str = _f("first-layer", "-", "how l and g are found: 'first-layer' rule or 'dilts' "
                                 "(arc coverage, section 3.3)", choices=("first-layer", "dilts"))
     dilts_radius: float = _f(1.5, "h", "coverage radius of the Dilts test (paper: 3h)", lo=0.5, hi=3.0)

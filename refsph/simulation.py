@@ -425,7 +425,8 @@ class Simulation:
         pi = pg.index
         ff = (pi.i < nf) & (pi.j < nf) & (pg.r2 < (1.5 * self.dx) ** 2)
         pts = interface_points(ev.extra["x"], self.fluid_props["phase"], pi.i[ff], pi.j[ff], self.dx)
-        th = contact_angles_at(pts, self.contacts, self.walls.fluid_region[2], self.dx)
+        th = contact_angles_at(pts, self.contacts, self.walls.fluid_region[2], self.dx,
+                               band=(s.young_band, s.young_band + 4.5))
         fa, members, forces = young_adjusting_force(xall, liq, has, np.linalg.norm(gradC, axis=1), ev.volume,
                                                     self.contacts, r_v, s.sigma, s.theta_eq_deg, th)
         ev.extra["adjust_theta_measured"] = np.array(th)

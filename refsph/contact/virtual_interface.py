@@ -129,10 +129,11 @@ def young_force_eq19(sigma: float, theta_eq_deg: float, theta_deg: float) -> flo
     return sigma * (np.cos(np.deg2rad(theta_eq_deg)) - np.cos(np.deg2rad(theta_deg)))
 
 
-def contact_angles_at(points, contacts: list[ContactPoint], y_wall: float, dx: float, margin: float = 12.0):
+def contact_angles_at(points, contacts: list[ContactPoint], y_wall: float, dx: float, margin: float = 12.0,
+                      band=(1.5, 6.0)):
     """Variant 'young' (D19): the current contact angle at each contact point of a flat floor, by the local
-    interface fit of `contact.measure` (quadratic in the points' own frame, 1.5-6 dx above the wall,
-    extrapolated to the wall), using the interface points of that contact point's drop (x within `margin` dx
+    interface fit of `contact.measure` (quadratic in the points' own frame, `band` = (1.5, 6) dx above the
+    wall by default, extrapolated to the wall), using the interface points of that contact point's drop (x within `margin` dx
     of its wetted segment) on its side of the drop's middle.  nan where the drop has one contact point or
     too few points."""
     from .measure import contact_angle_local_fit
@@ -147,7 +148,8 @@ def contact_angles_at(points, contacts: list[ContactPoint], y_wall: float, dx: f
         mid = 0.5 * (xs[0] + xs[1])
         own = pts[(pts[:, 0] > xs[0] - margin * dx) & (pts[:, 0] < xs[1] + margin * dx)]
         for c in cs:
-            out[id(c)] = contact_angle_local_fit(own, c.side, y_wall, float(c.p_wall[0]), dx, x_split=mid)[0]
+            out[id(c)] = contact_angle_local_fit(own, c.side, y_wall, float(c.p_wall[0]), dx, band[0] * dx,
+                                                 band[1] * dx, x_split=mid)[0]
     return [float(out[id(c)]) for c in contacts]
 
 
