@@ -173,11 +173,11 @@ def contact_guesses(positions, phase, y_wall, dx, layer=1.5):
 def measure_contact_angles(positions, phase, y_wall, h, dx, method="local", ymin=None, ymax=None):
     """Left and right contact angles (degrees, inside the liquid) of a single drop on a flat floor y = y_wall.
 
-    Interface points: `interface_points` (liquid-gas midpoints, d < 1.5h).  method="local" (default):
+    Interface points: `interface_points` (liquid-gas midpoints, d < 1.5 dx).  method="local" (default):
     `contact_angle_local_fit` per side, sides split at the middle of the wetted first layer; method="circle":
     `contact_angle_circle_fit`.  Returns dict(left_deg, right_deg, x_left, x_right, method).
-    The interface points come from pairs closer than 1.5 dx (the lattice's axis and diagonal neighbours)
-    whatever h is; h stays in the signature for callers.
+    The pairs are taken at 1.5 dx (the lattice's axis and diagonal neighbours) whatever h is; h stays in the
+    signature for callers.
     """
     x = np.asarray(positions, dtype=np.float64)
     phase = np.asarray(phase)

@@ -13,6 +13,7 @@ both sides of its drop.  Liquid-typed dummies get the liquid colour density, the
 (Fig. 4).  The adjusting force (Eq. 21) f^a_i = -delta kappa_i |gradC_i| tau_w acts on the liquid particles
 with normals within r_v = 3h of p'; with theta > theta_eq the liquid has a re-entrant kink at p' (kappa < 0)
 and f^a points along +tau_w (spreading), with theta < theta_eq it points back (method notes section 7).
+Deviation D17 (default): the typing line passes through p itself, not p' (`anchor_through_p`).
 """
 from __future__ import annotations
 
@@ -124,8 +125,8 @@ def drop_curvature_near(positions, is_liquid, has_normal, kappa, contacts: list[
 
 
 def young_force_eq19(sigma: float, theta_eq_deg: float, theta_deg: float) -> float:
-    """Eq. (19): F^a = sigma (cos theta_eq - cos theta), per unit contact-line length (N/m); diagnostic only
-    (Eq. 21, not Eq. 19, is what acts)."""
+    """Eq. (19): F^a = sigma (cos theta_eq - cos theta), per unit contact-line length (N/m); a diagnostic with
+    the paper's Eq. 21, the acting force with variant 'young' (D19, `young_adjusting_force`)."""
     return sigma * (np.cos(np.deg2rad(theta_eq_deg)) - np.cos(np.deg2rad(theta_deg)))
 
 
@@ -133,9 +134,9 @@ def contact_angles_at(points, contacts: list[ContactPoint], y_wall: float, dx: f
                       band=(1.5, 6.0)):
     """Variant 'young' (D19): the current contact angle at each contact point of a flat floor, by the local
     interface fit of `contact.measure` (quadratic in the points' own frame, `band` = (1.5, 6) dx above the
-    wall by default, extrapolated to the wall), using the interface points of that contact point's drop (x within `margin` dx
-    of its wetted segment) on its side of the drop's middle.  nan where the drop has one contact point or
-    too few points."""
+    wall by default, extrapolated to the wall), using the interface points of that contact point's drop (x
+    within `margin` dx of its wetted segment) on its side of the drop's middle.  nan where the drop has one
+    contact point or too few points."""
     from .measure import contact_angle_local_fit
     pts = np.asarray(points, dtype=np.float64)
     out = {}
