@@ -55,7 +55,7 @@ def anchor_through_p(c: ContactPoint, theta_input_deg: float) -> ContactPoint:
     l and g, |p - p'| above the wall), not through its projection p'.  It meets a flat wall at
     p' + tau_w |p - p'| cot(theta'_eq); returns a copy of c with that point as p_wall (the adjusting-force
     region stays centred on the paper's p').  Through p' (as printed) the line is offset from the interface
-    by |p - p'| cos(theta') and the drop stays pinned near its initial 90 deg (verification/RESULTS.md)."""
+    by |p - p'| cos(theta'), which pulls the angle towards 90 deg (verification/RESULTS.md)."""
     from dataclasses import replace
     height = float(np.dot(np.asarray(c.p) - c.p_wall, c.normal))
     shift = height / np.tan(np.deg2rad(theta_input_deg))
