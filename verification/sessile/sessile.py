@@ -100,7 +100,7 @@ def run_case(scene, t_end, samples=200):
                 asym=tl - tr, t_equilibrium=equilibrium_time(hist),
                 com_x_offset_dx=float((xl[:, 0].mean() - 0.5 * scene.box_x) / scene.dx),
                 height=float(xl[:, 1].max() + 0.5 * scene.dx),
-                theta_cap=cap_angle_deg(len(xl) * scene.dx ** 2, float(xl[:, 1].max() + 0.5 * scene.dx)),
+                theta_cap=shape_angles(sim)[0],
                 theta_cap_mean=cap_mean, theta_circle_mean=circle_mean, h_factor=scene.h_factor,
                 wall_layers=scene.wall_layers, mu_l=scene.mu_l,
                 history=hist.tolist(),
