@@ -70,10 +70,16 @@ def cap_angle_deg(area, height):
     return float(np.degrees(brentq(f, 1e-4, np.pi - 1e-4)))
 
 
-def run_case(scene, t_end, samples=200):
+def run_case(scene, t_end, samples=200, history_csv=None):
+    """Run one case to t_end, sampling `samples` history rows (t, KE, local L/R, cap, circle angles); with
+    history_csv each row is also appended to that file as it is taken (a partial record survives a stop)."""
     sim = Simulation(scene)
     t0 = time.perf_counter()
     hist, status, next_t = [], "completed", 0.0
+    if history_csv is not None:
+        Path(history_csv).parent.mkdir(parents=True, exist_ok=True)
+        Path(history_csv).write_text("t_s,kinetic_energy_J_per_m,theta_left_deg,theta_right_deg,theta_cap_deg,"
+                                     "theta_circle_deg,steps,wall_s\n")
     try:
         while sim.time < t_end:
             sim.step()
@@ -81,6 +87,10 @@ def run_case(scene, t_end, samples=200):
                 ke = sim.kinetic_energy()
                 hist.append((sim.time, ke["liquid"] + ke["gas"], *angles(sim), *shape_angles(sim)))
                 next_t += t_end / samples
+                if history_csv is not None:
+                    with open(history_csv, "a") as f:
+                        f.write(",".join(f"{v:.8g}" for v in hist[-1]) +
+                                f",{sim.step_count},{time.perf_counter() - t0:.1f}\n")
                 if len(hist) % 10 == 0:
                     print(f"  t = {sim.time:.4f} s  KE = {hist[-1][1]:.3e} J/m  theta L/R = {hist[-1][2]:.1f} / "
                           f"{hist[-1][3]:.1f} deg  cap {hist[-1][4]:.1f}  circle {hist[-1][5]:.1f}", flush=True)
@@ -104,7 +114,7 @@ def run_case(scene, t_end, samples=200):
                 theta_cap_mean=cap_mean, theta_circle_mean=circle_mean, h_factor=scene.h_factor,
                 wall_layers=scene.wall_layers, mu_l=scene.mu_l,
                 history=hist.tolist(),
-                liquid_positions=xl.tolist())
+                liquid_positions=xl.tolist()), sim
 
 
 def main(argv=None):
@@ -116,11 +126,17 @@ def main(argv=None):
     p.add_argument("--t-end", type=float, default=0.08)
     p.add_argument("--set", action="append", default=[], metavar="FIELD=VALUE")
     p.add_argument("--out", default="logs/verification/sessile.jsonl")
+    p.add_argument("--tag", default=None, help="also write OUT_DIR/TAG_history.csv (as it runs) and "
+                   "OUT_DIR/TAG_state.npz (the final state, format of state.npz)")
     a = p.parse_args(argv)
     from refsph.scene import apply_overrides
     sc = apply_overrides(sessile_scene(a.theta, a.delta, a.nx, a.g), a.set)
-    r = run_case(sc, a.t_end)
+    stem = Path(a.out).parent / a.tag if a.tag else None
+    r, sim = run_case(sc, a.t_end, history_csv=None if stem is None else f"{stem}_history.csv")
     r["overrides"] = a.set
+    if stem is not None:
+        np.savez(f"{stem}_state.npz", **sim.state_arrays())
+        r["state"] = f"{stem}_state.npz"
     Path(a.out).parent.mkdir(parents=True, exist_ok=True)
     with open(a.out, "a") as f:
         f.write(json.dumps(r) + "\n")
