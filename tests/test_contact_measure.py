@@ -228,3 +228,59 @@ def test_measure_api_edge_cases():
     m = measure_contact_angles(x, gas_only, 0.0, H, DX)
     assert set(m) == {"left_deg", "right_deg", "x_left", "x_right", "method"}
     assert np.isnan(m["left_deg"]) and np.isnan(m["right_deg"])
+
+
+# ---------------------------------------------------------------------------------------------------------
+# profile distance (shape validation against a reference drop profile)
+
+def _lattice_inside(profile_x, profile_y, nx=80, ny=30):
+    """Lattice cells (k + 1/2) dx above the floor y = 0: liquid inside the closed profile, gas outside."""
+    from refsph.contact.measure import points_in_polygon
+    gx, gy = np.meshgrid((np.arange(nx) - nx / 2 + 0.5) * DX, (np.arange(ny) + 0.5) * DX)
+    x = np.stack([gx.ravel(), gy.ravel()], 1)
+    prof = np.stack([profile_x, profile_y], 1)
+    phase = np.where(points_in_polygon(x, prof), LIQUID, GAS)
+    return x, phase
+
+
+def _interface(x, phase):
+    pl = find_pairs(x, 1.5 * DX)
+    return interface_points(x, phase, pl.i, pl.j, DX)
+
+
+@pytest.mark.parametrize("theta", [40.0, 60.0, 90.0, 120.0])
+def test_profile_distance_of_a_lattice_drop_to_its_own_profile_is_below_half_a_spacing(theta):
+    """Lattice cells filled inside the Young-Laplace drop (2.6 x 1.3 mm of water, gravity): their interface
+    points lie within half a spacing of the profile in RMS and unbiased within 0.15 dx."""
+    from verification.analytic.young_laplace import sessile_drop
+    from refsph.contact.measure import profile_distance
+    d = sessile_drop(2.6e-3 * 1.3e-3, theta, 0.072, 999.0, 9.81)
+    x, phase = _lattice_inside(d["x"], d["y"])
+    r = profile_distance(_interface(x, phase), d["x"], d["y"], DX)
+    assert r["n"] > 30
+    assert r["rms_dx"] < 0.5
+    assert abs(r["mean_signed_dx"]) < 0.15
+    assert r["max_dx"] < 1.0
+
+
+def test_profile_distance_sees_a_profile_one_spacing_too_high():
+    """Against the same profile raised by 1 dx the points sit about 1 dx inside it: signed mean near -1 dx."""
+    from verification.analytic.young_laplace import sessile_drop
+    from refsph.contact.measure import profile_distance
+    d = sessile_drop(2.6e-3 * 1.3e-3, 60.0, 0.072, 999.0, 9.81)
+    x, phase = _lattice_inside(d["x"], d["y"])
+    pts = _interface(x, phase)
+    r = profile_distance(pts, d["x"], d["y"] + DX, DX)
+    assert -1.2 < r["mean_signed_dx"] < -0.6
+    assert 0.6 < r["rms_dx"] < 1.3
+
+
+@given(st.floats(0.1, 0.9), st.floats(0.1, 0.9))
+@settings(max_examples=30, deadline=None)
+def test_points_in_polygon_matches_the_unit_disk(px, py):
+    from refsph.contact.measure import points_in_polygon
+    t = np.linspace(0, 2 * np.pi, 721)[:-1]
+    circle = np.stack([0.5 + 0.4 * np.cos(t), 0.5 + 0.4 * np.sin(t)], 1)
+    r = np.hypot(px - 0.5, py - 0.5)
+    if abs(r - 0.4) > 1e-3:
+        assert points_in_polygon([[px, py]], circle)[0] == (r < 0.4)

@@ -200,6 +200,60 @@ def measure_contact_angles(positions, phase, y_wall, h, dx, method="local", ymin
     return dict(left_deg=tl, right_deg=tr, x_left=cl, x_right=cr, method="local")
 
 
+def distance_to_polyline(points, poly):
+    """Unsigned distance (M,) of each point (M, 2) to the polyline poly (K, 2) (nearest segment)."""
+    p = np.asarray(points, dtype=np.float64).reshape(-1, 2)
+    poly = np.asarray(poly, dtype=np.float64)
+    if len(p) == 0:
+        return np.zeros(0)
+    a, ab = poly[:-1], poly[1:] - poly[:-1]
+    out = np.empty(len(p))
+    for k in range(0, len(p), 512):                         # (512, K) blocks: bounded memory
+        q = p[k:k + 512, None, :] - a[None]
+        t = np.clip((q * ab[None]).sum(-1) / np.maximum((ab * ab).sum(-1), 1e-300)[None], 0.0, 1.0)
+        out[k:k + 512] = np.linalg.norm(q - t[..., None] * ab[None], axis=-1).min(axis=1)
+    return out
+
+
+def points_in_polygon(points, poly):
+    """Even-odd ray test: (M,) bool, True for points inside the closed polygon poly (K, 2) (closed by its
+    last-to-first edge)."""
+    p = np.asarray(points, dtype=np.float64).reshape(-1, 2)
+    a = np.asarray(poly, dtype=np.float64)
+    b = np.roll(a, -1, axis=0)
+    inside = np.zeros(len(p), bool)
+    for k in range(0, len(p), 512):
+        x, y = p[k:k + 512, :1], p[k:k + 512, 1:]
+        straddle = (a[None, :, 1] > y) != (b[None, :, 1] > y)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            xc = a[None, :, 0] + (y - a[None, :, 1]) * (b[None, :, 0] - a[None, :, 0]) / (b[None, :, 1] - a[None, :, 1])
+        inside[k:k + 512] = (straddle & (x < xc)).sum(axis=1) % 2 == 1
+    return inside
+
+
+def profile_distance(points, profile_x, profile_y, dx, y_wall=0.0, wall_gap=1.5):
+    """Distance of interface points to a reference drop profile closed by the floor (issue: shape validation).
+
+    points: interface points (e.g. `interface_points`); profile_x/y: the reference liquid-gas profile from
+    the left contact over the apex to the right contact, on the floor y = y_wall (e.g. the Young-Laplace
+    `sessile_drop`, already placed at the drop's x).  Points closer than wall_gap dx to the floor are left
+    out (the wall-perturbed first layer; the contact region is judged by the angle).  Signed distance:
+    positive outside the reference drop, negative inside.  Returns dict(n, rms_dx, max_dx, mean_signed_dx,
+    rms_rel_half_width: RMS over the reference contact half-width, distances (n,) in m)."""
+    pts = np.asarray(points, dtype=np.float64).reshape(-1, 2)
+    pts = pts[pts[:, 1] - y_wall > wall_gap * dx]
+    prof = np.stack([np.asarray(profile_x, float), np.asarray(profile_y, float)], 1)
+    d = distance_to_polyline(pts, prof)
+    inside = points_in_polygon(pts, prof)
+    sd = np.where(inside, -d, d)
+    half = 0.5 * abs(float(prof[-1, 0] - prof[0, 0]))
+    nan = float("nan")
+    return dict(n=int(len(pts)), rms_dx=float(np.sqrt(np.mean(d * d)) / dx) if len(d) else nan,
+                max_dx=float(d.max() / dx) if len(d) else nan,
+                mean_signed_dx=float(sd.mean() / dx) if len(d) else nan,
+                rms_rel_half_width=float(np.sqrt(np.mean(d * d)) / half) if len(d) else nan, distances=sd)
+
+
 # ------------------------------------------------------------------------------------------------------------
 # curved floors (paper section 4.3): angles against the local wall tangent
 
