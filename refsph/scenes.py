@@ -2,8 +2,9 @@
 
   square-drop : a square liquid lump relaxing in gas, g = 0, in a periodic box (or a closed box)
   sessile     : the paper's 2.6 x 1.3 mm lump resting on the floor of a 10 x 5 mm box (section 4), with the
-                virtual-interface contact angle (theta_eq = 60 deg, Fig. 9), resolution 100x50 (nx = 100;
-                --set resolution=50x25 / 200x100); static angles: --set h_factor=1.5 --set wall_layers=5 (D18)
+                virtual-interface contact angle (theta_eq = 60 deg, Fig. 9), resolution 50x25 for 0.05 s (a
+                first run of about two minutes; the paper's 100x50: --set resolution=100x50, or 200x100);
+                static angles: --set h_factor=1.5 --set wall_layers=5 --set mu_l=0.1 (D18)
   groove      : paper section 4.3 (Fig. 19): a 5.2 mm wide lump resting in the groove of the sinusoidal floor
                 y = b (1 - cos(2 pi (x - box_x/2)/L)) (Eq. 28), b = 1 mm, L = 8 mm, theta_eq = 80 deg, in a
                 20 x 5 mm box at dx = 1e-4 m (nx = 200); liquid = lattice points above the floor (clearance
@@ -20,10 +21,11 @@ from .walls import box_walls, curved_floor_walls, project_on_curve, sinusoid
 BUILTIN = {
     "square-drop": dict(kind="square-drop", name="square-drop", boundary="periodic", box_x=4e-3, box_y=4e-3,
                         nx=40, lump_x=2e-3, lump_y=2e-3, gravity=0.0, t_end=0.02),
-    # paper Fig. 9 case at the paper's 100x50; 50x25 (lump 13 x 6.5 particles) was measured to tear the drop
-    # apart within 0.03 s (gas pushed through the liquid), so it is not the default
-    "sessile": dict(kind="sessile", name="sessile", boundary="box", box_x=10e-3, box_y=5e-3, nx=100,
-                    lump_x=2.6e-3, lump_y=1.3e-3, t_end=0.01, contact_angle=True, theta_eq_deg=60.0),
+    # paper Fig. 9 case at 50x25 (the first run; the paper's 100x50 is --set resolution=100x50).  Before
+    # the summation wall (D15) and D17, 50x25 tore the drop apart within 0.03 s; with them it stays coherent
+    # to 0.15 s (verification/RESULTS.md, "Kinetic-energy history")
+    "sessile": dict(kind="sessile", name="sessile", boundary="box", box_x=10e-3, box_y=5e-3, nx=50,
+                    lump_x=2.6e-3, lump_y=1.3e-3, t_end=0.05, contact_angle=True, theta_eq_deg=60.0),
     "groove": dict(kind="groove", name="groove", boundary="box", box_x=20e-3, box_y=5e-3, nx=200,
                    lump_x=5.2e-3, lump_y=2.6e-3, t_end=0.01, contact_angle=True, theta_eq_deg=80.0,
                    groove_amplitude=1e-3, groove_wavelength=8e-3),
