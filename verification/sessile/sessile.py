@@ -71,7 +71,8 @@ def cap_angle_deg(area, height):
 
 
 def run_case(scene, t_end, samples=200, history_csv=None):
-    """Run one case to t_end, sampling `samples` history rows (t, KE, local L/R, cap, circle angles); with
+    """Run one case to t_end, sampling `samples` history rows (t, KE, local L/R, cap, circle angles, max |u|
+    of all fluid and of the liquid); with
     history_csv each row is also appended to that file as it is taken (a partial record survives a stop)."""
     sim = Simulation(scene)
     t0 = time.perf_counter()
@@ -79,13 +80,16 @@ def run_case(scene, t_end, samples=200, history_csv=None):
     if history_csv is not None:
         Path(history_csv).parent.mkdir(parents=True, exist_ok=True)
         Path(history_csv).write_text("t_s,kinetic_energy_J_per_m,theta_left_deg,theta_right_deg,theta_cap_deg,"
-                                     "theta_circle_deg,steps,wall_s\n")
+                                     "theta_circle_deg,umax_m_per_s,umax_liquid_m_per_s,steps,wall_s\n")
     try:
         while sim.time < t_end:
             sim.step()
             if sim.time >= next_t:
                 ke = sim.kinetic_energy()
-                hist.append((sim.time, ke["liquid"] + ke["gas"], *angles(sim), *shape_angles(sim)))
+                speed = np.linalg.norm(sim.u, axis=1)
+                liq_now = sim.fluid_props["phase"] == LIQUID
+                hist.append((sim.time, ke["liquid"] + ke["gas"], *angles(sim), *shape_angles(sim),
+                             float(speed.max()), float(speed[liq_now].max())))
                 next_t += t_end / samples
                 if history_csv is not None:
                     with open(history_csv, "a") as f:
