@@ -1,0 +1,70 @@
+"""Long-run hold of a sessile drop (stability issue: "the Fig. 9 case held for at least 10x its time to
+equilibrium: no drift of the contact angle beyond 0.5 deg, no particle escape, spurious velocities reported").
+
+Reads the history CSV that `verification/sessile/sessile.py --tag TAG` writes (TAG_history.csv) and prints:
+  t_eq        the time to equilibrium of sessile.py (kinetic energy below 1e-3 of its peak from then on and the
+              cap angle changing by less than 0.5 deg over the next 5 ms); with --ke-frac a looser KE criterion
+  hold        t_end / t_eq (target >= 10)
+  drift       over [t_eq, t_end]: max - min of the cap angle and of the circle-fit angle, and the change of the
+              local-fit angles L / R between the first and the last 10% of that window (means)
+  spurious    max |u| of all fluid and of the liquid over the last 10% of the run (m/s)
+
+    python verification/sessile/long_run.py logs/verification/long/long50_mu01_history.csv
+"""
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[2]))
+from verification.sessile.sessile import equilibrium_time  # noqa: E402
+
+
+def analyse(csv, ke_frac=1e-3):
+    d = np.genfromtxt(csv, delimiter=",", names=True)
+    t = d["t_s"]
+    hist = np.stack([t, d["kinetic_energy_J_per_m"], d["theta_left_deg"], d["theta_right_deg"], d["theta_cap_deg"],
+                     d["theta_circle_deg"]], 1)
+    teq = equilibrium_time(hist, ke_frac=ke_frac)
+    out = dict(file=str(csv), t_end=float(t[-1]), t_eq=teq, ke_peak=float(hist[:, 1].max()),
+               ke_end=float(hist[-1, 1]))
+    w = t >= (teq if teq is not None else 0.5 * t[-1])
+    tw = t[w]
+    first = w & (t <= tw[0] + 0.1 * (tw[-1] - tw[0]))
+    last = w & (t >= tw[-1] - 0.1 * (tw[-1] - tw[0]))
+    out.update(hold=(t[-1] / teq) if teq else None,
+               window=(float(tw[0]), float(tw[-1])),
+               cap_range=float(np.nanmax(d["theta_cap_deg"][w]) - np.nanmin(d["theta_cap_deg"][w])),
+               circle_range=float(np.nanmax(d["theta_circle_deg"][w]) - np.nanmin(d["theta_circle_deg"][w])),
+               cap_first_last=(float(np.nanmean(d["theta_cap_deg"][first])), float(np.nanmean(d["theta_cap_deg"][last]))),
+               local_change=(float(np.nanmean(d["theta_left_deg"][last]) - np.nanmean(d["theta_left_deg"][first])),
+                             float(np.nanmean(d["theta_right_deg"][last]) - np.nanmean(d["theta_right_deg"][first]))))
+    tail = t >= t[-1] - 0.1 * t[-1]
+    if "umax_m_per_s" in d.dtype.names:
+        out.update(umax_tail=float(d["umax_m_per_s"][tail].max()), umax_liquid_tail=float(d["umax_liquid_m_per_s"][tail].max()))
+    return out
+
+
+def main(argv=None):
+    p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    p.add_argument("csv", nargs="+")
+    p.add_argument("--ke-frac", type=float, default=1e-3)
+    a = p.parse_args(argv)
+    print("| run | t_end (s) | t_eq (s) | hold t_end/t_eq | window (s) | cap range (deg) | circle range (deg) | "
+          "cap first / last 10% | local L / R change (deg) | KE peak / end (J/m) | max |u| last 10%: fluid / liquid (m/s) |")
+    print("|---|---|---|---|---|---|---|---|---|---|---|")
+    for f in a.csv:
+        r = analyse(f, a.ke_frac)
+        teq = "not reached" if r["t_eq"] is None else f"{r['t_eq']:.4f}"
+        hold = "-" if r["hold"] is None else f"{r['hold']:.1f}"
+        u = f"{r.get('umax_tail', float('nan')):.2e} / {r.get('umax_liquid_tail', float('nan')):.2e}"
+        print(f"| {Path(f).name} | {r['t_end']:.3f} | {teq} | {hold} | {r['window'][0]:.3f}-{r['window'][1]:.3f} | "
+              f"{r['cap_range']:.2f} | {r['circle_range']:.2f} | {r['cap_first_last'][0]:.2f} / {r['cap_first_last'][1]:.2f} | "
+              f"{r['local_change'][0]:+.2f} / {r['local_change'][1]:+.2f} | {r['ke_peak']:.1e} / {r['ke_end']:.1e} | {u} |")
+
+
+if __name__ == "__main__":
+    sys.exit(main())
