@@ -1,5 +1,6 @@
 """Fuzzed scenes (hypothesis): random small scenes over theta_eq 20-160 deg, density ratios 1-1000, viscosity
-ratios 1-100, surface tension, gravity on/off, lump sizes and positions, periodic and walled boxes, small
+ratios 1-100, surface tension, gravity on/off, lump sizes and positions, periodic and walled boxes, flat and
+sinusoidal floors (Eq. 28: the groove scene with random amplitude and wavelength), small
 random position perturbations.  Each must keep every invariant (Simulation.check_invariants every step, the
 dt floor) and keep its kinetic energy below KE_FACTOR times the energy it can release,
 
@@ -30,11 +31,11 @@ KE_FACTOR = 2.0
 @st.composite
 def scenes(draw, max_cells=36):
     """A valid small Scene (a few hundred to about a thousand fluid particles)."""
-    layout = draw(st.sampled_from(["periodic drop", "box drop", "sessile"]))
+    layout = draw(st.sampled_from(["periodic drop", "box drop", "sessile", "groove"]))
     nx = draw(st.integers(16, max_cells))
     ny = draw(st.integers(16, max_cells))
     lx = draw(st.integers(5, nx - 5))
-    ly = draw(st.integers(5, ny - (0 if layout == "sessile" else 5)))
+    ly = draw(st.integers(5, ny - (0 if layout in ("sessile", "groove") else 5)))
     free = (nx - lx) // 2
     off = draw(st.integers(-free, free))
     ratio = 10 ** draw(st.floats(0.0, 3.0))
@@ -46,8 +47,14 @@ def scenes(draw, max_cells=36):
               rho_l=1000.0, rho_g=1000.0 / ratio, mu_l=1e-3, mu_g=1e-3 / visc_ratio,
               sigma=draw(st.floats(0.01, 0.1)), gravity=gravity,
               perturbation=draw(st.sampled_from([0.0, 0.02, 0.05, 0.1])), seed=draw(st.integers(0, 2 ** 16)))
-    if layout == "sessile":
+    if layout in ("sessile", "groove"):
         kw.update(contact_angle=draw(st.booleans()), theta_eq_deg=draw(st.floats(20.0, 160.0)))
+    if layout == "groove":           # sinusoidal floor (Eq. 28): wavelength 12 dx to the box width, amplitude up
+        wl = draw(st.integers(12, max(12, nx))) * DX      # to the box's and the dummy layers' limits
+        bmax = min(0.25 * ny * DX, 0.9 * wl * wl / (4.0 * math.pi ** 2 * 2.5 * DX))
+        b = draw(st.floats(0.1, 1.0)) * bmax
+        kw.update(kind="groove", groove_amplitude=b, groove_wavelength=wl,
+                  lump_y=min(ny * DX, ly * DX + 2.0 * b))     # the lump top above the crests it may cover
     try:
         return Scene(**kw)
     except SceneError as e:                   # the strategy only builds valid scenes: a rejection is a bug here
@@ -57,7 +64,7 @@ def scenes(draw, max_cells=36):
 def interface_length(scene: Scene) -> float:
     """Length per unit depth of the initial liquid-gas interface of the rectangular lump (m); a sessile lump
     has no interface along the floor."""
-    return 2 * scene.lump_x + 2 * scene.lump_y - (scene.lump_x if scene.kind == "sessile" else 0.0)
+    return 2 * scene.lump_x + 2 * scene.lump_y - (scene.lump_x if scene.kind in ("sessile", "groove") else 0.0)
 
 
 def releasable_energy(sim: Simulation) -> float:
@@ -66,7 +73,8 @@ def releasable_energy(sim: Simulation) -> float:
     e = s.sigma * interface_length(s)
     if sim.contact_on:       # wetting (Young): spreading over the floor (theta < 90) or dewetting it (theta > 90)
         cos_t = math.cos(math.radians(s.theta_eq_deg + s.delta_theta_deg))
-        e += s.sigma * abs(cos_t) * ((s.box_x - s.lump_x) if cos_t > 0 else s.lump_x)
+        arc = math.hypot(1.0, 2 * math.pi * s.groove_amplitude / s.groove_wavelength) if s.kind == "groove" else 1.0
+        e += s.sigma * abs(cos_t) * ((s.box_x - s.lump_x) if cos_t > 0 else s.lump_x) * arc   # arc: max slope
     if sim.gravity_vec is not None:
         e += float(np.sum(fp["mass"] * s.gravity * (sim.x[:, 1] - sim.walls.fluid_region[2])))
     ev = sim.evaluate(sim.x, sim.u)
@@ -102,7 +110,9 @@ def run_fuzzed(scene: Scene, steps: int) -> dict:
 
 def describe(s: Scene) -> str:
     """One line: layout, size, density and viscosity ratios, sigma, g, contact angle, perturbation."""
-    layout = "periodic drop" if s.boundary == "periodic" else ("box drop" if s.kind == "square-drop" else "sessile")
+    layout = "periodic drop" if s.boundary == "periodic" else ("box drop" if s.kind == "square-drop" else s.kind)
+    if s.kind == "groove":
+        layout += f" b {s.groove_amplitude / s.dx:.1f}dx L {s.groove_wavelength / s.dx:.0f}dx"
     ca = f", theta_eq {s.theta_eq_deg:.0f}" if s.contact_angle else ""
     return (f"{layout} {s.nx}x{s.ny} lump {s.lump_x / s.dx:.0f}x{s.lump_y / s.dx:.0f}, rho {s.rho_l / s.rho_g:.3g}:1, "
             f"mu {s.mu_l / s.mu_g:.3g}:1, sigma {s.sigma:.3g}, g {s.gravity:g}{ca}, pert {s.perturbation:g}")
