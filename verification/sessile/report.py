@@ -19,8 +19,19 @@ def main():
     p.add_argument("--sweep", nargs="+", default=["logs/verification/sweep.jsonl"])
     p.add_argument("--png-dir", default="verification/sessile")
     p.add_argument("--tag", default="sweep", help="prefix of the PNG and CSV files written")
+    p.add_argument("--partial", nargs="*", default=[], metavar="NX:THETA:FILE",
+                   help="history CSV of a run that did not finish (sessile.py --tag writes it as it goes): "
+                        "added to the history plot and CSV, not to the table")
     a = p.parse_args()
     rows = [json.loads(l) for f in a.sweep for l in open(f)]
+    partial = []
+    for spec in a.partial:
+        nx, theta, path = spec.split(":", 2)
+        d = np.genfromtxt(path, delimiter=",", names=True)
+        hist = np.stack([d[k] for k in ("t_s", "kinetic_energy_J_per_m", "theta_left_deg", "theta_right_deg",
+                                        "theta_cap_deg", "theta_circle_deg")], 1)
+        partial.append(dict(nx=int(nx), theta_eq=float(theta), delta=0.0, gravity=float("nan"),
+                            variant="paper (partial)", history=hist.tolist()))
     common = {"mu_l=0.1", "h_factor=1.5", "wall_layers=5"}
 
     def other(r):      # the overrides beyond the variant and the common static-run settings
@@ -42,12 +53,12 @@ def main():
     Path(a.png_dir).mkdir(parents=True, exist_ok=True)
     with open(Path(a.png_dir) / f"{a.tag}_history.csv", "w") as f:
         f.write("case,t_s,kinetic_energy_J_per_m,theta_left_deg,theta_right_deg,theta_cap_deg,theta_circle_deg\n")
-        for r in rows:
+        for r in rows + partial:
             name = f"{r.get('variant', 'paper')}_theta{r['theta_eq']:g}_delta{r['delta']:g}_nx{r['nx']}_g{r['gravity']:g}"
             for h in r["history"]:
                 f.write(name + "," + ",".join(f"{v:.6g}" for v in (list(h) + [float("nan")] * 6)[:6]) + "\n")
     fig, axs = plt.subplots(1, 2, figsize=(12, 4))
-    for r in rows:
+    for r in rows + partial:
         h = np.array(r["history"])
         lab = f"{r.get('variant', 'paper')} theta_eq {r['theta_eq']:g}, delta {r['delta']:g}, nx {r['nx']}"
         axs[0].semilogy(h[:, 0], h[:, 1], label=lab)
