@@ -48,7 +48,8 @@ def scenes(draw, max_cells=36):
               sigma=draw(st.floats(0.01, 0.1)), gravity=gravity,
               perturbation=draw(st.sampled_from([0.0, 0.02, 0.05, 0.1])), seed=draw(st.integers(0, 2 ** 16)))
     if layout in ("sessile", "groove"):
-        kw.update(contact_angle=draw(st.booleans()), theta_eq_deg=draw(st.floats(20.0, 160.0)))
+        kw.update(contact_angle=draw(st.sampled_from([True, True, True, False])),   # mostly with the method
+                  theta_eq_deg=draw(st.floats(20.0, 160.0)))
     if layout == "groove":           # sinusoidal floor (Eq. 28): wavelength 12 dx to the box width, amplitude up
         wl = draw(st.integers(12, max(12, nx))) * DX      # to the box's and the dummy layers' limits
         bmax = min(0.25 * ny * DX, 0.9 * wl * wl / (4.0 * math.pi ** 2 * 2.5 * DX))
