@@ -31,7 +31,7 @@ ROOT = Path(__file__).resolve().parents[2]
 sys.path.insert(0, str(ROOT))
 
 from refsph import GAS, LIQUID, WALL  # noqa: E402
-from refsph.contact.measure import interface_points, measure_contact_angles_curved  # noqa: E402
+from refsph.contact.measure import distance_to_polyline, interface_points, measure_contact_angles_curved  # noqa: E402
 from refsph.neighbours import find_pairs  # noqa: E402
 from refsph.scene import load_toml  # noqa: E402
 from refsph.scenes import builtin_scene, groove_walls  # noqa: E402
@@ -74,7 +74,7 @@ def compare(scene, positions, phase, wall_positions=None, wall_colour=None):
     al, ar = np.array([xc - x0, yc]), np.array([xc + x0, yc])
     prof = np.stack([ana["x"] + xc, ana["y"]], 1)
     far = pts[project_on_curve(pts, curve)["distance"] > 1.5 * dx] if len(pts) else pts
-    seg_d = _distance_to_polyline(far, prof)
+    seg_d = distance_to_polyline(far, prof)
     out.update(x0_mm=x0 * 1e3, analytic_apex_mm=ana["apex_height"] * 1e3,
                contact_err_left_dx=float(np.linalg.norm(pl - al) / dx),
                contact_err_right_dx=float(np.linalg.norm(pr - ar) / dx),
@@ -88,16 +88,6 @@ def compare(scene, positions, phase, wall_positions=None, wall_colour=None):
         ok = ok and abs(out["centre_offset_dx"]) <= TARGET_CENTRE_DX
     out["targets_met"] = bool(ok)
     return out, prof, pts
-
-
-def _distance_to_polyline(p, poly):
-    if len(p) == 0:
-        return np.zeros(0)
-    a, b = poly[:-1], poly[1:]
-    ab = b - a
-    t = np.clip(((p[:, None, :] - a[None]) * ab[None]).sum(-1) / np.maximum((ab * ab).sum(-1), 1e-300)[None], 0, 1)
-    d = np.linalg.norm(p[:, None, :] - (a[None] + t[..., None] * ab[None]), axis=-1)
-    return d.min(axis=1)
 
 
 def plot(path, scene, positions, phase, prof, wall_positions, wall_colour, res):
