@@ -3,7 +3,8 @@
   square-drop : a square liquid lump relaxing in gas, g = 0, in a periodic box (or a closed box)
   sessile     : the paper's 2.6 x 1.3 mm lump resting on the floor of a 10 x 5 mm box (section 4), with the
                 virtual-interface contact angle (theta_eq = 60 deg, Fig. 9), resolution 50x25 for 0.05 s (a
-                first run of about two minutes; the paper's 100x50: --set resolution=100x50, or 200x100);
+                first run of about three minutes, 175 s of CPU measured; the paper's 100x50:
+                --set resolution=100x50, or 200x100);
                 static angles: --set h_factor=1.5 --set wall_layers=5 --set mu_l=0.1 (D18)
   groove      : paper section 4.3 (Fig. 19): a 5.2 mm wide lump resting in the groove of the sinusoidal floor
                 y = b (1 - cos(2 pi (x - box_x/2)/L)) (Eq. 28), b = 1 mm, L = 8 mm, theta_eq = 80 deg, in a

@@ -72,8 +72,8 @@ def cap_angle_deg(area, height):
 
 def run_case(scene, t_end, samples=200, history_csv=None):
     """Run one case to t_end, sampling `samples` history rows (t, KE, local L/R, cap, circle angles, max |u|
-    of all fluid and of the liquid); with
-    history_csv each row is also appended to that file as it is taken (a partial record survives a stop)."""
+    of all fluid and of the liquid).  With history_csv each row is also appended to that file as it is taken,
+    so a partial record survives a stop."""
     sim = Simulation(scene)
     t0 = time.perf_counter()
     hist, status, next_t = [], "completed", 0.0
