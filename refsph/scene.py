@@ -177,19 +177,19 @@ class Scene:
                              f"(allowed: 'box')")
 
     def _check_groove(self):
-        """The sinusoidal floor must fit in the box and its dummy layers must not fold on the crests."""
+        """The sinusoidal floor must fit in the box and its crests must be resolved by the surface points."""
         if self.boundary != "box":
             raise SceneError(f"boundary = {self.boundary!r}: the 'groove' scene needs walls (allowed: 'box')")
         b, L = self.groove_amplitude, self.groove_wavelength
         if 2.0 * b > 0.5 * self.box_y:
             raise SceneError(f"groove_amplitude = {b!r} m: the crests (2b high) must stay in the lower half of the box "
                              f"(allowed range [0, {0.25 * self.box_y:.6g}] m)")
-        depth = (self.wall_layers - 0.5) * self.dx
-        if b > 0 and L * L / (4.0 * math.pi ** 2 * b) <= depth * (1 + 1e-9):
-            bmax = L * L / (4.0 * math.pi ** 2 * depth)
+        # the surface points (spacing dx) must resolve the crests; deeper dummy layers are cut there (D20)
+        if b > 0 and L * L / (4.0 * math.pi ** 2 * b) < self.dx * (1 - 1e-9):
+            bmax = L * L / (4.0 * math.pi ** 2 * self.dx)
             raise SceneError(f"groove_amplitude = {b!r} m: the crest radius of curvature L^2/(4 pi^2 b) = "
-                             f"{L * L / (4.0 * math.pi ** 2 * b):.6g} m is below the deepest dummy layer "
-                             f"{depth:.6g} m (allowed range [0, {bmax:.6g}) m for groove_wavelength = {L:g} m)")
+                             f"{L * L / (4.0 * math.pi ** 2 * b):.6g} m is below the particle spacing dx = "
+                             f"{self.dx:.6g} m (allowed range [0, {bmax:.6g}] m for groove_wavelength = {L:g} m)")
 
     # ------------------------------------------------------------------------------------------------
     def replace(self, **changes) -> "Scene":

@@ -15,8 +15,9 @@ sinusoid of Eq. 28, any function, or a polyline), sampled by surface points unif
 laid along the inward normal -n at depths (l - 1/2) dx.  Each layer is the offset curve x(s) - d n(s),
 itself resampled uniformly at about dx along its own arc: on a convex crest the offset curves are shorter
 and carry fewer dummies, under a trough longer and carry more, so the dummy spacing stays about dx instead
-of bunching up (crests) or opening gaps (troughs) as a dummy per surface point and layer would.  A layer
-whose offset curve folds (the crest radius of curvature below its depth) is an error.  Every curved-floor
+of bunching up (crests) or opening gaps (troughs) as a dummy per surface point and layer would.  Where a
+layer is deeper than a convex crest's radius of curvature its offset curve folds; the fold is cut so that the
+layer is the set of points at distance d from the curve (deviation D20).  Every curved-floor
 dummy keeps the arc length of its foot on the curve (`CurvedSurface.dummy_s`), so that the contact-line
 stage can place it by (foot, depth) in a wall-tangent frame.  The flat floor (f = 0) gives box_walls'
 dummies (same positions to rounding, same order).
@@ -250,27 +251,37 @@ def sample_curve(curve, x0: float, x1: float, dx: float):
 def curve_dummy_layers(curve, x0: float, x1: float, dx: float, layers: int):
     """Dummy layers under a floor curve (module docstring): layer l = 1..layers is the offset curve
     x(s) - (l - 1/2) dx n(s) over the curve's arc [0, S], resampled at round(S_l/dx) points uniformly
-    spaced along its own arc length S_l.  Raises ValueError if an offset curve folds (the curve bends
-    tighter than the layer depth).  Returns (positions (M, 2), foot arc length s (M,), depth (M,))."""
+    spaced along its own arc length S_l.  Where the curve bends tighter than the layer depth d (a convex crest
+    of radius R < d) the offset curve folds into a swallowtail; its points there lie closer than d to some
+    other part of the curve and are cut, so the layer is the level set {distance to the curve = d} (two
+    branches meeting in a corner under the crest), each remaining piece resampled on its own (deviation D20).
+    Returns (positions (M, 2), foot arc length s (M,), depth (M,))."""
+    from scipy.spatial import cKDTree
     dense, arc = _dense_curve(curve, x0, x1, dx)
     t = np.gradient(dense, axis=0)
     t /= np.linalg.norm(t, axis=1)[:, None]
     nrm = np.stack([-t[:, 1], t[:, 0]], 1)
+    tree = cKDTree(dense)
     pos, foot, depth = [], [], []
     for l in range(1, layers + 1):
         d = (l - 0.5) * dx
         o = dense - d * nrm
-        seg = np.diff(o, axis=0)
-        if np.any(np.einsum("ij,ij->i", seg, t[:-1] + t[1:]) <= 0):
-            raise ValueError(f"dummy layer {l} at depth {d:g} m folds: the wall curve bends with a radius of "
-                             f"curvature below {d:g} m somewhere on its convex parts (reduce the amplitude or "
-                             f"wall_layers)")
-        arc_o = np.concatenate([[0.0], np.cumsum(np.linalg.norm(seg, axis=1))])
-        n = max(2, int(round(arc_o[-1] / dx)))
-        so = (np.arange(n) + 0.5) * (arc_o[-1] / n)
-        pos.append(_interp_polyline(so, arc_o, o))
-        foot.append(np.interp(so, arc_o, arc))
-        depth.append(np.full(n, d))
+        # D20: cut the swallowtail, the offset points nearer than d to the curve (a fold of the layer)
+        keep = tree.query(o)[0] >= d - 1e-6 * dx
+        edges = np.flatnonzero(np.diff(np.concatenate([[0], keep.view(np.int8), [0]])))
+        for a, b in zip(edges[::2], edges[1::2]):
+            oo = o[a:b]
+            arc_o = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(oo, axis=0), axis=1))])
+            n = int(round(arc_o[-1] / dx))
+            if n < 1:
+                if b - a == len(o) or arc_o[-1] < 0.25 * dx:
+                    continue
+                n = 1
+            n = max(n, 2) if b - a == len(o) else n
+            so = (np.arange(n) + 0.5) * (arc_o[-1] / n)
+            pos.append(_interp_polyline(so, arc_o, oo))
+            foot.append(np.interp(so, arc_o, arc[a:b]))
+            depth.append(np.full(n, d))
     return np.concatenate(pos), np.concatenate(foot), np.concatenate(depth)
 
 

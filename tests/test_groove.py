@@ -117,6 +117,27 @@ def test_projection_onto_the_curve_matches_brute_force():
     assert np.allclose(pr["foot"], dense[k], rtol=0, atol=0.2 * DX)
 
 
+@pytest.mark.parametrize("layers", [4, 5, 6])
+def test_layers_deeper_than_the_crest_radius_are_level_sets_without_holes(layers):
+    """D20: on the paper's tightest crest (radius 3.3 dx) layers 4-6 are deeper than the radius; their folds
+    are cut, so every dummy sits at its depth from the curve, none closer than 0.5 dx to another, and every
+    solid point within the dummy band has a dummy within 0.75 dx (no hole under the crest)."""
+    f, w = groove_walls(layers=layers)
+    on = np.isfinite(w.curve.dummy_s)
+    pr = project_on_curve(w.positions[on], w.curve)
+    assert pr["distance"].max() < 0                                           # all inside the solid
+    assert np.allclose(-pr["distance"], w.depth[on], rtol=0, atol=0.2 * DX)  # at their depth
+    assert cKDTree(w.positions).query(w.positions, 2)[0][:, 1].min() >= 0.5 * DX
+    X, Y = np.meshgrid(np.linspace(0.5e-3, 3.5e-3, 300), np.linspace(-0.6e-3, 2.1e-3, 270))
+    q = np.stack([X.ravel(), Y.ravel()], 1)
+    q = q[q[:, 1] < f(q[:, 0])]
+    q = q[-project_on_curve(q, w.curve)["distance"] <= (layers - 0.5) * DX]
+    assert cKDTree(w.positions).query(q)[0].max() <= 0.75 * DX
+    # the crest's fold removed points: fewer dummies in a deep layer under the crest than surface points
+    deep = on & np.isclose(w.depth, (layers - 0.5) * DX)
+    assert deep.sum() < len(w.curve.points)
+
+
 def test_folding_crest_is_a_clear_scene_error():
     with pytest.raises(SceneError, match="groove_amplitude"):
         builtin_scene("groove").replace(groove_amplitude=1e-3, groove_wavelength=1e-3)

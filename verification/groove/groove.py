@@ -33,7 +33,7 @@ sys.path.insert(0, str(ROOT))
 from refsph import GAS, LIQUID, WALL  # noqa: E402
 from refsph.contact.measure import distance_to_polyline, interface_points, measure_contact_angles_curved  # noqa: E402
 from refsph.neighbours import find_pairs  # noqa: E402
-from refsph.scene import load_toml  # noqa: E402
+from refsph.scene import apply_overrides, load_toml  # noqa: E402
 from refsph.scenes import builtin_scene, groove_walls  # noqa: E402
 from refsph.walls import project_on_curve  # noqa: E402
 from verification.analytic.young_laplace import groove_drop  # noqa: E402
@@ -90,6 +90,42 @@ def compare(scene, positions, phase, wall_positions=None, wall_colour=None):
     return out, prof, pts
 
 
+class History:
+    """Observer for refsph.run.run: every 1/samples of the run a row of out/history.csv (t, kinetic energy,
+    local angles L/R against the local tangent, contact-point x L/R, liquid max |u|, steps, wall s) and the
+    state in out/state.npz (written to a temporary file, then renamed), so a stopped run leaves both."""
+
+    def __init__(self, out, scene, t_end, steps, samples):
+        self.out, self.scene = Path(out), scene
+        self.t_end = scene.t_end if t_end is None and steps is None else t_end
+        self.steps, self.samples, self.next = steps, samples, 0.0
+        self.t0 = None
+        (self.out / "history.csv").write_text("t_s,kinetic_energy_J_per_m,theta_left_deg,theta_right_deg,"
+                                              "x_left_m,x_right_m,umax_liquid_m_per_s,steps,wall_s\n")
+
+    def __call__(self, sim):
+        import time
+        self.t0 = self.t0 or time.perf_counter()
+        now = sim.step_count / self.steps if self.steps else sim.time / self.t_end
+        if now < self.next:
+            return
+        self.next += 1.0 / self.samples
+        ph = sim.fluid_props["phase"]
+        m = measure_contact_angles_curved(sim.x, ph, sim.walls.curve, self.scene.h, self.scene.dx)
+        ke = sim.kinetic_energy()
+        umax = float(np.linalg.norm(sim.u[ph == LIQUID], axis=1).max())
+        row = (sim.time, ke["liquid"] + ke["gas"], m["left_deg"], m["right_deg"], m["p_left"][0], m["p_right"][0],
+               umax, sim.step_count, time.perf_counter() - self.t0)
+        with open(self.out / "history.csv", "a") as f:
+            f.write(",".join(f"{v:.8g}" for v in row) + "\n")
+        pos = np.concatenate([sim.x, sim.wall_x])
+        phase = np.concatenate([ph, np.full(len(sim.wall_x), WALL, ph.dtype)])
+        colour = np.concatenate([np.full(len(sim.x), -1, np.int8), np.asarray(sim.wall_colour, np.int8)])
+        tmp = self.out / "state.tmp.npz"
+        np.savez(tmp, positions=pos, phase=phase, colour=colour, time=sim.time)
+        tmp.replace(self.out / "state.npz")
+
+
 def plot(path, scene, positions, phase, prof, wall_positions, wall_colour, res):
     import matplotlib
     matplotlib.use("Agg")
@@ -142,8 +178,12 @@ def main(argv=None):
     ap.add_argument("--steps", type=int, help="or for this many steps")
     ap.add_argument("--state", help="compare an existing state.npz instead of running")
     ap.add_argument("--out", help="output folder (default logs/groove/<case name>)")
+    ap.add_argument("--set", action="append", default=[], metavar="FIELD=VALUE",
+                    help="override a scene field (as refsph run --set; give the same with --state)")
+    ap.add_argument("--samples", type=int, default=200,
+                    help="history rows over the run: <out>/history.csv and a <out>/state.npz snapshot each")
     a = ap.parse_args(argv)
-    scene = load_scene(a.scene)
+    scene = apply_overrides(load_scene(a.scene), a.set)
     if scene.kind != "groove":
         ap.error(f"scene {a.scene!r} is kind {scene.kind!r}, not 'groove'")
     out = Path(a.out) if a.out else ROOT / "logs" / "groove" / scene.name
@@ -156,7 +196,8 @@ def main(argv=None):
         t, status = float(st["time"]), "from " + a.state
     else:
         from refsph.run import run
-        res = run(scene, out, t_end=a.t_end, steps=a.steps, record=False, progress=True)
+        hist = History(out, scene, a.t_end, a.steps, a.samples)
+        res = run(scene, out, t_end=a.t_end, steps=a.steps, record=False, progress=True, observers=(hist,))
         sim = res["simulation"]
         positions, phase, wpos, wcol = sim.x, sim.fluid_props["phase"], sim.wall_x, sim.wall_colour
         t, status = sim.time, res["status"]
