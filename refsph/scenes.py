@@ -17,7 +17,7 @@ import numpy as np
 
 from . import GAS, LIQUID
 from .scene import Scene, SceneError
-from .walls import box_walls, curved_floor_walls, project_on_curve, sinusoid
+from .walls import box_walls, curved_floor_walls, curve_offset_layers, project_on_curve, sinusoid
 
 BUILTIN = {
     "square-drop": dict(kind="square-drop", name="square-drop", boundary="periodic", box_x=4e-3, box_y=4e-3,
@@ -39,7 +39,7 @@ def builtin_scene(name: str) -> Scene:
     return Scene(**BUILTIN[name])
 
 
-FLUID_CLEARANCE = 0.4       # dx: minimum distance of the initial fluid lattice from a curved floor
+FLUID_LAYERS = 2            # body-fitted fluid rows over a curved floor (curved_floor_fluid, D21)
 
 COLOUR = {"none": -1, "gas": GAS, "liquid": LIQUID}
 
@@ -57,10 +57,7 @@ def build(scene: Scene):
     walls = None
     if scene.kind == "groove":
         walls = groove_walls(scene)
-        # fluid only outside the solid: a clearance of dx/2 from the floor curve, less a tolerance of dx/10 so
-        # that the row dx/2 above a groove bottom is kept (its neighbours sit a hair closer than dx/2 to the
-        # bending floor; dropping them leaves a hole of one cell in the first layer)
-        pos = pos[project_on_curve(pos, walls.curve)["distance"] >= FLUID_CLEARANCE * dx]
+        pos = curved_floor_fluid(pos, walls.curve, scene.box_x, dx)
     cx = 0.5 * scene.box_x + scene.lump_offset_x
     if scene.kind in ("sessile", "groove"):
         y0, y1 = 0.0, scene.lump_y                      # resting on the floor
@@ -80,6 +77,22 @@ def build(scene: Scene):
     if scene.boundary == "box" and walls is None:
         walls = box_walls(scene.box_x, scene.box_y, dx, scene.wall_layers, COLOUR[scene.wall_colour])
     return pos, phase, walls
+
+
+def curved_floor_fluid(lattice, curve, box_x: float, dx: float, layers: int = FLUID_LAYERS):
+    """Initial fluid over a curved floor (deviation D21): `layers` body-fitted rows on the offset curves at
+    (k - 1/2) dx above the floor (`walls.curve_offset_layers`, spacing about dx along each), then the lattice
+    points at least `layers` dx from the floor, sorted by (y, x) rows.  A lattice cut at a clearance c from a
+    curve holds (A - c S)/dx^2 particles on average, so a plain cut leaves the fluid short of c dx per unit of
+    floor (measured: c = 0.4 dx left the fluid 0.8% under-dense and standing 1 dx off the floor at h = 1.5 dx);
+    the rows hold the right number.  A flat floor gives the lattice itself."""
+    lat = lattice[project_on_curve(lattice, curve)["distance"] >= layers * dx * (1 - 1e-9)]
+    rows, _, _ = curve_offset_layers(curve.function if curve.function is not None else curve.points, 0.0, box_x,
+                                     dx, [(k + 0.5) * dx for k in range(layers)])
+    tol = 1e-6 * dx
+    rows = rows[(rows[:, 0] >= 0.5 * dx - tol) & (rows[:, 0] <= box_x - 0.5 * dx + tol)]
+    pos = np.concatenate([rows, lat])
+    return pos[np.lexsort((np.round(pos[:, 0] / dx, 6), np.round(pos[:, 1] / dx, 6)))]
 
 
 def groove_curve(scene: Scene):

@@ -248,14 +248,14 @@ def sample_curve(curve, x0: float, x1: float, dx: float):
     return pts, nrm, tan, s, S
 
 
-def curve_dummy_layers(curve, x0: float, x1: float, dx: float, layers: int):
-    """Dummy layers under a floor curve (module docstring): layer l = 1..layers is the offset curve
-    x(s) - (l - 1/2) dx n(s) over the curve's arc [0, S], resampled at round(S_l/dx) points uniformly
-    spaced along its own arc length S_l.  Where the curve bends tighter than the layer depth d (a convex crest
-    of radius R < d) the offset curve folds into a swallowtail; its points there lie closer than d to some
-    other part of the curve and are cut, so the layer is the level set {distance to the curve = d} (two
-    branches meeting in a corner under the crest), each remaining piece resampled on its own (deviation D20).
-    Returns (positions (M, 2), foot arc length s (M,), depth (M,))."""
+def curve_offset_layers(curve, x0: float, x1: float, dx: float, offsets):
+    """Offset curves x(s) + d n(s) of a floor curve for each signed offset d in `offsets` (d < 0: into the
+    solid, d > 0: into the fluid), each resampled at round(S_d/dx) points uniformly spaced along its own arc
+    length S_d.  Where the curve bends tighter than |d| on that side (radius R < |d|) the offset curve folds
+    into a swallowtail; its points there lie closer than |d| to some other part of the curve and are cut, so
+    the layer is the level set {distance to the curve = |d|} (two branches meeting in a corner), each
+    remaining piece resampled on its own (deviation D20).
+    Returns (positions (M, 2), foot arc length s (M,), |d| (M,))."""
     from scipy.spatial import cKDTree
     dense, arc = _dense_curve(curve, x0, x1, dx)
     t = np.gradient(dense, axis=0)
@@ -263,26 +263,36 @@ def curve_dummy_layers(curve, x0: float, x1: float, dx: float, layers: int):
     nrm = np.stack([-t[:, 1], t[:, 0]], 1)
     tree = cKDTree(dense)
     pos, foot, depth = [], [], []
-    for l in range(1, layers + 1):
-        d = (l - 0.5) * dx
-        o = dense - d * nrm
-        # D20: cut the swallowtail, the offset points nearer than d to the curve (a fold of the layer)
+    for off in offsets:
+        d = abs(off)
+        o = dense + off * nrm
+        # D20: cut the swallowtail, the offset points nearer than |d| to the curve (a fold of the layer)
         keep = tree.query(o)[0] >= d - 1e-6 * dx
         edges = np.flatnonzero(np.diff(np.concatenate([[0], keep.view(np.int8), [0]])))
         for a, b in zip(edges[::2], edges[1::2]):
             oo = o[a:b]
             arc_o = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(oo, axis=0), axis=1))])
+            whole = b - a == len(o)
             n = int(round(arc_o[-1] / dx))
             if n < 1:
-                if b - a == len(o) or arc_o[-1] < 0.25 * dx:
+                if whole or arc_o[-1] < 0.25 * dx:
                     continue
                 n = 1
-            n = max(n, 2) if b - a == len(o) else n
+            n = max(n, 2) if whole else n
             so = (np.arange(n) + 0.5) * (arc_o[-1] / n)
             pos.append(_interp_polyline(so, arc_o, oo))
             foot.append(np.interp(so, arc_o, arc[a:b]))
             depth.append(np.full(n, d))
+    if not pos:
+        return np.zeros((0, 2)), np.zeros(0), np.zeros(0)
     return np.concatenate(pos), np.concatenate(foot), np.concatenate(depth)
+
+
+def curve_dummy_layers(curve, x0: float, x1: float, dx: float, layers: int):
+    """Dummy layers under a floor curve (module docstring): layer l = 1..layers is the offset curve
+    x(s) - (l - 1/2) dx n(s) (`curve_offset_layers`; folds under tight crests cut, D20).
+    Returns (positions (M, 2), foot arc length s (M,), depth (M,))."""
+    return curve_offset_layers(curve, x0, x1, dx, [-(l - 0.5) * dx for l in range(1, layers + 1)])
 
 
 def curved_floor_walls(box_x: float, box_y: float, dx: float, layers: int, curve, colour: int = -1,

@@ -299,3 +299,25 @@ def test_cli_groove_run(tmp_path):
     assert s["status"] == "completed" and s["scene"]["kind"] == "groove"
     assert s["contact_angle_left_deg"] is not None and len(s["contact_points"]) == 2
     assert "local tangent" in s["contact_angle_method"]
+
+
+def test_initial_fluid_over_a_curved_floor_fills_its_area():
+    """D21: body-fitted rows plus the lattice hold area/dx^2 particles (a plain lattice cut at 0.4 dx from the
+    floor left 1.6% fewer on this groove: under-dense fluid standing 1 dx off the floor), never closer than
+    0.45 dx to the floor or 0.95 dx to a dummy; the flat floor gives the lattice itself, in lattice order."""
+    from scipy.integrate import quad
+    from refsph.scenes import build, curved_floor_fluid
+    sc = builtin_scene("groove").replace(box_x=7.3e-3, nx=73, box_y=4.5e-3, groove_wavelength=L, lump_x=3e-3,
+                                         lump_y=2e-3, h_factor=1.5, wall_layers=5)
+    pos, _, w = build(sc)
+    area = sc.box_x * sc.box_y - quad(w.curve.function, 0, sc.box_x, limit=200)[0]
+    assert abs(len(pos) / (area / DX ** 2) - 1) < 3e-3
+    assert project_on_curve(pos, w.curve)["distance"].min() >= 0.45 * DX
+    assert cKDTree(w.positions).query(pos)[0].min() >= 0.95 * DX
+    flat = sc.replace(groove_amplitude=0.0)
+    pos0, _, w0 = build(flat)
+    X, Y = np.meshgrid((np.arange(73) + 0.5) * DX, (np.arange(45) + 0.5) * DX, indexing="xy")
+    lattice = np.stack([X.ravel(), Y.ravel()], 1)
+    assert pos0.shape == lattice.shape and np.allclose(pos0, lattice, rtol=0, atol=1e-9 * DX)
+    again = curved_floor_fluid(lattice, w0.curve, flat.box_x, DX)
+    assert np.array_equal(again, pos0)
