@@ -100,6 +100,7 @@ class History:
         self.t_end = scene.t_end if t_end is None and steps is None else t_end
         self.steps, self.samples, self.next = steps, samples, 0.0
         self.t0 = None
+        (self.out / "scene.json").write_text(json.dumps(scene.to_dict(), indent=1))
         (self.out / "history.csv").write_text("t_s,kinetic_energy_J_per_m,theta_left_deg,theta_right_deg,"
                                               "x_left_m,x_right_m,umax_liquid_m_per_s,steps,wall_s\n")
 

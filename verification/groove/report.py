@@ -1,0 +1,167 @@
+"""Groove runs (paper section 4.3, Figs. 19-22): the comparison table, the history plot and the drift against
+the committed reference results.
+
+Reads run folders written by `groove.py` (history.csv, state.npz, and scene.json or summary.json for the
+scene), compares each final state with the analytic groove drop (`groove.compare`) and adds from the history:
+
+  t_eq            first time from which the kinetic energy stays below 1e-3 of its peak and both contact
+                  points stay within 0.5 dx over the next 5 ms ("-": not reached)
+  theta L / R     mean of the local angles (against the local wall tangent) over the last 20% of the run
+                  (single frames swing by several degrees), and its error against theta_eq
+  contact err     distance of the final contact points from the analytic ones, in dx
+
+Targets (issue): contact points within 1.5 dx, local angle within 3 deg, off-centre lump centred within 1 dx.
+
+    python verification/groove/report.py logs/verification/groove/x0_1p5 ... [--png FILE]
+        [--reference verification/groove/reference.json] [--save-reference]
+
+With --reference each row is followed by its drift from the committed result of the same case (contact
+error, angle, profile RMS, centre); --save-reference rewrites that file from these runs.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[2]
+sys.path.insert(0, str(ROOT))
+
+from refsph import WALL  # noqa: E402
+from refsph.scene import Scene  # noqa: E402
+from verification.groove.groove import TARGET_ANGLE_DEG, TARGET_CENTRE_DX, TARGET_CONTACT_DX, compare  # noqa: E402
+
+DRIFT_KEYS = ("contact_err_left_dx", "contact_err_right_dx", "theta_left_mean_deg", "theta_right_mean_deg",
+              "profile_rms_dx", "centre_offset_dx")
+
+
+def load_scene(folder: Path) -> Scene:
+    for name in ("scene.json", "summary.json"):
+        f = folder / name
+        if f.exists():
+            d = json.loads(f.read_text())
+            return Scene(**(d["scene"] if name == "summary.json" else d))
+    raise FileNotFoundError(f"{folder}: no scene.json or summary.json")
+
+
+def equilibrium_time(h, dx, ke_frac=1e-3, dmove=0.5, window=5e-3):
+    """t_eq of the module docstring from history columns t, KE, x_left, x_right; None if not reached."""
+    t, ke, xl, xr = h[:, 0], h[:, 1], h[:, 4], h[:, 5]
+    peak = np.nanmax(ke)
+    for k in range(len(t)):
+        later = t >= t[k]
+        if not np.all(ke[later] < ke_frac * peak):
+            continue
+        if t[-1] < t[k] + window:
+            return None
+        win = later & (t <= t[k] + window)
+        if all(np.all(np.isfinite(x[win])) and np.ptp(x[win]) < dmove * dx for x in (xl, xr)):
+            return float(t[k])
+    return None
+
+
+def analyse(folder: Path) -> dict:
+    scene = load_scene(folder)
+    st = np.load(folder / "state.npz")
+    ph, pos = st["phase"], st["positions"]
+    fl = ph != WALL
+    r, _, _ = compare(scene, pos[fl], ph[fl])
+    h = np.loadtxt(folder / "history.csv", delimiter=",", skiprows=1, ndmin=2)
+    last = h[h[:, 0] >= 0.8 * h[-1, 0]]
+    r.update(folder=str(folder), time=float(st["time"]), steps=int(h[-1, 7]), wall_s=float(h[-1, 8]),
+             t_eq=equilibrium_time(h, scene.dx), ke_end=float(h[-1, 1]), ke_peak=float(np.nanmax(h[:, 1])),
+             theta_left_mean_deg=float(np.nanmean(last[:, 2])), theta_right_mean_deg=float(np.nanmean(last[:, 3])),
+             theta_left_range_deg=float(np.nanmax(last[:, 2]) - np.nanmin(last[:, 2])),
+             umax_liquid_end=float(last[-1, 6]), delta_theta_deg=scene.delta_theta_deg, h_factor=scene.h_factor,
+             mu_l=scene.mu_l, nx=scene.nx, box_x=scene.box_x, history=h)
+    if "x0_mm" in r:
+        ok = (max(r["contact_err_left_dx"], r["contact_err_right_dx"]) <= TARGET_CONTACT_DX
+              and max(abs(r["theta_left_mean_deg"] - scene.theta_eq_deg),
+                      abs(r["theta_right_mean_deg"] - scene.theta_eq_deg)) <= TARGET_ANGLE_DEG)
+        if scene.lump_offset_x != 0:
+            ok = ok and abs(r["centre_offset_dx"]) <= TARGET_CENTRE_DX
+        r["targets_met"] = bool(ok)
+    return r
+
+
+def fmt(r, k, f="{:.2f}"):
+    v = r.get(k)
+    return f.format(v) if v is not None and np.isfinite(v) else "-"
+
+
+HEADER = ("| case | delta_theta | t (s) | t_eq (s) | area mm^2 | analytic x0 mm | contact err L / R (dx) | "
+          "theta L / R, last 20% (deg) | angle err L / R | apex err (dx) | profile RMS (dx) | centre (dx) | "
+          "KE end (J/m) | steps | wall s | targets |")
+
+
+def row(r):
+    te = r["theta_eq_deg"]
+    return (f"| {r['case']} | {r['delta_theta_deg']:g} | {r['time']:.4f} | {fmt(r, 't_eq', '{:.4f}')} | "
+            f"{fmt(r, 'area_mm2', '{:.3f}')} | {fmt(r, 'x0_mm', '{:.3f}')} | {fmt(r, 'contact_err_left_dx')} / "
+            f"{fmt(r, 'contact_err_right_dx')} | {fmt(r, 'theta_left_mean_deg', '{:.1f}')} / "
+            f"{fmt(r, 'theta_right_mean_deg', '{:.1f}')} | {r['theta_left_mean_deg'] - te:+.1f} / "
+            f"{r['theta_right_mean_deg'] - te:+.1f} | {fmt(r, 'apex_err_dx')} | {fmt(r, 'profile_rms_dx')} | "
+            f"{fmt(r, 'centre_offset_dx')} | {r['ke_end']:.1e} | {r['steps']} | {r['wall_s']:.0f} | "
+            f"{'yes' if r.get('targets_met') else 'no'} |")
+
+
+def plot_history(path, rows):
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    fig, ax = plt.subplots(1, 3, figsize=(13, 3.6))
+    for r in rows:
+        h = r["history"]
+        ax[0].semilogy(h[:, 0], h[:, 1], lw=0.8, label=r["case"])
+        ax[1].plot(h[:, 0], h[:, 2], lw=0.8, label=f"{r['case']} L")
+        ax[2].plot(h[:, 0], (h[:, 5] - h[:, 4]) * 5e2, lw=0.8, label=r["case"])
+        ax[1].axhline(r["theta_eq_deg"], color="k", lw=0.5, ls=":")
+    ax[0].set(xlabel="t (s)", ylabel="kinetic energy (J/m)")
+    ax[1].set(xlabel="t (s)", ylabel="local angle, left (deg)", ylim=(0, 180))
+    ax[2].set(xlabel="t (s)", ylabel="contact half-width (mm)")
+    ax[0].legend(fontsize=6)
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("folders", nargs="+")
+    ap.add_argument("--png", help="history plot (kinetic energy, left angle, contact half-width)")
+    ap.add_argument("--reference", default=str(ROOT / "verification" / "groove" / "reference.json"))
+    ap.add_argument("--save-reference", action="store_true")
+    a = ap.parse_args(argv)
+    rows = [analyse(Path(f)) for f in a.folders]
+    ref_path = Path(a.reference)
+    ref = json.loads(ref_path.read_text()) if ref_path.exists() else {}
+    print(HEADER)
+    print("|" + "---|" * HEADER.count(" | ") + "---|")
+    for r in rows:
+        print(row(r))
+    for r in rows:
+        key = f"{r['case']} delta {r['delta_theta_deg']:g}"
+        if key in ref:
+            d = {k: r.get(k, float("nan")) - ref[key].get(k, float("nan")) for k in DRIFT_KEYS}
+            print(f"drift from the committed result, {key}: " +
+                  ", ".join(f"{k} {v:+.2f}" for k, v in d.items()))
+        else:
+            print(f"drift: no committed result for {key}")
+    if a.png:
+        plot_history(a.png, rows)
+        print(f"wrote {a.png}")
+    if a.save_reference:
+        for r in rows:
+            ref[f"{r['case']} delta {r['delta_theta_deg']:g}"] = {
+                k: (round(r[k], 4) if isinstance(r.get(k), float) else r.get(k))
+                for k in DRIFT_KEYS + ("time", "area_mm2", "x0_mm", "theta_eq_deg", "nx", "h_factor", "mu_l")}
+        ref_path.write_text(json.dumps(ref, indent=1, sort_keys=True) + "\n")
+        print(f"wrote {ref_path}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
