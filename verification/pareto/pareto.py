@@ -63,7 +63,7 @@ GRID = {
     "P_b 0.3": (50, ["background_pressure=0.3"]),
     "pc integrator": (50, ["integrator=pc"]),
     "gas box 6x3 mm": (50, ["box_x=6e-3", "box_y=3e-3"]),
-    "gas box 6x3 mm, cfl x1.5": (50, ["box_x=6e-3", "box_y=3e-3"] + cfl(1.5)),
+    "gas box 6x3 mm + cfl x1.5": (50, ["box_x=6e-3", "box_y=3e-3"] + cfl(1.5)),
     "base 100x50": (100, []),
     "gas box 6x3 mm 100x50": (100, ["box_x=6e-3", "box_y=3e-3"]),
 }
