@@ -371,6 +371,9 @@ def project_on_curve(points, curve: CurvedSurface):
     normalised (tangent left -> right, normal into the fluid))."""
     from scipy.spatial import cKDTree
     q = np.atleast_2d(np.asarray(points, dtype=np.float64))
+    last = getattr(curve, "_last", None)      # a step projects the same fluid positions twice (invariant check,
+    if last is not None and last[0].shape == q.shape and np.array_equal(last[0], q):   # then contact points)
+        return dict(last[1])
     cp, n = curve.points, len(curve.points)
     tree = getattr(curve, "_tree", None)
     if tree is None:
@@ -401,4 +404,9 @@ def project_on_curve(points, curve: CurvedSurface):
     tan /= np.linalg.norm(tan, axis=1)[:, None]
     nrm = np.stack([-tan[:, 1], tan[:, 0]], 1)
     sign = np.where(np.einsum("ij,ij->i", q - foot, nrm) < 0, -1.0, 1.0)
-    return dict(foot=foot, s=s, distance=sign * dist, tangent=tan, normal=nrm)
+    out = dict(foot=foot, s=s, distance=sign * dist, tangent=tan, normal=nrm)
+    if len(q) >= 64:
+        for v in out.values():
+            v.flags.writeable = False            # shared with the cache: read-only
+        curve._last = (q.copy(), out)
+    return dict(out)
