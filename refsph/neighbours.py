@@ -38,12 +38,12 @@ def find_pairs(positions: np.ndarray, radius: float, boxsize=None, exclude_from:
     pairs = tree.query_pairs(radius, output_type="ndarray")
     if exclude_from is not None and len(pairs):
         pairs = pairs[pairs[:, 0] < exclude_from]
-    i = pairs[:, 0].astype(np.intp)
-    j = pairs[:, 1].astype(np.intp)
-    swap = i > j
-    i[swap], j[swap] = j[swap], i[swap]
-    order = np.lexsort((j, i))
-    i, j = i[order], j[order]
+    a = pairs[:, 0].astype(np.int64)
+    b = pairs[:, 1].astype(np.int64)
+    key = np.minimum(a, b) * len(positions) + np.maximum(a, b)   # (i, j) order = order of i n + j
+    key.sort()
+    i, j = np.divmod(key, len(positions))
+    i, j = i.astype(np.intp, copy=False), j.astype(np.intp, copy=False)
     shift = shifted = None
     if boxsize is not None:
         L = np.asarray(boxsize, dtype=np.float64)
@@ -102,10 +102,15 @@ class PairIndex:
         if fast and len(i):
             from scipy.sparse import csr_matrix
             p = len(i)
-            cols = np.concatenate([np.arange(p), np.arange(p)])
-            rows = np.concatenate([i, j])
-            self._Ds = csr_matrix((np.ones(2 * p), (rows, cols)), shape=(n, p))
-            self._Da = csr_matrix((np.concatenate([np.ones(p), -np.ones(p)]), (rows, cols)), shape=(n, p))
+            # CSR of the +-1 scatter matrices built directly, columns sorted in each row: row k holds the pairs
+            # (i', k) with i' < k, then the pairs (k, j') (pairs sorted by (i, j); a stable sort of [j, i])
+            rows = np.concatenate([j, i])
+            order = np.argsort(rows, kind="stable")
+            cols = np.concatenate([np.arange(p), np.arange(p)])[order]
+            indptr = np.concatenate([[0], np.cumsum(np.bincount(rows, minlength=n))])
+            sign = np.concatenate([-np.ones(p), np.ones(p)])[order]
+            self._Ds = csr_matrix((np.ones(2 * p), cols, indptr), shape=(n, p))
+            self._Da = csr_matrix((sign, cols, indptr), shape=(n, p))
 
     def __len__(self):
         return len(self.i)
