@@ -18,7 +18,8 @@ Usage (runs append to a JSON-lines file; --only splits the grid over processes):
     python verification/pareto/pareto.py time logs/verification/pareto/pareto.jsonl [--repeats 5]
     python verification/pareto/pareto.py table logs/verification/pareto/pareto.jsonl [--png FILE]
 
-`time` re-times every run from its saved final state round-robin (each round one 50-step block of every run),
+`adopt NAME RECORDS.jsonl` adds a finished sessile.py run with the same settings (e.g. the Fig. 13(b) run at
+100x50) as a grid point instead of running it again.  `time` re-times every run from its saved final state round-robin (each round one 50-step block of every run),
 so that all runs see the same machine load; the table then uses those medians.
 
 The table marks the Pareto front (no other run is both cheaper and more accurate) for the shape error and for
@@ -130,7 +131,15 @@ def time_pass(path, repeats, block=50):
     for line in open(path):
         r = json.loads(line)
         recs[r["name"]] = r
-    sims = {n: load_checkpoint(r["checkpoint"])[0] for n, r in recs.items() if Path(r["checkpoint"]).exists()}
+    sims = {}
+    for n, r in recs.items():
+        if r.get("checkpoint") and Path(r["checkpoint"]).exists():
+            sims[n] = load_checkpoint(r["checkpoint"])[0]
+        elif n in GRID:                          # an adopted record: time from the initial state after warm-up
+            from refsph.simulation import Simulation
+            sims[n] = Simulation(scene_for(n)[0])
+            for _ in range(20):
+                sims[n].step()
     ts = {n: [] for n in sims}
     for k in range(repeats):
         for n, sim in sims.items():
@@ -143,6 +152,32 @@ def time_pass(path, repeats, block=50):
     out.write_text(json.dumps({n: dict(median_s=float(np.median(v)), blocks_s=v, block=block,
                                        cores=os.cpu_count()) for n, v in ts.items()}, indent=1))
     print(f"wrote {out}")
+
+
+def adopt(name, record_jsonl, out):
+    """Add a finished verification/sessile/sessile.py run (with --tag, so its final state was saved) as the
+    grid point `name`, if its settings are that point's: theta, delta, nx, gravity and the overrides."""
+    sc, ov = scene_for(name)
+    for line in open(record_jsonl):
+        r = json.loads(line)
+        if (r["theta_eq"], r["delta"], r["nx"], r["gravity"]) == (THETA, DELTA, sc.nx, 9.81) \
+                and sorted(r["overrides"]) == sorted(ov) and abs(r["sim_time"] - T_END) < 1e-3 and "state" in r:
+            break
+    else:
+        raise SystemExit(f"{record_jsonl}: no run with the settings of {name!r} ({ov}, t_end {T_END})")
+    st = np.load(r["state"])
+    shape, _, _ = compare_state(sc, st["positions"], st["phase"])
+    rec = dict(name=name, checkpoint=None, adopted_from=f"{record_jsonl}: {r['state']}", nx=sc.nx, dx=sc.dx,
+               overrides=ov, n_particles=int(len(st["positions"])), steps=r["steps"], sim_time=r["sim_time"],
+               status=r["status"], wall_run_s=r["wall_time"], step_median_s=r["wall_time"] / r["steps"],
+               step_blocks_s=[], cost_s=r["wall_time"], theta_left=r["theta_left"], theta_right=r["theta_right"],
+               angle_err_deg=0.5 * (abs(r["err_left"]) + abs(r["err_right"])), theta_cap=r["theta_cap_mean"],
+               t_equilibrium=r["t_equilibrium"], rms_um=shape["rms_dx"] * sc.dx * 1e6, rms_dx=shape["rms_dx"],
+               max_dx=shape["max_dx"], height_err_dx=shape["height_err_dx"], width_err_dx=shape["width_err_dx"],
+               machine=dict(cores=os.cpu_count(), python=platform.python_version(), processor=platform.machine()))
+    with open(out, "a") as f:
+        f.write(json.dumps(rec) + "\n")
+    print(f"adopted {name}: {rec['adopted_from']}, RMS {rec['rms_dx']:.2f} dx, angle err {rec['angle_err_deg']:.2f}")
 
 
 def pareto_front(cost, err):
@@ -214,6 +249,10 @@ def main(argv=None):
     r.add_argument("--out", default=str(ROOT / "logs" / "verification" / "pareto" / "pareto.jsonl"))
     r.add_argument("--repeats", type=int, default=5)
     r.add_argument("--t-end", type=float, default=T_END, help="physical time per run (s; default %(default)s)")
+    ad = sub.add_parser("adopt", help="add a finished sessile.py run (saved state) as a grid point")
+    ad.add_argument("name")
+    ad.add_argument("record_jsonl")
+    ad.add_argument("--out", default=str(ROOT / "logs" / "verification" / "pareto" / "pareto.jsonl"))
     tp = sub.add_parser("time", help="round-robin timing pass over the saved final states")
     tp.add_argument("jsonl")
     tp.add_argument("--repeats", type=int, default=5)
@@ -227,6 +266,10 @@ def main(argv=None):
         if bad:
             ap.error(f"unknown run names {bad}; known: {list(GRID)}")
         run(names, a.out, a.repeats, a.t_end)
+    elif a.cmd == "adopt":
+        if a.name not in GRID:
+            ap.error(f"unknown run name {a.name!r}; known: {list(GRID)}")
+        adopt(a.name, a.record_jsonl, a.out)
     elif a.cmd == "time":
         time_pass(a.jsonl, a.repeats)
     else:
