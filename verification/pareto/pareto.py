@@ -67,6 +67,7 @@ GRID = {
     "gas box 6x3 mm + cfl x1.5": (50, ["box_x=6e-3", "box_y=3e-3"] + cfl(1.5)),
     "base 100x50": (100, []),
     "gas box 6x3 mm 100x50": (100, ["box_x=6e-3", "box_y=3e-3"]),
+    "gas box 6x3 mm 200x100": (200, ["box_x=6e-3", "box_y=3e-3"]),
 }
 
 
