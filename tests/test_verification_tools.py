@@ -1,0 +1,34 @@
+"""Helpers of the verification scripts: the Pareto front of the run-time-against-error table and the
+groove report's time to equilibrium."""
+import numpy as np
+
+from verification.groove.report import equilibrium_time
+from verification.pareto.pareto import pareto_front
+
+
+def test_pareto_front_keeps_exactly_the_non_dominated_points():
+    cost = [1.0, 2.0, 3.0, 4.0, 2.0, 5.0]
+    err = [5.0, 3.0, 3.5, 1.0, 3.0, 1.0]
+    # 2 is dominated by 1 (cheaper and better); 5 by 3 (same error, cheaper); 1 and 4 tie (both kept)
+    assert pareto_front(cost, err) == [0, 1, 3, 4]
+    rng = np.random.default_rng(1)
+    c, e = rng.uniform(size=40), rng.uniform(size=40)
+    front = set(pareto_front(c, e))
+    for k in range(40):
+        dominated = np.any((c <= c[k]) & (e <= e[k]) & ((c < c[k]) | (e < e[k])))
+        assert (k in front) == (not dominated)
+
+
+def test_groove_equilibrium_time_needs_low_energy_and_still_contact_points():
+    dx = 1e-4
+    t = np.linspace(0, 0.03, 301)
+    ke = 1e-5 * np.exp(-t / 2e-3)                      # below 1e-3 of the peak from t = 13.8 ms
+    xl = 1e-3 + 0.5 * dx * np.exp(-t / 4e-3)           # moving less than 0.5 dx over 5 ms from about 0
+    h = np.stack([t, ke, t * 0, t * 0, xl, 3e-3 - (xl - 1e-3), t * 0, t * 0, t * 0], 1)
+    te = equilibrium_time(h, dx)
+    assert te is not None and abs(te - 2e-3 * np.log(1e3)) < 2e-4
+    h2 = h.copy()
+    h2[:, 4] += 0.6 * dx * (t > 0.016)                 # a slip 2 ms after that: rest only once it is over
+    assert abs(equilibrium_time(h2, dx) - 0.016) < 2e-4
+    h2[:, 4] += 0.6 * dx * (t > 0.027)                 # and one 3 ms before the end: no full window after it
+    assert equilibrium_time(h2, dx) is None
