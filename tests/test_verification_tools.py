@@ -30,5 +30,6 @@ def test_groove_equilibrium_time_needs_low_energy_and_still_contact_points():
     h2 = h.copy()
     h2[:, 4] += 0.6 * dx * (t > 0.016)                 # a slip 2 ms after that: rest only once it is over
     assert abs(equilibrium_time(h2, dx) - 0.016) < 2e-4
-    h2[:, 4] += 0.6 * dx * (t > 0.027)                 # and one 3 ms before the end: no full window after it
-    assert equilibrium_time(h2, dx) is None
+    h3 = h.copy()
+    h3[:, 5] += 0.2 * dx * t / 1e-3                    # a creeping right contact, 1 dx per 5 ms: never at rest
+    assert equilibrium_time(h3, dx) is None
