@@ -65,11 +65,20 @@ def compare_state(scene, positions, phase):
                 xc=xc), ref, pts
 
 
+def run_key(c):
+    """Name of a compared run in the reference file: resolution, angles, gravity, end time, overrides."""
+    return (f"nx {c['nx']} theta {c['theta_eq']:g} delta {c['delta']:g} g {c['gravity']:g} t {c['t']:.3f} "
+            f"{' '.join(sorted(c['overrides']))}")
+
+
 def main(argv=None):
     p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     p.add_argument("records", nargs="+", help="JSON-lines files of sessile.py runs")
     p.add_argument("--png", default=None, help="overlay plot of every compared drop")
     p.add_argument("--json", default=None, help="write the comparison rows here")
+    p.add_argument("--reference", default=str(ROOT / "verification" / "sessile" / "shape_reference.json"),
+                   help="committed earlier results: each row's drift from the same run is printed")
+    p.add_argument("--save-reference", action="store_true", help="write these rows into --reference")
     a = p.parse_args(argv)
     rows = []
     for f in a.records:
@@ -91,6 +100,21 @@ def main(argv=None):
               f"{c['rms_dx']:.2f} | {c['max_dx']:.2f} | {c['mean_signed_dx']:+.2f} | {c['rms_rel_half_width']:.3f} | "
               f"{c['height_err_dx']:+.2f} | {c['width_err_dx']:+.2f} | {c['theta_left']:.1f} / {c['theta_right']:.1f} | "
               f"{c['theta_circle']:.1f} | {c['status']} |")
+    ref_path = Path(a.reference)
+    ref = json.loads(ref_path.read_text()) if ref_path.exists() else {}
+    keys = ("rms_dx", "max_dx", "height_err_dx", "width_err_dx", "theta_left", "theta_right")
+    for c, *_ in rows:
+        k = run_key(c)
+        if k in ref:
+            print(f"drift from the committed result, {k}: " +
+                  ", ".join(f"{q} {c[q] - ref[k][q]:+.3f}" for q in keys))
+        else:
+            print(f"drift: no committed result for {k}")
+        if a.save_reference:
+            ref[k] = {q: round(float(c[q]), 4) for q in keys + ("t", "area_mm2")}
+    if a.save_reference:
+        ref_path.write_text(json.dumps(ref, indent=1, sort_keys=True) + "\n")
+        print(f"wrote {ref_path}")
     if a.json:
         Path(a.json).write_text(json.dumps([c for c, *_ in rows], indent=1))
     if a.png and rows:
