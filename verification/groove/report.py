@@ -7,7 +7,8 @@ scene), compares each final state with the analytic groove drop (`groove.compare
   t_eq            first time from which the kinetic energy stays below 1e-3 of its peak and both contact
                   points stay within 0.5 dx over the next 5 ms ("-": not reached)
   theta L / R     mean of the local angles (against the local wall tangent) over the last 20% of the run
-                  (single frames swing by several degrees), and its error against theta_eq
+                  (single frames swing by several degrees: their min-max is given), and its error against
+                  theta_eq
   contact err     distance of the final contact points from the analytic ones, in dx
 
 Targets (issue): contact points within 1.5 dx, local angle within 3 deg, off-centre lump centred within 1 dx.
@@ -74,7 +75,7 @@ def analyse(folder: Path) -> dict:
     r.update(folder=str(folder), time=float(st["time"]), steps=int(h[-1, 7]), wall_s=float(h[-1, 8]),
              t_eq=equilibrium_time(h, scene.dx), ke_end=float(h[-1, 1]), ke_peak=float(np.nanmax(h[:, 1])),
              theta_left_mean_deg=float(np.nanmean(last[:, 2])), theta_right_mean_deg=float(np.nanmean(last[:, 3])),
-             theta_left_range_deg=float(np.nanmax(last[:, 2]) - np.nanmin(last[:, 2])),
+             theta_min_deg=float(np.nanmin(last[:, 2:4])), theta_max_deg=float(np.nanmax(last[:, 2:4])),
              umax_liquid_end=float(last[-1, 6]), delta_theta_deg=scene.delta_theta_deg, h_factor=scene.h_factor,
              mu_l=scene.mu_l, nx=scene.nx, box_x=scene.box_x, history=h)
     if "x0_mm" in r:
@@ -93,7 +94,7 @@ def fmt(r, k, f="{:.2f}"):
 
 
 HEADER = ("| case | delta_theta | t (s) | t_eq (s) | area mm^2 | analytic x0 mm | contact err L / R (dx) | "
-          "theta L / R, last 20% (deg) | angle err L / R | apex err (dx) | profile RMS (dx) | centre (dx) | "
+          "theta L / R, last 20% mean (deg) | min-max L and R (deg) | angle err L / R | apex err (dx) | profile RMS (dx) | centre (dx) | "
           "KE end (J/m) | steps | wall s | targets |")
 
 
@@ -102,7 +103,8 @@ def row(r):
     return (f"| {r['case']} | {r['delta_theta_deg']:g} | {r['time']:.4f} | {fmt(r, 't_eq', '{:.4f}')} | "
             f"{fmt(r, 'area_mm2', '{:.3f}')} | {fmt(r, 'x0_mm', '{:.3f}')} | {fmt(r, 'contact_err_left_dx')} / "
             f"{fmt(r, 'contact_err_right_dx')} | {fmt(r, 'theta_left_mean_deg', '{:.1f}')} / "
-            f"{fmt(r, 'theta_right_mean_deg', '{:.1f}')} | {r['theta_left_mean_deg'] - te:+.1f} / "
+            f"{fmt(r, 'theta_right_mean_deg', '{:.1f}')} | {r['theta_min_deg']:.0f}-{r['theta_max_deg']:.0f} | "
+            f"{r['theta_left_mean_deg'] - te:+.1f} / "
             f"{r['theta_right_mean_deg'] - te:+.1f} | {fmt(r, 'apex_err_dx')} | {fmt(r, 'profile_rms_dx')} | "
             f"{fmt(r, 'centre_offset_dx')} | {r['ke_end']:.1e} | {r['steps']} | {r['wall_s']:.0f} | "
             f"{'yes' if r.get('targets_met') else 'no'} |")
