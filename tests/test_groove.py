@@ -321,3 +321,21 @@ def test_initial_fluid_over_a_curved_floor_fills_its_area():
     assert pos0.shape == lattice.shape and np.allclose(pos0, lattice, rtol=0, atol=1e-9 * DX)
     again = curved_floor_fluid(lattice, w0.curve, flat.box_x, DX)
     assert np.array_equal(again, pos0)
+
+
+def test_projection_cache_returns_the_same_as_a_fresh_projection_and_is_read_only():
+    f, w = groove_walls()
+    rng = np.random.default_rng(5)
+    q = np.stack([rng.uniform(0.5e-3, 3.5e-3, 200), rng.uniform(0, 2.5e-3, 200)], 1)
+    a = project_on_curve(q, w.curve)
+    b = project_on_curve(q.copy(), w.curve)                 # equal positions: served from the cache
+    w.curve._last = None
+    c = project_on_curve(q, w.curve)                        # recomputed
+    for k in a:
+        assert np.array_equal(a[k], c[k]) and np.array_equal(b[k], c[k])
+    with pytest.raises(ValueError):
+        b["distance"][0] = 0.0
+    q2 = q.copy()
+    q2[7, 1] += 1e-6                                         # one particle moved: not served from the cache
+    d = project_on_curve(q2, w.curve)
+    assert d["distance"][7] != a["distance"][7]

@@ -221,6 +221,23 @@ def table(path, png=None):
               f"{r['theta_cap']:.1f} | {te} | {r['rms_um']:.1f} | {r['rms_dx']:.2f} | {r['height_err_dx']:+.2f} | "
               f"{r['width_err_dx']:+.2f} | {'*' if k in fs else ''} / {'*' if k in fa else ''} | "
               f"{r['status'][:20]} |")
+    # convergence (issue item 5): the same settings at 50x25, 100x50 (and 200x100 where run), observed order
+    # p = log2(e_coarse / e_fine) of the shape RMS in micrometres and of the contact-angle error
+    series = (("base", ("base 50x25", "base 100x50")),
+              ("gas box 6x3 mm", ("gas box 6x3 mm", "gas box 6x3 mm 100x50", "gas box 6x3 mm 200x100")))
+    print()
+    print("| series | resolutions | RMS (um) | observed order (RMS) | angle err (deg) | observed order (angle) |")
+    print("|---|---|---|---|---|---|")
+    for label, names in series:
+        got = [recs[n] for n in names if n in recs]
+        if len(got) < 2:
+            continue
+        res = " / ".join(f"{int(round(1e-2 / r['dx']))}x{int(round(0.5e-2 / r['dx']))}" for r in got)
+        rms = [r["rms_um"] for r in got]
+        ang = [r["angle_err_deg"] for r in got]
+        order = lambda e: " / ".join(f"{np.log2(a / b):+.2f}" if a > 0 and b > 0 else "-" for a, b in zip(e, e[1:]))
+        print(f"| {label} | {res} | {' / '.join(f'{v:.1f}' for v in rms)} | {order(rms)} | "
+              f"{' / '.join(f'{v:.2f}' for v in ang)} | {order(ang)} |")
     if png and rs:
         import matplotlib
         matplotlib.use("Agg")
