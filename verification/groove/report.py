@@ -117,7 +117,7 @@ def plot_history(path, rows):
     fig, ax = plt.subplots(1, 3, figsize=(13, 3.6))
     for r in rows:
         h = r["history"]
-        ax[0].semilogy(h[:, 0], h[:, 1], lw=0.8, label=r["case"])
+        ax[0].semilogy(h[:, 0], h[:, 1], lw=0.8, label=f"{r['case']}, delta_theta {r['delta_theta_deg']:g}")
         ax[1].plot(h[:, 0], h[:, 2], lw=0.8, label=f"{r['case']} L")
         ax[2].plot(h[:, 0], (h[:, 5] - h[:, 4]) * 5e2, lw=0.8, label=r["case"])
         ax[1].axhline(r["theta_eq_deg"], color="k", lw=0.5, ls=":")
