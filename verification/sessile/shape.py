@@ -33,7 +33,7 @@ from refsph.contact.measure import (contact_guesses, interface_points, measure_c
 from refsph.neighbours import find_pairs  # noqa: E402
 from refsph.scene import apply_overrides  # noqa: E402
 from verification.analytic.young_laplace import circular_cap, sessile_drop  # noqa: E402
-from verification.sessile.sessile import sessile_scene  # noqa: E402
+from verification.sessile.sessile import cap_angle_deg, sessile_scene  # noqa: E402
 
 
 def compare_state(scene, positions, phase):
@@ -90,16 +90,20 @@ def main(argv=None):
             st = np.load(r["state"])
             cmp_, ref, pts = compare_state(sc, st["positions"], st["phase"])
             cmp_.update(theta_eq=r["theta_eq"], delta=r["delta"], nx=r["nx"], gravity=r["gravity"],
-                        t=float(st["time"]), status=r["status"][:30], overrides=r["overrides"], dx=sc.dx)
+                        t=float(st["time"]), status=r["status"][:30], overrides=r["overrides"], dx=sc.dx,
+                        t_eq=r.get("t_equilibrium"), cap=r.get("theta_cap_mean", float("nan")),
+                        ref_cap=cap_angle_deg(cmp_["area_mm2"] * 1e-6, ref["height"]))
             rows.append((cmp_, ref, pts, st))
     print("| nx | theta_eq | delta | g | t (s) | area mm^2 | RMS (dx) | max (dx) | signed mean (dx) | RMS / half-width | "
-          "height err (dx) | width err (dx) | local L / R | circle | status |")
-    print("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|")
+          "height err (dx) | width err (dx) | local L / R | circle | cap, last 20% / Young-Laplace cap | t_eq (s) | "
+          "status |")
+    print("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|")
     for c, *_ in rows:
         print(f"| {c['nx']} | {c['theta_eq']:g} | {c['delta']:g} | {c['gravity']:g} | {c['t']:.3f} | {c['area_mm2']:.3f} | "
               f"{c['rms_dx']:.2f} | {c['max_dx']:.2f} | {c['mean_signed_dx']:+.2f} | {c['rms_rel_half_width']:.3f} | "
               f"{c['height_err_dx']:+.2f} | {c['width_err_dx']:+.2f} | {c['theta_left']:.1f} / {c['theta_right']:.1f} | "
-              f"{c['theta_circle']:.1f} | {c['status']} |")
+              f"{c['theta_circle']:.1f} | {c['cap']:.1f} / {c['ref_cap']:.1f} | "
+              f"{'-' if c['t_eq'] is None else format(c['t_eq'], '.3f')} | {c['status']} |")
     ref_path = Path(a.reference)
     ref = json.loads(ref_path.read_text()) if ref_path.exists() else {}
     keys = ("rms_dx", "max_dx", "height_err_dx", "width_err_dx", "theta_left", "theta_right")
