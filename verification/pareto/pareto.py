@@ -83,6 +83,19 @@ def scene_for(name):
     return apply_overrides(sc, ov), ov
 
 
+def grid_record(name, sc, ov, r, shape, n_particles, checkpoint, step_median_s, step_blocks_s, **extra):
+    """One JSON line of the grid: a sessile.py result `r`, its shape comparison and its step timing."""
+    return dict(name=name, checkpoint=checkpoint, nx=sc.nx, dx=sc.dx, overrides=ov, n_particles=n_particles,
+                steps=r["steps"], sim_time=r["sim_time"], status=r["status"], wall_run_s=r["wall_time"],
+                step_median_s=step_median_s, step_blocks_s=step_blocks_s, cost_s=step_median_s * r["steps"],
+                theta_left=r["theta_left"], theta_right=r["theta_right"],
+                angle_err_deg=0.5 * (abs(r["err_left"]) + abs(r["err_right"])), theta_cap=r["theta_cap_mean"],
+                t_equilibrium=r["t_equilibrium"], rms_um=shape["rms_dx"] * sc.dx * 1e6, rms_dx=shape["rms_dx"],
+                max_dx=shape["max_dx"], height_err_dx=shape["height_err_dx"], width_err_dx=shape["width_err_dx"],
+                machine=dict(cores=os.cpu_count(), python=platform.python_version(), processor=platform.machine()),
+                **extra)
+
+
 def median_step_seconds(sim, repeats, block=50):
     ts = []
     for _ in range(repeats):
@@ -107,16 +120,8 @@ def run(names, out, repeats, t_end=T_END):
         save_checkpoint(f"{stem}_checkpoint.npz", sim)
         shape, _, _ = compare_state(sc, st["positions"], st["phase"])
         med, ts = median_step_seconds(sim, repeats)
-        rec = dict(name=name, checkpoint=f"{stem}_checkpoint.npz", nx=sc.nx, dx=sc.dx, overrides=ov, n_particles=sim.n, steps=r["steps"],
-                   sim_time=r["sim_time"], status=r["status"], wall_run_s=r["wall_time"],
-                   step_median_s=med, step_blocks_s=ts, cost_s=med * r["steps"],
-                   theta_left=r["theta_left"], theta_right=r["theta_right"],
-                   angle_err_deg=0.5 * (abs(r["err_left"]) + abs(r["err_right"])),
-                   theta_cap=r["theta_cap_mean"], t_equilibrium=r["t_equilibrium"],
-                   rms_um=shape["rms_dx"] * sc.dx * 1e6, rms_dx=shape["rms_dx"], max_dx=shape["max_dx"],
-                   height_err_dx=shape["height_err_dx"], width_err_dx=shape["width_err_dx"],
-                   machine=dict(cores=os.cpu_count(), python=platform.python_version(),
-                                processor=platform.machine()))
+        rec = grid_record(name, sc, ov, r, shape, n_particles=sim.n, checkpoint=f"{stem}_checkpoint.npz",
+                          step_median_s=med, step_blocks_s=ts)
         with open(out, "a") as f:
             f.write(json.dumps(rec) + "\n")
         print(f"  {name}: steps {rec['steps']}, cost {rec['cost_s']:.0f} s (run wall {rec['wall_run_s']:.0f} s), "
@@ -168,14 +173,9 @@ def adopt(name, record_jsonl, out):
         raise SystemExit(f"{record_jsonl}: no run with the settings of {name!r} ({ov}, t_end {T_END})")
     st = np.load(r["state"])
     shape, _, _ = compare_state(sc, st["positions"], st["phase"])
-    rec = dict(name=name, checkpoint=None, adopted_from=f"{record_jsonl}: {r['state']}", nx=sc.nx, dx=sc.dx,
-               overrides=ov, n_particles=int(len(st["positions"])), steps=r["steps"], sim_time=r["sim_time"],
-               status=r["status"], wall_run_s=r["wall_time"], step_median_s=r["wall_time"] / r["steps"],
-               step_blocks_s=[], cost_s=r["wall_time"], theta_left=r["theta_left"], theta_right=r["theta_right"],
-               angle_err_deg=0.5 * (abs(r["err_left"]) + abs(r["err_right"])), theta_cap=r["theta_cap_mean"],
-               t_equilibrium=r["t_equilibrium"], rms_um=shape["rms_dx"] * sc.dx * 1e6, rms_dx=shape["rms_dx"],
-               max_dx=shape["max_dx"], height_err_dx=shape["height_err_dx"], width_err_dx=shape["width_err_dx"],
-               machine=dict(cores=os.cpu_count(), python=platform.python_version(), processor=platform.machine()))
+    rec = grid_record(name, sc, ov, r, shape, n_particles=int(len(st["positions"])), checkpoint=None,
+                      step_median_s=r["wall_time"] / r["steps"], step_blocks_s=[],
+                      adopted_from=f"{record_jsonl}: {r['state']}")
     with open(out, "a") as f:
         f.write(json.dumps(rec) + "\n")
     print(f"adopted {name}: {rec['adopted_from']}, RMS {rec['rms_dx']:.2f} dx, angle err {rec['angle_err_deg']:.2f}")
