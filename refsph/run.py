@@ -18,8 +18,8 @@ def run(scene: Scene, out_dir: str | Path, t_end: float | None = None, steps: in
         record: bool = True, log_every: int | None = None, stages=None, progress: bool = True,
         observers=(), checkpoint_every: int | None = None, resume=None) -> dict:
     """Run `scene` (or, with `resume`, the run saved in that checkpoint file) to t_end / `steps`.
-    checkpoint_every: write out_dir/checkpoint.npz every N steps (None: about 10% of the run, see
-    refsph.checkpoint; 0: only on SIGINT)."""
+    checkpoint_every: write out_dir/checkpoint.npz every N steps and at the end of a completed run (None: about
+    10% of the run, see refsph.checkpoint; 0: only on SIGINT)."""
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     resumed = None
@@ -96,6 +96,8 @@ def run(scene: Scene, out_dir: str | Path, t_end: float | None = None, steps: in
     finally:
         if old is not None:
             signal.signal(signal.SIGINT, old)
+    if status == "completed" and checkpoint_every and sim.step_count % checkpoint_every:
+        checkpoint()                   # the final state too, so a finished run can be extended (--resume, --t-end)
     wall = wall0 + time.perf_counter() - t0
     ke = sim.kinetic_energy()
     mass = float(sim.fluid_props["mass"].sum())

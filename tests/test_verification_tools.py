@@ -1,6 +1,7 @@
 """Helpers of the verification scripts: the Pareto front of the run-time-against-error table and the
 groove report's time to equilibrium."""
 import numpy as np
+import pytest
 
 from verification.groove.report import equilibrium_time
 from verification.pareto.pareto import pareto_front
@@ -33,3 +34,23 @@ def test_groove_equilibrium_time_needs_low_energy_and_still_contact_points():
     h3 = h.copy()
     h3[:, 5] += 0.2 * dx * t / 1e-3                    # a creeping right contact, 1 dx per 5 ms: never at rest
     assert equilibrium_time(h3, dx) is None
+
+
+def test_groove_script_resume_continues_the_run_and_its_history_bit_for_bit(tmp_path):
+    """groove.py --resume: 6 steps, then resumed to 12, ends in the state of a straight 12-step run, and the
+    history holds the rows of both parts."""
+    from verification.groove.groove import main
+    small = ["--set", "box_x=8e-3", "--set", "box_y=3e-3", "--set", "nx=80", "--set", "lump_x=2.4e-3",
+             "--set", "lump_y=1.4e-3", "--set", "groove_amplitude=0.5e-3", "--set", "groove_wavelength=4e-3"]
+    a, b = tmp_path / "a", tmp_path / "b"
+    assert main(["groove", "--steps", "12", "--samples", "4", "--out", str(a)] + small) == 0
+    assert main(["groove", "--steps", "6", "--samples", "4", "--out", str(b)] + small) == 0
+    rows_first = len((b / "history.csv").read_text().splitlines())
+    assert main(["groove", "--resume", str(b / "checkpoint.npz"), "--steps", "12", "--samples", "4",
+                 "--out", str(b)]) == 0
+    sa, sb = np.load(a / "state.npz"), np.load(b / "state.npz")
+    assert float(sa["time"]) == float(sb["time"])
+    assert np.array_equal(sa["positions"], sb["positions"])
+    assert len((b / "history.csv").read_text().splitlines()) > rows_first
+    with pytest.raises(SystemExit):
+        main(["groove", "--resume", str(b / "checkpoint.npz"), "--set", "nx=60", "--steps", "14"])

@@ -95,12 +95,14 @@ class History:
     local angles L/R against the local tangent, contact-point x L/R, liquid max |u|, steps, wall s) and the
     state in out/state.npz (written to a temporary file, then renamed), so a stopped run leaves both."""
 
-    def __init__(self, out, scene, t_end, steps, samples):
+    def __init__(self, out, scene, t_end, steps, samples, append=False):
         self.out, self.scene = Path(out), scene
         self.t_end = scene.t_end if t_end is None and steps is None else t_end
         self.steps, self.samples, self.next = steps, samples, 0.0
         self.t0 = None
         (self.out / "scene.json").write_text(json.dumps(scene.to_dict(), indent=1))
+        if append and (self.out / "history.csv").exists():     # a resumed run continues its history
+            return
         (self.out / "history.csv").write_text("t_s,kinetic_energy_J_per_m,theta_left_deg,theta_right_deg,"
                                               "x_left_m,x_right_m,umax_liquid_m_per_s,steps,wall_s\n")
 
@@ -178,13 +180,22 @@ def main(argv=None):
     ap.add_argument("--t-end", type=float, help="run the case for this physical time (s)")
     ap.add_argument("--steps", type=int, help="or for this many steps")
     ap.add_argument("--state", help="compare an existing state.npz instead of running")
+    ap.add_argument("--resume", metavar="CHECKPOINT",
+                    help="continue the run saved in CHECKPOINT (e.g. OUT/checkpoint.npz) to --t-end, appending to "
+                         "OUT/history.csv (the scene is the checkpoint's; --set is not allowed)")
     ap.add_argument("--out", help="output folder (default logs/groove/<case name>)")
     ap.add_argument("--set", action="append", default=[], metavar="FIELD=VALUE",
                     help="override a scene field (as refsph run --set; give the same with --state)")
     ap.add_argument("--samples", type=int, default=200,
                     help="history rows over the run: <out>/history.csv and a <out>/state.npz snapshot each")
     a = ap.parse_args(argv)
-    scene = apply_overrides(load_scene(a.scene), a.set)
+    if a.resume and (a.set or a.state):
+        ap.error("--resume continues the checkpoint's own scene: give neither --set nor --state")
+    if a.resume:
+        from refsph.checkpoint import load_checkpoint
+        scene = load_checkpoint(a.resume)[0].scene
+    else:
+        scene = apply_overrides(load_scene(a.scene), a.set)
     if scene.kind != "groove":
         ap.error(f"scene {a.scene!r} is kind {scene.kind!r}, not 'groove'")
     out = Path(a.out) if a.out else ROOT / "logs" / "groove" / scene.name
@@ -197,8 +208,9 @@ def main(argv=None):
         t, status = float(st["time"]), "from " + a.state
     else:
         from refsph.run import run
-        hist = History(out, scene, a.t_end, a.steps, a.samples)
-        res = run(scene, out, t_end=a.t_end, steps=a.steps, record=False, progress=True, observers=(hist,))
+        hist = History(out, scene, a.t_end, a.steps, a.samples, append=bool(a.resume))
+        res = run(scene, out, t_end=a.t_end, steps=a.steps, record=False, progress=True, observers=(hist,),
+                  resume=a.resume)
         sim = res["simulation"]
         positions, phase, wpos, wcol = sim.x, sim.fluid_props["phase"], sim.wall_x, sim.wall_colour
         t, status = sim.time, res["status"]

@@ -68,6 +68,7 @@ GRID = {
     "base 100x50": (100, []),
     "gas box 6x3 mm 100x50": (100, ["box_x=6e-3", "box_y=3e-3"]),
     "gas box 6x3 mm 200x100": (200, ["box_x=6e-3", "box_y=3e-3"]),
+    "c_l 5 100x50": (100, ["c_l=5"]),
 }
 
 
@@ -224,6 +225,7 @@ def table(path, png=None):
     # convergence (issue item 5): the same settings at 50x25, 100x50 (and 200x100 where run), observed order
     # p = log2(e_coarse / e_fine) of the shape RMS in micrometres and of the contact-angle error
     series = (("base", ("base 50x25", "base 100x50")),
+              ("c_l 5", ("c_l 5", "c_l 5 100x50")),
               ("gas box 6x3 mm", ("gas box 6x3 mm", "gas box 6x3 mm 100x50", "gas box 6x3 mm 200x100")))
     print()
     print("| series | resolutions | RMS (um) | observed order (RMS) | angle err (deg) | observed order (angle) |")
