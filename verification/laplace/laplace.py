@@ -94,11 +94,15 @@ def main(argv=None):
     p.add_argument("--integrator", default="kdk", choices=("kdk", "pc"))
     p.add_argument("--no-correction", action="store_true", help="curvature at the particle (paper), not D7")
     p.add_argument("--scheme", default="renormalised", choices=("paper", "renormalised"), help="Eq. 13 form (D8)")
+    p.add_argument("--set", action="append", default=[], metavar="FIELD=VALUE",
+                   help="override a scene field (as refsph run --set), e.g. c_l=5")
     p.add_argument("--out", default="logs/verification/laplace.jsonl")
     a = p.parse_args(argv)
-    sc = laplace_scene(a.ratio, a.r_dx, mu_l=a.mu_l, correction=not a.no_correction, integrator=a.integrator,
-                       scheme=a.scheme)
+    from refsph.scene import apply_overrides
+    sc = apply_overrides(laplace_scene(a.ratio, a.r_dx, mu_l=a.mu_l, correction=not a.no_correction,
+                                       integrator=a.integrator, scheme=a.scheme), a.set)
     res = run_case(sc, a.t_end)
+    res.update(c_l=sc.c_l, overrides=a.set)
     out = Path(a.out)
     out.parent.mkdir(parents=True, exist_ok=True)
     with out.open("a") as f:
