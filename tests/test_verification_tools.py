@@ -54,3 +54,17 @@ def test_groove_script_resume_continues_the_run_and_its_history_bit_for_bit(tmp_
     assert len((b / "history.csv").read_text().splitlines()) > rows_first
     with pytest.raises(SystemExit):
         main(["groove", "--resume", str(b / "checkpoint.npz"), "--set", "nx=60", "--steps", "14"])
+
+
+def test_sessile_equilibrium_time_ignores_a_failed_fit_frame_but_not_a_moving_cap():
+    from verification.sessile.sessile import equilibrium_time as sessile_teq
+    t = np.linspace(0, 0.03, 301)
+    ke = 1e-5 * np.exp(-t / 2e-3)
+    cap = 60.0 + 0.2 * np.cos(t / 1e-3)                # within 0.4 deg: at rest once the energy is low
+    h = np.stack([t, ke, t * 0, t * 0, cap], 1)
+    te = sessile_teq(h)
+    assert te is not None and abs(te - 2e-3 * np.log(1e3)) < 2e-4
+    h[150, 4] = np.nan                                  # one frame without a fit: still at rest
+    assert sessile_teq(h) == te
+    h[:, 4] = 60.0 + 200.0 * t                          # creeping 1 deg per 5 ms: never at rest
+    assert sessile_teq(h) is None

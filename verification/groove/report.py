@@ -33,6 +33,7 @@ sys.path.insert(0, str(ROOT))
 
 from refsph import WALL  # noqa: E402
 from refsph.scene import Scene  # noqa: E402
+from verification.rest import equilibrium_time as rest_time  # noqa: E402
 from verification.groove.groove import TARGET_ANGLE_DEG, TARGET_CENTRE_DX, TARGET_CONTACT_DX, compare  # noqa: E402
 
 DRIFT_KEYS = ("contact_err_left_dx", "contact_err_right_dx", "theta_left_mean_deg", "theta_right_mean_deg",
@@ -50,18 +51,8 @@ def load_scene(folder: Path) -> Scene:
 
 def equilibrium_time(h, dx, ke_frac=1e-3, dmove=0.5, window=5e-3):
     """t_eq of the module docstring from history columns t, KE, x_left, x_right; None if not reached."""
-    t, ke, xl, xr = h[:, 0], h[:, 1], h[:, 4], h[:, 5]
-    peak = np.nanmax(ke)
-    for k in range(len(t)):
-        later = t >= t[k]
-        if not np.all(ke[later] < ke_frac * peak):
-            continue
-        if t[-1] < t[k] + window:
-            return None
-        win = later & (t <= t[k] + window)
-        if all(np.all(np.isfinite(x[win])) and np.ptp(x[win]) < dmove * dx for x in (xl, xr)):
-            return float(t[k])
-    return None
+    return rest_time(h[:, 0], h[:, 1], (h[:, 4], h[:, 5]), (dmove * dx, dmove * dx), ke_frac, window,
+                     allow_nan=False)
 
 
 def analyse(folder: Path) -> dict:
