@@ -66,6 +66,10 @@ def run(scene: Scene, out_dir: str | Path, t_end: float | None = None, steps: in
     def checkpoint():
         save_checkpoint(ckpt_path, sim, dict(t_end=t_end, max_steps=max_steps, limiting_dt_counts=crit_count,
                                              wall_time=wall0 + time.perf_counter() - t0))
+    rest = t_rest = None
+    if scene.stop_at_rest:
+        from .rest import RestMonitor
+        rest = RestMonitor(scene.rest_window, scene.rest_ke_fraction, scene.rest_contact_dx * scene.dx)
     try:
         while sim.time < t_end * (1 - 1e-12) and (max_steps is None or sim.step_count < max_steps):
             sim.step()
@@ -76,6 +80,13 @@ def run(scene: Scene, out_dir: str | Path, t_end: float | None = None, steps: in
                 ob(sim)
             if checkpoint_every and sim.step_count % checkpoint_every == 0:
                 checkpoint()
+            if rest is not None:
+                t_rest = rest.update(sim)
+                if t_rest is not None:
+                    reason = (f"at rest from t = {t_rest:.5f} s (kinetic energy below {scene.rest_ke_fraction:g} of "
+                              f"its peak, contact points within {scene.rest_contact_dx:g} dx over "
+                              f"{scene.rest_window:g} s)")
+                    break
             if interrupted["flag"]:
                 checkpoint()
                 status, reason = "interrupted", f"SIGINT at step {sim.step_count}; resume with --resume {ckpt_path}"
@@ -110,6 +121,8 @@ def run(scene: Scene, out_dir: str | Path, t_end: float | None = None, steps: in
         force_evaluations=sim.evaluations, active_stages=sim.active_stages,
         us_per_particle_step=wall / max(sim.step_count, 1) / sim.n * 1e6,
     )
+    if rest is not None:
+        summary["t_rest"] = t_rest           # None: t_end came first
     if resumed is not None:
         summary["resumed_from"] = dict(checkpoint=str(resume), step=step0)
     if ckpt_path.exists():

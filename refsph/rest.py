@@ -1,0 +1,78 @@
+"""When is a run at rest?  The time-to-equilibrium rule of the verification reports, and the same rule checked
+while a run goes (scene field `stop_at_rest`).
+
+At rest from t_k: the kinetic energy stays below `ke_fraction` of its peak from t_k on, and over
+[t_k, t_k + window] every tracked quantity (the contact points p' of the contact-angle stage, or in the reports
+the cap angle of a sessile drop) varies by less than its tolerance.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+
+def equilibrium_time(t, ke, tracks, tolerances, ke_frac=1e-3, window=5e-3, allow_nan=True):
+    """t_eq of a whole history (module docstring): the first sample t_k that qualifies, or None (also when the
+    run ends before t_k + window).  t, ke: (n,) columns; tracks: (n,) columns, each with a tolerance on its
+    range max - min over the window.  allow_nan: ignore NaN samples of a track (a failed fit in one frame);
+    otherwise a NaN in the window disqualifies it."""
+    t, ke = np.asarray(t, dtype=np.float64), np.asarray(ke, dtype=np.float64)
+    tracks = [np.asarray(x, dtype=np.float64) for x in tracks]
+    peak = np.nanmax(ke)
+    below = np.flip(np.logical_and.accumulate(np.flip(ke <= ke_frac * peak)))   # below from k to the end
+    for k in np.nonzero(below)[0]:
+        if t[-1] < t[k] + window:
+            return None
+        win = (t >= t[k]) & (t <= t[k] + window)
+        ok = True
+        for x, tol in zip(tracks, tolerances):
+            w = x[win]
+            if not allow_nan and not np.all(np.isfinite(w)):
+                ok = False
+                break
+            w = w[np.isfinite(w)]
+            if len(w) == 0 or np.ptp(w) >= tol:
+                ok = False
+                break
+        if ok:
+            return float(t[k])
+    return None
+
+
+class RestMonitor:
+    """The rule of the module docstring checked during a run: `update(sim)` after each step samples the kinetic
+    energy and the contact points p' (every window/50 of physical time) and returns the start of the window
+    once the last `window` of the run is at rest (kinetic energy at most `ke_fraction` of the peak so far at
+    every sample, each p' moved less than `contact_tolerance`, the set of contact points unchanged), else None.
+    """
+
+    def __init__(self, window: float, ke_fraction: float, contact_tolerance: float):
+        self.window, self.ke_fraction, self.tol = window, ke_fraction, contact_tolerance
+        self.samples = []            # (t, ke, {(drop, side): p'})
+        self.peak = 0.0
+        self.next_t = 0.0
+
+    def update(self, sim) -> float | None:
+        if sim.time < self.next_t:
+            return None
+        self.next_t = sim.time + self.window / 50.0
+        ke = sim.kinetic_energy()
+        e = ke["liquid"] + ke["gas"]
+        self.peak = max(self.peak, e)
+        pts = {(c.drop, c.side): np.asarray(c.p_wall, dtype=np.float64) for c in sim.contacts}
+        self.samples.append((sim.time, e, pts))
+        t0 = sim.time - self.window
+        while len(self.samples) > 1 and self.samples[1][0] <= t0:
+            self.samples.pop(0)          # keep one sample at or before the window's start
+        if self.samples[0][0] > t0:
+            return None                  # less than one window run so far
+        win = self.samples
+        if any(s[1] > self.ke_fraction * self.peak for s in win):
+            return None
+        keys = set(win[0][2])
+        if any(set(s[2]) != keys for s in win):
+            return None
+        for k in keys:
+            p = np.array([s[2][k] for s in win])
+            if np.any(np.linalg.norm(p - p[0], axis=1) >= self.tol) or np.any(np.ptp(p, axis=0) >= self.tol):
+                return None
+        return float(win[0][0])
