@@ -20,13 +20,17 @@ def _record_stages():
     return list(STAGES)
 
 
+DEFAULT_SCENE = "fig9"          # `refsph run` with no scene
+
+
 def main(argv=None):
     p = argparse.ArgumentParser(prog="refsph", description="Reference 2D multiphase SPH with contact angles")
     sub = p.add_subparsers(dest="cmd", required=True)
     r = sub.add_parser("run", help="run a scene", formatter_class=argparse.RawDescriptionHelpFormatter,
                        epilog=_scene_help())
     r.add_argument("scene", nargs="?", default=None,
-                   help="built-in scene (square-drop, sessile) or a .toml file (default: sessile)")
+                   help="built-in scene (fig9, square-drop, sessile, groove) or a .toml file (default: fig9, the "
+                        "paper's Fig. 9 case run to rest)")
     g = r.add_mutually_exclusive_group()
     g.add_argument("--t-end", type=float, help="physical end time in s (default: the scene's t_end)")
     g.add_argument("--steps", type=int, help="number of time steps")
@@ -77,10 +81,10 @@ def main(argv=None):
                 raise SceneError("--resume takes the scene from the checkpoint: give no SCENE and no --set")
             read_checkpoint(a.resume)                     # a clear error now for a missing or broken file
             scene = None                                  # run() takes the scene from the checkpoint
-        elif (a.scene or "sessile").endswith(".toml"):
+        elif (a.scene or DEFAULT_SCENE).endswith(".toml"):
             scene = load_toml(a.scene)
         else:
-            scene = builtin_scene(a.scene or "sessile")
+            scene = builtin_scene(a.scene or DEFAULT_SCENE)
         if a.resume is None:
             scene = apply_overrides(scene, a.set)
         if a.t_end is not None and not 0 < a.t_end < float("inf"):

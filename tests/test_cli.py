@@ -95,3 +95,19 @@ def test_closed_box_square_drop_runs():
     for _ in range(30):
         sim.step()
     assert np.isfinite(sim.u).all()
+
+
+def test_default_run_is_the_fig9_case_run_to_rest(tmp_path):
+    """`refsph run` with no scene: the paper's Fig. 9 case (60 deg, 2.6 x 1.3 mm lump, 10 x 5 mm box, 50x25)
+    with the at-rest stop (D22); t_end is only a cap."""
+    from refsph.scenes import builtin_scene
+    f, s = builtin_scene("fig9"), builtin_scene("sessile")
+    assert f.stop_at_rest and f.mu_l == 0.1 and f.t_end >= 0.05
+    for k in ("kind", "box_x", "box_y", "nx", "lump_x", "lump_y", "theta_eq_deg", "contact_angle", "h_factor",
+              "gravity", "sigma", "rho_l", "rho_g", "mu_g", "delta_theta_deg"):
+        assert getattr(f, k) == getattr(s, k), k
+    out = tmp_path / "d"
+    assert main(["run", "--steps", "2", "--out", str(out), "--no-record", "--quiet"]) == 0
+    summ = json.loads((out / "summary.json").read_text())
+    assert summ["scene"]["name"] == "fig9" and summ["scene"]["stop_at_rest"] is True
+    assert summ["t_rest"] is None and summ["steps"] == 2
