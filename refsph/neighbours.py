@@ -46,11 +46,16 @@ def find_pairs(positions: np.ndarray, radius: float, boxsize=None, exclude_from:
     i, j = i.astype(np.intp, copy=False), j.astype(np.intp, copy=False)
     shift = shifted = None
     if boxsize is not None:
+        # image shift -L round(d / L) of the pairs that cross the box (|d| > L/2 in x or y; the others: 0),
+        # from 1D gathers (a (P, 2) row gather and rounding every pair cost 4x more)
         L = np.asarray(boxsize, dtype=np.float64)
-        d = positions[i] - positions[j]
-        sh = -L * np.round(d / L)
-        shifted = np.nonzero(np.any(sh != 0, axis=1))[0]
-        shift = sh[shifted]
+        far = np.zeros(len(i), dtype=bool)
+        for k in range(2):
+            c = np.ascontiguousarray(positions[:, k])
+            far |= np.abs(np.take(c, i) - np.take(c, j)) > 0.5 * L[k]
+        shifted = np.nonzero(far)[0]
+        d = positions[i[shifted]] - positions[j[shifted]]
+        shift = -L * np.round(d / L)
     return PairList(i, j, shift, shifted, radius)
 
 
@@ -105,7 +110,8 @@ class PairIndex:
             # CSR of the +-1 scatter matrices built directly, columns sorted in each row: row k holds the pairs
             # (i', k) with i' < k, then the pairs (k, j') (pairs sorted by (i, j); a stable sort of [j, i])
             rows = np.concatenate([j, i])
-            order = np.argsort(rows, kind="stable")
+            # stable sort: NumPy radix-sorts 16-bit keys (2x faster here), the same order
+            order = np.argsort(rows.astype(np.uint16) if n <= 65536 else rows, kind="stable")
             cols = np.concatenate([np.arange(p), np.arange(p)])[order]
             indptr = np.concatenate([[0], np.cumsum(np.bincount(rows, minlength=n))])
             sign = np.concatenate([-np.ones(p), np.ones(p)])[order]
