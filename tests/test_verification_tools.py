@@ -52,6 +52,8 @@ def test_groove_script_resume_continues_the_run_and_its_history_bit_for_bit(tmp_
     assert float(sa["time"]) == float(sb["time"])
     assert np.array_equal(sa["positions"], sb["positions"])
     assert len((b / "history.csv").read_text().splitlines()) > rows_first
+    h = np.loadtxt(b / "history.csv", delimiter=",", skiprows=1, ndmin=2)
+    assert np.all(np.diff(h[:, 7]) > 0) and np.all(np.diff(h[:, 8]) >= 0)   # steps and wall clock continue
     with pytest.raises(SystemExit):
         main(["groove", "--resume", str(b / "checkpoint.npz"), "--set", "nx=60", "--steps", "14"])
 

@@ -101,7 +101,11 @@ class History:
         self.steps, self.samples, self.next = steps, samples, 0.0
         self.t0 = None
         (self.out / "scene.json").write_text(json.dumps(scene.to_dict(), indent=1))
+        self.wall0 = 0.0
         if append and (self.out / "history.csv").exists():     # a resumed run continues its history
+            rows = (self.out / "history.csv").read_text().splitlines()
+            if len(rows) > 1:
+                self.wall0 = float(rows[-1].split(",")[-1])     # wall clock so far, continued
             return
         (self.out / "history.csv").write_text("t_s,kinetic_energy_J_per_m,theta_left_deg,theta_right_deg,"
                                               "x_left_m,x_right_m,umax_liquid_m_per_s,steps,wall_s\n")
@@ -118,7 +122,7 @@ class History:
         ke = sim.kinetic_energy()
         umax = float(np.linalg.norm(sim.u[ph == LIQUID], axis=1).max())
         row = (sim.time, ke["liquid"] + ke["gas"], m["left_deg"], m["right_deg"], m["p_left"][0], m["p_right"][0],
-               umax, sim.step_count, time.perf_counter() - self.t0)
+               umax, sim.step_count, self.wall0 + time.perf_counter() - self.t0)
         with open(self.out / "history.csv", "a") as f:
             f.write(",".join(f"{v:.8g}" for v in row) + "\n")
         pos = np.concatenate([sim.x, sim.wall_x])

@@ -55,6 +55,11 @@ def equilibrium_time(h, dx, ke_frac=1e-3, dmove=0.5, window=5e-3):
                      allow_nan=False)
 
 
+def run_key(r) -> str:
+    """The reference entry of a run: case, delta_theta and end time (a run extended with --resume is another)."""
+    return f"{r['case']} delta {r['delta_theta_deg']:g} t {r['time']:.3f}"
+
+
 def analyse(folder: Path) -> dict:
     scene = load_scene(folder)
     st = np.load(folder / "state.npz")
@@ -136,7 +141,7 @@ def main(argv=None):
     for r in rows:
         print(row(r))
     for r in rows:
-        key = f"{r['case']} delta {r['delta_theta_deg']:g}"
+        key = run_key(r)
         if key in ref:
             d = {k: r.get(k, float("nan")) - ref[key].get(k, float("nan")) for k in DRIFT_KEYS}
             print(f"drift from the committed result, {key}: " +
@@ -148,7 +153,7 @@ def main(argv=None):
         print(f"wrote {a.png}")
     if a.save_reference:
         for r in rows:
-            ref[f"{r['case']} delta {r['delta_theta_deg']:g}"] = {
+            ref[run_key(r)] = {
                 k: (round(r[k], 4) if isinstance(r.get(k), float) else r.get(k))
                 for k in DRIFT_KEYS + ("time", "area_mm2", "x0_mm", "theta_eq_deg", "nx", "h_factor", "mu_l")}
         ref_path.write_text(json.dumps(ref, indent=1, sort_keys=True) + "\n")
