@@ -54,6 +54,9 @@ def test_groove_script_resume_continues_the_run_and_its_history_bit_for_bit(tmp_
     assert len((b / "history.csv").read_text().splitlines()) > rows_first
     h = np.loadtxt(b / "history.csv", delimiter=",", skiprows=1, ndmin=2)
     assert np.all(np.diff(h[:, 7]) > 0) and np.all(np.diff(h[:, 8]) >= 0)   # steps and wall clock continue
+    # rows at steps 1, 2, 3, 5, 6 (fractions 0, 1/4, 2/4, 3/4, 1 of 6 steps), then resumed over 12 steps: the
+    # resumed step 7 and the next quarters 9, 12 (no catch-up rows at 8 and 10 for the quarters already passed)
+    assert list(h[:, 7].astype(int)) == [1, 2, 3, 5, 6, 7, 9, 12]
     with pytest.raises(SystemExit):
         main(["groove", "--resume", str(b / "checkpoint.npz"), "--set", "nx=60", "--steps", "14"])
 

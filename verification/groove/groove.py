@@ -116,7 +116,7 @@ class History:
         now = sim.step_count / self.steps if self.steps else sim.time / self.t_end
         if now < self.next:
             return
-        self.next += 1.0 / self.samples
+        self.next = (np.floor(now * self.samples) + 1.0) / self.samples   # a resumed run: no catch-up rows
         ph = sim.fluid_props["phase"]
         m = measure_contact_angles_curved(sim.x, ph, sim.walls.curve, self.scene.h, self.scene.dx)
         ke = sim.kinetic_energy()
