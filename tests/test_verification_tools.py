@@ -73,3 +73,19 @@ def test_sessile_equilibrium_time_ignores_a_failed_fit_frame_but_not_a_moving_ca
     assert sessile_teq(h) == te
     h[:, 4] = 60.0 + 200.0 * t                          # creeping 1 deg per 5 ms: never at rest
     assert sessile_teq(h) is None
+
+
+def test_sessile_run_case_resumes_bit_for_bit_with_its_history(tmp_path):
+    """verification/sessile/sessile.py run_case with a running checkpoint: stopped (here: a shorter t_end)
+    and resumed, it ends in the state and history of the uninterrupted run."""
+    from verification.sessile.sessile import run_case, sessile_scene
+    sc = sessile_scene(60.0, 0.0, 50, 9.81).replace(box_x=4e-3, box_y=2e-3, nx=20, lump_x=1.2e-3, lump_y=0.8e-3)
+    t_end = 30 * 2e-6
+    ra, sa = run_case(sc, t_end, samples=6, history_csv=str(tmp_path / "a.csv"))
+    ck, hb = str(tmp_path / "b.npz"), str(tmp_path / "b.csv")
+    rb, sb = run_case(sc, t_end / 2, samples=3, history_csv=hb, checkpoint=ck, checkpoint_every=7)  # same grid
+    rc, sc_ = run_case(sc, t_end, samples=6, history_csv=hb, checkpoint=ck, checkpoint_every=7, resume=True)
+    assert sc_.step_count == sa.step_count and np.array_equal(sc_.x, sa.x) and np.array_equal(sc_.u, sa.u)
+    ha = np.loadtxt(tmp_path / "a.csv", delimiter=",", skiprows=1, ndmin=2)
+    hc = np.loadtxt(hb, delimiter=",", skiprows=1, ndmin=2)
+    assert np.array_equal(ha[:, :9], hc[:, :9])          # every column but the wall clock

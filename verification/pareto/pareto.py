@@ -14,7 +14,7 @@ speed, background pressure, integrator, the size of the gas region (the box arou
 
 Usage (runs append to a JSON-lines file; --only splits the grid over processes):
 
-    python verification/pareto/pareto.py run [--only NAME,NAME] [--out logs/verification/pareto/pareto.jsonl]
+    python verification/pareto/pareto.py run [--only NAME,NAME] [--out logs/verification/pareto/pareto.jsonl] [--resume]
     python verification/pareto/pareto.py time logs/verification/pareto/pareto.jsonl [--repeats 5]
     python verification/pareto/pareto.py table logs/verification/pareto/pareto.jsonl [--png FILE]
 
@@ -66,6 +66,7 @@ GRID = {
     "gas box 6x3 mm": (50, ["box_x=6e-3", "box_y=3e-3"]),
     "gas box 6x3 mm + cfl x1.5": (50, ["box_x=6e-3", "box_y=3e-3"] + cfl(1.5)),
     "base 100x50": (100, []),
+    "base 200x100": (200, []),
     "gas box 6x3 mm 100x50": (100, ["box_x=6e-3", "box_y=3e-3"]),
     "gas box 6x3 mm 200x100": (200, ["box_x=6e-3", "box_y=3e-3"]),
     "c_l 5 100x50": (100, ["c_l=5"]),
@@ -107,14 +108,16 @@ def median_step_seconds(sim, repeats, block=50):
     return float(np.median(ts)), ts
 
 
-def run(names, out, repeats, t_end=T_END):
+def run(names, out, repeats, t_end=T_END, resume=False):
     out = Path(out)
     out.parent.mkdir(parents=True, exist_ok=True)
     for name in names:
         sc, ov = scene_for(name)
         print(f"{name}: dx {sc.dx:g} m, {ov}", flush=True)
         stem = out.parent / name.replace(" ", "_").replace(",", "")
-        r, sim = run_case(sc, t_end, history_csv=f"{stem}_history.csv")
+        # the running checkpoint (every 5000 steps) lets `run --resume` continue a stopped run
+        r, sim = run_case(sc, t_end, history_csv=f"{stem}_history.csv", checkpoint=f"{stem}_running.npz",
+                          resume=resume and Path(f"{stem}_running.npz").exists())
         st = sim.state_arrays()
         np.savez(f"{stem}_state.npz", **st)
         from refsph.checkpoint import save_checkpoint
@@ -224,7 +227,7 @@ def table(path, png=None):
               f"{r['status'][:20]} |")
     # convergence (issue item 5): the same settings at 50x25, 100x50 (and 200x100 where run), observed order
     # p = log2(e_coarse / e_fine) of the shape RMS in micrometres and of the contact-angle error
-    series = (("base", ("base 50x25", "base 100x50")),
+    series = (("base", ("base 50x25", "base 100x50", "base 200x100")),
               ("c_l 5", ("c_l 5", "c_l 5 100x50")),
               ("gas box 6x3 mm", ("gas box 6x3 mm", "gas box 6x3 mm 100x50", "gas box 6x3 mm 200x100")))
     print()
@@ -269,6 +272,8 @@ def main(argv=None):
     r.add_argument("--out", default=str(ROOT / "logs" / "verification" / "pareto" / "pareto.jsonl"))
     r.add_argument("--repeats", type=int, default=5)
     r.add_argument("--t-end", type=float, default=T_END, help="physical time per run (s; default %(default)s)")
+    r.add_argument("--resume", action="store_true",
+                   help="continue each named run from its running checkpoint (written every 5000 steps) and history")
     ad = sub.add_parser("adopt", help="add a finished sessile.py run (saved state) as a grid point")
     ad.add_argument("name")
     ad.add_argument("record_jsonl")
@@ -285,7 +290,7 @@ def main(argv=None):
         bad = [n for n in names if n not in GRID]
         if bad:
             ap.error(f"unknown run names {bad}; known: {list(GRID)}")
-        run(names, a.out, a.repeats, a.t_end)
+        run(names, a.out, a.repeats, a.t_end, resume=a.resume)
     elif a.cmd == "adopt":
         if a.name not in GRID:
             ap.error(f"unknown run name {a.name!r}; known: {list(GRID)}")

@@ -66,20 +66,37 @@ def cap_angle_deg(area, height):
     return float(np.degrees(brentq(f, 1e-4, np.pi - 1e-4)))
 
 
-def run_case(scene, t_end, samples=200, history_csv=None):
+def run_case(scene, t_end, samples=200, history_csv=None, checkpoint=None, checkpoint_every=5000, resume=False):
     """Run one case to t_end, sampling `samples` history rows (t, KE, local L/R, cap, circle angles, max |u|
     of all fluid and of the liquid).  With history_csv each row is also appended to that file as it is taken,
-    so a partial record survives a stop."""
-    sim = Simulation(scene)
-    t0 = time.perf_counter()
+    so a partial record survives a stop.  With `checkpoint` (a path) the solver state is saved there every
+    `checkpoint_every` steps (refsph.checkpoint, atomic); resume=True continues from that checkpoint and the
+    rows of history_csv (bit for bit the uninterrupted run)."""
+    from refsph.checkpoint import load_checkpoint, save_checkpoint
+    wall0 = 0.0
     hist, status, next_t = [], "completed", 0.0
-    if history_csv is not None:
+    if resume:
+        sim = load_checkpoint(checkpoint)[0]
+        rows = np.loadtxt(history_csv, delimiter=",", skiprows=1, ndmin=2)
+        rows = rows[rows[:, 8] <= sim.step_count]            # rows written after the checkpoint are redone
+        hist = [tuple(r[:8]) for r in rows]
+        wall0 = float(rows[-1, 9]) if len(rows) else 0.0
+        next_t = (np.floor(sim.time / (t_end / samples)) + 1.0) * (t_end / samples) if len(rows) else 0.0
+        head = Path(history_csv).read_text().splitlines()[0]
+        Path(history_csv).write_text(head + "\n" + "".join(",".join(f"{v:.8g}" for v in r[:8]) +
+                                                           f",{int(r[8])},{r[9]:.1f}\n" for r in rows))
+    else:
+        sim = Simulation(scene)
+    t0 = time.perf_counter() - wall0
+    if history_csv is not None and not resume:
         Path(history_csv).parent.mkdir(parents=True, exist_ok=True)
         Path(history_csv).write_text("t_s,kinetic_energy_J_per_m,theta_left_deg,theta_right_deg,theta_cap_deg,"
                                      "theta_circle_deg,umax_m_per_s,umax_liquid_m_per_s,steps,wall_s\n")
     try:
         while sim.time < t_end:
             sim.step()
+            if checkpoint is not None and sim.step_count % checkpoint_every == 0:
+                save_checkpoint(checkpoint, sim, dict(t_end=t_end, wall_time=time.perf_counter() - t0))
             if sim.time >= next_t:
                 ke = sim.kinetic_energy()
                 speed = np.linalg.norm(sim.u, axis=1)
