@@ -30,13 +30,12 @@ BUILTIN = {
     # the default `refsph run`: the Fig. 9 case run to rest (deviation D22: mu_l = 0.1 Pa s, so that it comes to
     # rest by about 0.03 s; with water's 1e-3 it still oscillates at 0.15 s; the shape at rest does not depend
     # on viscosity), stopped by the at-rest rule of refsph.rest, t_end only a cap
-    "fig9": dict(kind="sessile", name="fig9", boundary="box", box_x=10e-3, box_y=5e-3, nx=50,
-                 lump_x=2.6e-3, lump_y=1.3e-3, t_end=0.1, contact_angle=True, theta_eq_deg=60.0, mu_l=0.1,
-                 stop_at_rest=True),
+    "fig9": None,        # filled in below from "sessile"
     "groove": dict(kind="groove", name="groove", boundary="box", box_x=20e-3, box_y=5e-3, nx=200,
                    lump_x=5.2e-3, lump_y=2.6e-3, t_end=0.01, contact_angle=True, theta_eq_deg=80.0,
                    groove_amplitude=1e-3, groove_wavelength=8e-3),
 }
+BUILTIN["fig9"] = dict(BUILTIN["sessile"], name="fig9", t_end=0.1, mu_l=0.1, stop_at_rest=True)
 
 
 def builtin_scene(name: str) -> Scene:
