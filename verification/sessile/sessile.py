@@ -71,7 +71,8 @@ def run_case(scene, t_end, samples=200, history_csv=None, checkpoint=None, check
     of all fluid and of the liquid).  With history_csv each row is also appended to that file as it is taken,
     so a partial record survives a stop.  With `checkpoint` (a path) the solver state is saved there every
     `checkpoint_every` steps (refsph.checkpoint, atomic); resume=True continues from that checkpoint and the
-    rows of history_csv (bit for bit the uninterrupted run)."""
+    rows of history_csv: the state and the history file end bit for bit as the uninterrupted run's; the
+    returned means are taken from the rows as written (8 significant digits)."""
     from refsph.checkpoint import load_checkpoint, save_checkpoint
     wall0 = 0.0
     hist, status, next_t = [], "completed", 0.0
