@@ -105,11 +105,16 @@ def main():
     p.add_argument("--log-every", type=int, default=50, help="recording table: particle fields every K steps")
     p.add_argument("--no-recording", action="store_true", help="skip the recording table")
     p.add_argument("--recording-only", action="store_true", help="only the recording table")
+    p.add_argument("--profile", action="store_true",
+                   help="only the profile table: where a plain force evaluation and a pair-list rebuild of the "
+                        "periodic square droplet (kdk) spend their time")
     a = p.parse_args()
     print(f"machine: {platform.machine()}, {os.cpu_count()} cores, Python {platform.python_version()}, "
           f"numpy {np.__version__}; median of {a.steps} steps after {a.warmup} warm-up steps")
     if a.recording_only:
         return bench_recording_table(a)
+    if a.profile:
+        return profile_table(a)
     cases = [("floor lump 50x25", lambda i: floor_lump(50, i)), ("floor lump 100x50", lambda i: floor_lump(100, i))]
     if not a.quick:
         cases.append(("floor lump 200x100", lambda i: floor_lump(200, i)))
@@ -130,6 +135,47 @@ def main():
         print(f"{integ}: floor lump 100x50 / periodic square droplet = {fl[1]['us'] / sq['us']:.2f}")
     if not a.no_recording:
         bench_recording_table(a)
+
+
+def profile_table(a, top=14):
+    """cProfile self time per function over `a.steps` force evaluations at one fixed state (no rebuild: the
+    median step), and over 10 pair-list rebuilds, of the periodic square droplet (kdk).  Shares are of the
+    profiled total (the profiler adds its own overhead per call, so compare shares, not absolute times)."""
+    import cProfile
+    import pstats
+    sim = Simulation(square_droplet("kdk"))
+    for _ in range(a.warmup):
+        sim.step()
+    x, u, xall = sim.x.copy(), sim.u.copy(), sim.all_positions()
+    sim.evaluate(x, u)
+    t = time.perf_counter()
+    for _ in range(a.steps):
+        sim.evaluate(x, u)
+    t_eval = (time.perf_counter() - t) / a.steps
+    t = time.perf_counter()
+    for _ in range(10):
+        sim._build_pairs(xall)
+    t_build = (time.perf_counter() - t) / 10
+    print(f"periodic square droplet 80x80: {sim.n} particles, {sim.pair_count} pairs (half list, 3h + skin), "
+          f"{len(sim.band_pairs)} surface-tension band pairs; one evaluation {t_eval * 1e3:.2f} ms "
+          f"({t_eval / sim.n * 1e6:.2f} us/particle), one rebuild {t_build * 1e3:.2f} ms "
+          f"({t_build / t_eval:.1f} evaluations)")
+    for what, fn, reps in (("force evaluation (no rebuild)", lambda: sim.evaluate(x, u), a.steps),
+                           ("pair-list rebuild", lambda: sim._build_pairs(xall), 10)):
+        pr = cProfile.Profile()
+        pr.enable()
+        for _ in range(reps):
+            fn()
+        pr.disable()
+        st = pstats.Stats(pr).stats
+        rows = sorted(((v[2], v[0], k) for k, v in st.items()), reverse=True)
+        total = sum(r[0] for r in rows)
+        print(f"\n{what}, {reps} calls, self time by function (cProfile):")
+        print("| function | calls per call | share of self time |")
+        print("|---|---|---|")
+        for tt, nc, (f, line, name) in rows[:top]:
+            where = f"{os.path.basename(f)}:{name}" if f != "~" else name
+            print(f"| `{where}` | {nc / reps:.0f} | {100 * tt / total:.1f}% |")
 
 
 def bench_recording_table(a):
