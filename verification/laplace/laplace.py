@@ -52,7 +52,7 @@ def pressure_jump(sim: Simulation, R: float) -> float:
     return float(P[inner].mean() - P[outer].mean())
 
 
-def run_case(scene: Scene, t_end: float, samples: int = 400):
+def run_case(scene: Scene, t_end: float, samples: int = 400, checkpoint=None):
     sim = Simulation(scene)
     area = scene.lump_x * scene.lump_y
     R = math.sqrt(area / math.pi)
@@ -69,6 +69,9 @@ def run_case(scene: Scene, t_end: float, samples: int = 400):
             hist.append((sim.time, pressure_jump(sim, R), ke))
             next_t += t_end / samples
     hist = np.array(hist)
+    if checkpoint:                       # the final state, for `balance.py` (force balance of the half box)
+        from refsph.checkpoint import save_checkpoint
+        save_checkpoint(checkpoint, sim)
     last = hist[hist[:, 0] >= 0.75 * t_end]
     dp = float(last[:, 1].mean())
     # roundness: radial spread of the liquid interface particles
@@ -97,11 +100,12 @@ def main(argv=None):
     p.add_argument("--set", action="append", default=[], metavar="FIELD=VALUE",
                    help="override a scene field (as refsph run --set), e.g. c_l=5")
     p.add_argument("--out", default="logs/verification/laplace.jsonl")
+    p.add_argument("--checkpoint", help="write the final state here (input of verification/laplace/balance.py)")
     a = p.parse_args(argv)
     from refsph.scene import apply_overrides
     sc = apply_overrides(laplace_scene(a.ratio, a.r_dx, mu_l=a.mu_l, correction=not a.no_correction,
                                        integrator=a.integrator, scheme=a.scheme), a.set)
-    res = run_case(sc, a.t_end)
+    res = run_case(sc, a.t_end, checkpoint=a.checkpoint)
     res.update(c_l=sc.c_l, overrides=a.set)
     out = Path(a.out)
     out.parent.mkdir(parents=True, exist_ok=True)
