@@ -139,9 +139,6 @@ class Simulation:
         # also need the (static) dummy-dummy pairs
         self.contact_on = bool(s.contact_angle and walls is not None)
         self.contacts, self.contact_diag = [], {}
-        if self.contact_on and s.adjust_variant == "young" and walls.curve is not None:
-            raise SceneError("adjust_variant = 'young': the measured-angle force (D19) is implemented for flat "
-                             "floors only (allowed on a curved floor: 'paper', 'kink')")
         if self.contact_on:
             from .neighbours import find_pairs
             dd = find_pairs(self.wall_x, SUPPORT * self.h)
@@ -420,13 +417,16 @@ class Simulation:
         """Variant 'young' (D19): the contact angles measured from this evaluation's liquid-gas pairs closer
         than 1.5 dx (their midpoints, `contact.measure.interface_points`), then Eq. 19 spread over Omega_tri."""
         from .contact.measure import interface_points
-        from .contact.virtual_interface import contact_angles_at, young_adjusting_force
+        from .contact.virtual_interface import contact_angles_at, contact_angles_at_curved, young_adjusting_force
         s, nf, pg = self.scene, self.nf, ev.pairs
         pi = pg.index
         ff = (pi.i < nf) & (pi.j < nf) & (pg.r2 < (1.5 * self.dx) ** 2)
         pts = interface_points(ev.extra["x"], self.fluid_props["phase"], pi.i[ff], pi.j[ff], self.dx)
-        th = contact_angles_at(pts, self.contacts, self.walls.fluid_region[2], self.dx,
-                               band=(s.young_band, s.young_band + 4.5))
+        band = (s.young_band, s.young_band + 4.5)
+        if self.walls.curve is not None:                  # against the local tangent (curved floor, Eq. 30)
+            th = contact_angles_at_curved(pts, self.contacts, self.walls.curve, self.dx, band=band)
+        else:
+            th = contact_angles_at(pts, self.contacts, self.walls.fluid_region[2], self.dx, band=band)
         fa, members, forces = young_adjusting_force(xall, liq, has, np.linalg.norm(gradC, axis=1), ev.volume,
                                                     self.contacts, r_v, s.sigma, s.theta_eq_deg, th)
         ev.extra["adjust_theta_measured"] = np.array(th)

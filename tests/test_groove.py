@@ -339,3 +339,53 @@ def test_projection_cache_returns_the_same_as_a_fresh_projection_and_is_read_onl
     q2[7, 1] += 1e-6                                         # one particle moved: not served from the cache
     d = project_on_curve(q2, w.curve)
     assert d["distance"][7] != a["distance"][7]
+
+
+# --- variant 'young' (D19) on a curved floor: the measured angle against the local tangent -----------------
+
+def _contacts_on(w, xl, xr):
+    pr = project_on_curve(np.array([[xl, 0.0], [xr, 0.0]]), w.curve)
+    out = []
+    for k, side in ((0, -1), (1, 1)):
+        out.append(ContactPoint(side=side, drop=0, l=0, g=0, p=pr["foot"][k], p_wall=pr["foot"][k],
+                                tangent=side * pr["tangent"][k], normal=pr["normal"][k]))
+    return out
+
+
+@pytest.mark.parametrize("theta", [40.0, 90.0, 140.0])
+def test_young_angles_on_a_groove_against_the_local_tangent(theta):
+    from refsph.contact.virtual_interface import contact_angles_at_curved
+    f, w = groove_walls()
+    xl, xr = 1.0e-3, 3.0e-3                      # both flanks of the groove (centre 2 mm), 20 dx apart
+    sides = []
+    for x0, side in ((xl, -1), (xr, 1)):          # each side's interface within 8 dx of its contact point
+        pts, P, _ = arc_meeting_wall(w, f, x0, theta, side)
+        sides.append(pts[np.linalg.norm(pts - P, axis=1) < 8 * DX])
+    th = contact_angles_at_curved(np.concatenate(sides), _contacts_on(w, xl, xr), w.curve, DX)
+    assert np.allclose(th, theta, atol=1.5)
+
+
+def test_young_curved_angles_on_a_flat_curve_equal_the_flat_ones():
+    from refsph.contact.virtual_interface import contact_angles_at, contact_angles_at_curved
+    f = lambda x: 0.0 * x
+    w = curved_floor_walls(4e-3, 2e-3, DX, 3, f)
+    sides = []
+    for x0, side in ((1.2e-3, -1), (2.8e-3, 1)):
+        pts, P, _ = arc_meeting_wall(w, f, x0, 70.0, side)
+        sides.append(pts[np.linalg.norm(pts - P, axis=1) < 8 * DX])
+    pts = np.concatenate(sides)
+    cs = _contacts_on(w, 1.2e-3, 2.8e-3)
+    a = contact_angles_at_curved(pts, cs, w.curve, DX)
+    b = contact_angles_at(pts, cs, 0.0, DX)
+    assert np.allclose(a, b, atol=1e-6) and np.allclose(a, 70.0, atol=1.5)
+
+
+def test_short_groove_run_with_the_measured_angle_force():
+    sim = Simulation(small_groove(adjust_variant="young", theta_eq_deg=60.0))
+    for _ in range(30):
+        sim.step()
+    th = sim.last_eval.extra["adjust_theta_measured"]
+    F = sim.last_eval.extra["adjust_young_force"]
+    assert len(th) == 2 and np.all(np.isfinite(th))
+    # Eq. 19 at the measured angle: F > 0 spreads where the angle is above theta_eq
+    assert np.allclose(F, 0.072 * (np.cos(np.radians(60.0)) - np.cos(np.radians(th))))
