@@ -78,6 +78,17 @@ def half_box_balance(arrays: dict, scene) -> dict:
     P = arrays["pressure"]["pressure"][:nf]
     h = scene.h_factor * scene.dx
     dP_eos = float(P[liq & (r < R - 3 * h)].mean() - P[(phase == GAS) & (r > R + 3 * h)].mean())
+    # virial coefficient of the particle arrangement: q_i = -(1/2) sum_j (V_i^2 + V_j^2) F_ij ry_ij^2 / V_i,
+    # 1 in the continuum (int y d/dy W = -1); a uniform pressure P pushes on a horizontal cut with P q, so the
+    # mechanical jump is P_l q_l - P_g q_g and the equation-of-state jump carries P_l (1 - q_l) - P_g (1 - q_g)
+    F = arrays["kernel"]["F"][keep]
+    r2 = nb["r2"][keep]
+    Vf = V
+    t = (Vf[i] ** 2 + Vf[j] ** 2) * F * ry * ry      # the yy part: the cuts are horizontal
+    q = -0.5 * (np.bincount(i, t, nf) + np.bincount(j, t, nf)) / Vf
+    core, far = liq & (r < R - 3 * h), (phase == GAS) & (r > R + 3 * h)
+    P_l, P_g, q_l, q_g = float(P[core].mean()), float(P[far].mean()), float(q[core].mean()), float(q[far].mean())
+    dP_pred = float(-F_S[1] / (2 * R) + P_l * (1 - q_l) - P_g * (1 - q_g))
     # radial number-density profile relative to the lattice sum
     nd = arrays["density"]["number_density"][:nf] / lattice_kernel_sum(h, scene.dx)
     edges = np.arange(0.0, R + 6 * h, 0.5 * scene.dx)
@@ -90,7 +101,8 @@ def half_box_balance(arrays: dict, scene) -> dict:
                          float(liq[m].mean())))
     return dict(R=R, sigma=scene.sigma, F_S=F_S.tolist(), F_P=F_P, F_P_total_y=float(sum(F_P.values())),
                 F_P_x=float(fx[cross].sum()), st_factor=float(F_S[1] / (-2 * scene.sigma)),
-                dP_force=float(-F_S[1] / (2 * R)), dP_eos=dP_eos, sigma_over_R=scene.sigma / R,
+                dP_force=float(-F_S[1] / (2 * R)), dP_eos=dP_eos, P_l=P_l, P_g=P_g, q_l=q_l, q_g=q_g,
+                dP_predicted=dP_pred, sigma_over_R=scene.sigma / R,
                 residual_y=float(F_S[1] + sum(F_P.values())), number_density_profile=prof)
 
 
@@ -111,6 +123,10 @@ def main(argv=None):
     print(f"  residual F_S + F_P = {b['residual_y']:.3e} N/m ({b['residual_y'] / (2 * b['sigma']):+.2%} of 2 sigma)")
     print(f"  dP_eos {b['dP_eos']:.3f} Pa ({b['dP_eos'] / s - 1:+.2%})   dP_force = -F_S/2R {b['dP_force']:.3f} Pa "
           f"({b['dP_force'] / s - 1:+.2%})")
+    print(f"  virial coefficient q (1 = continuum): liquid core {b['q_l'] - 1:+.3e}, far gas {b['q_g'] - 1:+.3e}"
+          f"  (P_l {b['P_l']:.2f}, P_g {b['P_g']:.2f} Pa)")
+    print(f"  predicted EOS jump dP_force + P_l (1 - q_l) - P_g (1 - q_g) = {b['dP_predicted']:.3f} Pa "
+          f"({b['dP_predicted'] / s - 1:+.2%}; measured {b['dP_eos'] / s - 1:+.2%})")
     print("  number density / lattice - 1 against (r - R)/dx (liquid fraction):")
     for rr, dn, cnt, fl in b["number_density_profile"]:
         if abs(rr) <= 6:
