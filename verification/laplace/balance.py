@@ -18,8 +18,8 @@ that tell the error's source apart:
 
 dP_eos - dP_force is the part of the error that the pressure term's discretisation carries (its liquid-gas
 crossing pairs, the chord's effective length); st_factor - 1 is the part the surface-tension force carries.
-Also printed: the radial profile of the number density sum_j W_ij relative to the lattice value (a gap or
-a compressed layer at the interface shows there).
+Also printed: radial profiles of the number density sum_j W_ij relative to the lattice value (a gap or a
+compressed layer at the interface shows there) and of the pressure (where the jump sits).
 
     python verification/laplace/balance.py CHECKPOINT.npz
 """
@@ -98,7 +98,7 @@ def half_box_balance(arrays: dict, scene) -> dict:
         m = k == b
         if m.sum() >= 3:
             prof.append(((edges[b] + 0.25 * scene.dx - R) / scene.dx, float(nd[m].mean() - 1.0), int(m.sum()),
-                         float(liq[m].mean())))
+                         float(liq[m].mean()), float(P[m].mean() - P[far].mean())))
     return dict(R=R, sigma=scene.sigma, F_S=F_S.tolist(), F_P=F_P, F_P_total_y=float(sum(F_P.values())),
                 F_P_x=float(fx[cross].sum()), st_factor=float(F_S[1] / (-2 * scene.sigma)),
                 dP_force=float(-F_S[1] / (2 * R)), dP_eos=dP_eos, P_l=P_l, P_g=P_g, q_l=q_l, q_g=q_g,
@@ -127,10 +127,11 @@ def main(argv=None):
           f"  (P_l {b['P_l']:.2f}, P_g {b['P_g']:.2f} Pa)")
     print(f"  predicted EOS jump dP_force + P_l (1 - q_l) - P_g (1 - q_g) = {b['dP_predicted']:.3f} Pa "
           f"({b['dP_predicted'] / s - 1:+.2%}; measured {b['dP_eos'] / s - 1:+.2%})")
-    print("  number density / lattice - 1 against (r - R)/dx (liquid fraction):")
-    for rr, dn, cnt, fl in b["number_density_profile"]:
+    print("  radial profile against (r - R)/dx: number density / lattice - 1, count, liquid fraction, "
+          "(P - far gas P)/(sigma/R):")
+    for rr, dn, cnt, fl, dp in b["number_density_profile"]:
         if abs(rr) <= 6:
-            print(f"    {rr:+5.2f}  {dn:+.2e}  n={cnt:4d}  liquid {fl:.2f}")
+            print(f"    {rr:+5.2f}  {dn:+.2e}  n={cnt:4d}  liquid {fl:.2f}  P {dp / s:+.3f}")
     if a.json:
         Path(a.json).write_text(json.dumps(b, indent=1))
     return 0

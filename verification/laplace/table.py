@@ -1,13 +1,62 @@
-"""Markdown table of logs/verification/laplace.jsonl:  python verification/laplace/table.py [FILE]"""
+"""Markdown tables of Laplace runs:  python verification/laplace/table.py [FILE.jsonl ...] [--balance]
+
+FILE defaults to logs/verification/laplace.jsonl.  With --balance, a second table joins each run that wrote a
+final checkpoint (`laplace.py --checkpoint X.npz`) with the force balance `balance.py X.npz --json
+X.balance.json` wrote: the surface-tension integral over the half interface (st_factor, 1 = exact) and the
+part of the error the pressure term carries (dP_eos / dP_force - 1).
+"""
 import json
 import sys
+from pathlib import Path
 
-path = sys.argv[1] if len(sys.argv) > 1 else "logs/verification/laplace.jsonl"
-rows = [json.loads(line) for line in open(path)]
-print("| density ratio | R/dx | curvature | c_l (m/s) | sigma/R (Pa) | measured dP (Pa) | error | KE end/peak | steps | wall s |")
-print("|---|---|---|---|---|---|---|---|---|---|")
-for r in sorted(rows, key=lambda r: (r["scheme"] != "renormalised", r.get("c_l", 10.0) != 10.0, -r["ratio"], r["R_over_dx"])):
-    cur = "D7 + D8 (default)" if r["scheme"] == "renormalised" and r["correction"] else \
-        ("Eq. 13 as printed" if r["scheme"] == "paper" and not r["correction"] else f"{r['scheme']}, D7 {r['correction']}")
-    print(f"| {r['ratio']:g} | {r['R_over_dx']:.1f} | {cur} | {r.get('c_l', 10.0):g} | {r['sigma_over_R']:.2f} | {r['dP']:.2f} | "
-          f"{100 * r['rel_error']:+.1f}% | {r['ke_end_over_peak']:.1e} | {r['steps']} | {r['wall_time']:.0f} |")
+
+def load(paths):
+    rows = []
+    for p in paths:
+        rows += [json.loads(line) for line in open(p) if line.strip()]
+    return rows
+
+
+def curvature_label(r):
+    if r["scheme"] == "renormalised" and r["correction"]:
+        return "D7 + D8 (default)"
+    if r["scheme"] == "paper" and not r["correction"]:
+        return "Eq. 13 as printed"
+    return f"{r['scheme']}, D7 {r['correction']}"
+
+
+def main(argv):
+    bal = "--balance" in argv
+    paths = [a for a in argv if a != "--balance"] or ["logs/verification/laplace.jsonl"]
+    rows = sorted(load(paths), key=lambda r: (r["scheme"] != "renormalised", r.get("c_l", 10.0) != 10.0,
+                                              -r["ratio"], -r.get("background_pressure", 0.1), r["R_over_dx"]))
+    print("| density ratio | R/dx | curvature | c_l (m/s) | P_b (B_l) | sigma/R (Pa) | measured dP (Pa) | error | "
+          "KE end/peak | steps | wall s |")
+    print("|---|---|---|---|---|---|---|---|---|---|---|")
+    for r in rows:
+        print(f"| {r['ratio']:g} | {r['R_over_dx']:.1f} | {curvature_label(r)} | {r.get('c_l', 10.0):g} | "
+              f"{r.get('background_pressure', 0.1):g} | {r['sigma_over_R']:.2f} | {r['dP']:.2f} | "
+              f"{100 * r['rel_error']:+.1f}% | {r['ke_end_over_peak']:.1e} | {r['steps']} | {r['wall_time']:.0f} |")
+    if not bal:
+        return 0
+    print()
+    print("| density ratio | R/dx | P_b (B_l) | st_factor - 1 | dP_force error | dP_eos error (final state) | "
+          "pressure-term part dP_eos/dP_force - 1 | dP_eos - dP_force (Pa) | residual / 2 sigma | "
+          "q_l - 1 | q_g - 1 |")
+    print("|---|---|---|---|---|---|---|---|---|---|---|")
+    for r in rows:
+        ck = r.get("checkpoint")
+        bj = Path(ck).with_suffix(".balance.json") if ck else None
+        if not bj or not bj.exists():
+            continue
+        b = json.loads(bj.read_text())
+        s = b["sigma_over_R"]
+        print(f"| {r['ratio']:g} | {r['R_over_dx']:.1f} | {r.get('background_pressure', 0.1):g} | "
+              f"{b['st_factor'] - 1:+.2%} | {b['dP_force'] / s - 1:+.2%} | {b['dP_eos'] / s - 1:+.2%} | "
+              f"{b['dP_eos'] / b['dP_force'] - 1:+.2%} | {b['dP_eos'] - b['dP_force']:+.3f} | "
+              f"{b['residual_y'] / (2 * b['sigma']):+.2%} | {b['q_l'] - 1:+.2e} | {b['q_g'] - 1:+.2e} |")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main(sys.argv[1:]))
