@@ -89,3 +89,34 @@ def test_sessile_run_case_resumes_bit_for_bit_with_its_history(tmp_path):
     ha = np.loadtxt(tmp_path / "a.csv", delimiter=",", skiprows=1, ndmin=2)
     hc = np.loadtxt(hb, delimiter=",", skiprows=1, ndmin=2)
     assert np.array_equal(ha[:, :9], hc[:, :9])          # every column but the wall clock
+
+
+def test_laplace_half_box_balance_crossing_pairs_equal_the_pressure_force_on_the_half():
+    """balance.py's cut decomposition: the Eq. 7 pairs crossing the two cuts sum to the total pressure force on
+    the upper half box (pairs inside it cancel), and the surface-tension integral of a disk is close to
+    -2 sigma."""
+    from refsph.golden import capture_step
+    from refsph.simulation import Simulation
+    from verification.laplace.balance import half_box_balance
+    from verification.laplace.laplace import laplace_scene
+    sc = laplace_scene(1000.0, 8.0)
+    sim = Simulation(sc)
+    for _ in range(3):
+        sim.step()
+    arrays, _ = capture_step(sim)
+    b = half_box_balance(arrays, sc)
+    # the same force from the per-particle sums: -s_ij r_ij on i, +s_ij r_ij on j, summed over the upper half
+    pf, nb, inp = arrays["pair_forces"], arrays["neighbours"], arrays["input"]
+    nf = len(inp["mass"])
+    x = arrays["integrator_drift"]["x_new"]
+    liq = inp["phase"][:nf] == 1
+    L = np.array([sc.box_x, sc.box_y])
+    d = x - x[liq].mean(axis=0)
+    d -= L * np.round(d / L)
+    up = d[:, 1] > 0
+    i, j, s, ry = pf["pair_i"], pf["pair_j"], pf["pressure_coefficient"], nb["ry"]
+    fy = np.bincount(i, -s * ry, nf) + np.bincount(j, s * ry, nf)
+    assert b["F_P_total_y"] == pytest.approx(fy[up].sum(), rel=1e-9, abs=1e-12)
+    assert abs(b["F_P"]["liquid-liquid"]) > 1e-3      # the chord term: not a trivially empty sum
+    # the lump is still square after 3 steps: its upper half's tension is still that of the square's corners
+    assert 0.8 < b["st_factor"] < 1.2
