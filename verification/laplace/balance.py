@@ -89,6 +89,19 @@ def half_box_balance(arrays: dict, scene) -> dict:
     core, far = liq & (r < R - 3 * h), (phase == GAS) & (r > R + 3 * h)
     P_l, P_g, q_l, q_g = float(P[core].mean()), float(P[far].mean()), float(q[core].mean()), float(q[far].mean())
     dP_pred = float(-F_S[1] / (2 * R) + P_l * (1 - q_l) - P_g * (1 - q_g))
+    # the gap between the phases: for each liquid particle with a gas neighbour, the distance to its nearest
+    # gas particle (dx); and the same-phase nearest distance of those particles, for comparison
+    lg = liq[i] != liq[j]
+    rr = np.sqrt(r2)
+    near_g = np.full(nf, np.inf)
+    np.minimum.at(near_g, np.where(liq[i], i, j)[lg], rr[lg])
+    ll = liq[i] & liq[j]
+    near_l = np.full(nf, np.inf)
+    np.minimum.at(near_l, i[ll], rr[ll])
+    np.minimum.at(near_l, j[ll], rr[ll])
+    edge = liq & np.isfinite(near_g) & (near_g < 2 * scene.dx)
+    gap_dx = float(np.median(near_g[edge]) / scene.dx)
+    same_dx = float(np.median(near_l[edge]) / scene.dx)
     # radial number-density profile relative to the lattice sum
     nd = arrays["density"]["number_density"][:nf] / lattice_kernel_sum(h, scene.dx)
     edges = np.arange(0.0, R + 6 * h, 0.5 * scene.dx)
@@ -102,7 +115,7 @@ def half_box_balance(arrays: dict, scene) -> dict:
     return dict(R=R, sigma=scene.sigma, F_S=F_S.tolist(), F_P=F_P, F_P_total_y=float(sum(F_P.values())),
                 F_P_x=float(fx[cross].sum()), st_factor=float(F_S[1] / (-2 * scene.sigma)),
                 dP_force=float(-F_S[1] / (2 * R)), dP_eos=dP_eos, P_l=P_l, P_g=P_g, q_l=q_l, q_g=q_g,
-                dP_predicted=dP_pred, sigma_over_R=scene.sigma / R,
+                dP_predicted=dP_pred, cross_phase_nearest_dx=gap_dx, same_phase_nearest_dx=same_dx, sigma_over_R=scene.sigma / R,
                 residual_y=float(F_S[1] + sum(F_P.values())), number_density_profile=prof)
 
 
@@ -127,6 +140,8 @@ def main(argv=None):
           f"  (P_l {b['P_l']:.2f}, P_g {b['P_g']:.2f} Pa)")
     print(f"  predicted EOS jump dP_force + P_l (1 - q_l) - P_g (1 - q_g) = {b['dP_predicted']:.3f} Pa "
           f"({b['dP_predicted'] / s - 1:+.2%}; measured {b['dP_eos'] / s - 1:+.2%})")
+    print(f"  outer liquid particles: nearest gas particle {b['cross_phase_nearest_dx']:.3f} dx, nearest liquid "
+          f"{b['same_phase_nearest_dx']:.3f} dx (medians)")
     print("  radial profile against (r - R)/dx: number density / lattice - 1, count, liquid fraction, "
           "(P - far gas P)/(sigma/R):")
     for rr, dn, cnt, fl, dp in b["number_density_profile"]:

@@ -42,8 +42,8 @@ def main(argv):
     print()
     print("| density ratio | R/dx | P_b (B_l) | st_factor - 1 | dP_force error | dP_eos error (final state) | "
           "pressure-term part dP_eos/dP_force - 1 | dP_eos - dP_force (Pa) | residual / 2 sigma | "
-          "q_l - 1 | q_g - 1 |")
-    print("|---|---|---|---|---|---|---|---|---|---|---|")
+          "q_l - 1 | q_g - 1 | virial-predicted dP_eos error |")
+    print("|---|---|---|---|---|---|---|---|---|---|---|---|")
     for r in rows:
         ck = r.get("checkpoint")
         bj = Path(ck).with_suffix(".balance.json") if ck else None
@@ -54,7 +54,8 @@ def main(argv):
         print(f"| {r['ratio']:g} | {r['R_over_dx']:.1f} | {r.get('background_pressure', 0.1):g} | "
               f"{b['st_factor'] - 1:+.2%} | {b['dP_force'] / s - 1:+.2%} | {b['dP_eos'] / s - 1:+.2%} | "
               f"{b['dP_eos'] / b['dP_force'] - 1:+.2%} | {b['dP_eos'] - b['dP_force']:+.3f} | "
-              f"{b['residual_y'] / (2 * b['sigma']):+.2%} | {b['q_l'] - 1:+.2e} | {b['q_g'] - 1:+.2e} |")
+              f"{b['residual_y'] / (2 * b['sigma']):+.2%} | {b['q_l'] - 1:+.2e} | {b['q_g'] - 1:+.2e} | "
+              f"{b['dP_predicted'] / s - 1:+.2%} |")
     return 0
 
 
