@@ -40,9 +40,9 @@ def main(argv):
     if not bal:
         return 0
     print()
-    print("| density ratio | R/dx | P_b (B_l) | st_factor - 1 | dP_force error | dP_eos error (final state) | "
-          "pressure-term part dP_eos/dP_force - 1 | dP_eos - dP_force (Pa) | residual / 2 sigma | "
-          "q_l - 1 | q_g - 1 | virial-predicted dP_eos error |")
+    print("| density ratio | R/dx | P_b (B_l) | surface-tension integral st_factor - 1 | pressure-term part "
+          "dP_eos/dP_force - 1 | dP_eos error (final state) | dP_eos - dP_force (Pa) | balance residual / 2 sigma | "
+          "outer liquid: nearest gas / nearest liquid (dx) | q_l - 1 | q_g - 1 | virial-predicted dP_eos error |")
     print("|---|---|---|---|---|---|---|---|---|---|---|---|")
     for r in rows:
         ck = r.get("checkpoint")
@@ -52,10 +52,10 @@ def main(argv):
         b = json.loads(bj.read_text())
         s = b["sigma_over_R"]
         print(f"| {r['ratio']:g} | {r['R_over_dx']:.1f} | {r.get('background_pressure', 0.1):g} | "
-              f"{b['st_factor'] - 1:+.2%} | {b['dP_force'] / s - 1:+.2%} | {b['dP_eos'] / s - 1:+.2%} | "
-              f"{b['dP_eos'] / b['dP_force'] - 1:+.2%} | {b['dP_eos'] - b['dP_force']:+.3f} | "
-              f"{b['residual_y'] / (2 * b['sigma']):+.2%} | {b['q_l'] - 1:+.2e} | {b['q_g'] - 1:+.2e} | "
-              f"{b['dP_predicted'] / s - 1:+.2%} |")
+              f"{b['st_factor'] - 1:+.2%} | {b['dP_eos'] / b['dP_force'] - 1:+.2%} | {b['dP_eos'] / s - 1:+.2%} | "
+              f"{b['dP_eos'] - b['dP_force']:+.3f} | {b['residual_y'] / (2 * b['sigma']):+.2%} | "
+              f"{b.get('cross_phase_nearest_dx', float('nan')):.3f} / {b.get('same_phase_nearest_dx', float('nan')):.3f} | "
+              f"{b['q_l'] - 1:+.2e} | {b['q_g'] - 1:+.2e} | {b['dP_predicted'] / s - 1:+.2%} |")
     return 0
 
 
