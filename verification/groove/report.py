@@ -56,8 +56,10 @@ def equilibrium_time(h, dx, ke_frac=1e-3, dmove=0.5, window=5e-3):
 
 
 def run_key(r) -> str:
-    """The reference entry of a run: case, delta_theta and end time (a run extended with --resume is another)."""
-    return f"{r['case']} delta {r['delta_theta_deg']:g} t {r['time']:.3f}"
+    """The reference entry of a run: case, delta_theta, end time (a run extended with --resume is another) and
+    the adjusting-force variant when it is not the paper's."""
+    v = r.get("adjust_variant", "paper")
+    return f"{r['case']} delta {r['delta_theta_deg']:g} t {r['time']:.3f}" + ("" if v == "paper" else f" {v}")
 
 
 def analyse(folder: Path) -> dict:
@@ -73,6 +75,7 @@ def analyse(folder: Path) -> dict:
              theta_left_mean_deg=float(np.nanmean(last[:, 2])), theta_right_mean_deg=float(np.nanmean(last[:, 3])),
              theta_min_deg=float(np.nanmin(last[:, 2:4])), theta_max_deg=float(np.nanmax(last[:, 2:4])),
              umax_liquid_end=float(last[-1, 6]), delta_theta_deg=scene.delta_theta_deg, h_factor=scene.h_factor,
+             adjust_variant=scene.adjust_variant,
              mu_l=scene.mu_l, nx=scene.nx, box_x=scene.box_x, history=h)
     if "x0_mm" in r:
         ok = (max(r["contact_err_left_dx"], r["contact_err_right_dx"]) <= TARGET_CONTACT_DX
@@ -96,7 +99,8 @@ HEADER = ("| case | delta_theta | t (s) | t_eq (s) | area mm^2 | analytic x0 mm 
 
 def row(r):
     te = r["theta_eq_deg"]
-    return (f"| {r['case']} | {r['delta_theta_deg']:g} | {r['time']:.4f} | {fmt(r, 't_eq', '{:.4f}')} | "
+    dt = "D19 (none)" if r.get("adjust_variant") == "young" else f"{r['delta_theta_deg']:g}"
+    return (f"| {r['case']} | {dt} | {r['time']:.4f} | {fmt(r, 't_eq', '{:.4f}')} | "
             f"{fmt(r, 'area_mm2', '{:.3f}')} | {fmt(r, 'x0_mm', '{:.3f}')} | {fmt(r, 'contact_err_left_dx')} / "
             f"{fmt(r, 'contact_err_right_dx')} | {fmt(r, 'theta_left_mean_deg', '{:.1f}')} / "
             f"{fmt(r, 'theta_right_mean_deg', '{:.1f}')} | {r['theta_min_deg']:.0f}-{r['theta_max_deg']:.0f} | "
