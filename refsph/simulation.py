@@ -506,8 +506,21 @@ class Simulation:
     def _acc(self, x, u):
         return self.evaluate(x, u).acceleration
 
+    def _rebuild_due_this_step(self) -> bool:
+        """Will this step's evaluation need a neighbour rebuild?  The drift x + dt (u + dt/2 a) with the last dt
+        (x 1.1) is checked against the Verlet skin.  If so, the step sorts and rebuilds at x^n instead: a rebuild
+        found inside the evaluation builds the list there and again, sorted, at the next step's start (two
+        builds per event); predicted, it is one.  A miss (dt grew more) falls back to that path."""
+        if self.verlet.pairs is None or self.last_dt is None:
+            return False
+        dt = 1.1 * self.last_dt
+        v = self.u if self.a is None else self.u + (0.5 * dt) * self.a
+        return self.verlet.needs_rebuild(self.all_positions(self.x + dt * v))
+
     def step(self):
         """Advance one time step with the scene's integrator; check invariants."""
+        if not self._resort_pending and self._rebuild_due_this_step():
+            self._resort_pending = True
         if self._resort_pending:
             self._sort_and_rebuild()
         if self.contact_on:

@@ -440,12 +440,13 @@ def test_golden_cli_writes_manifest(tmp_path, capsys):
 
 def test_contact_stage_reads_interface_flags_in_the_current_order():
     """After a neighbour rebuild the step re-sorts the particles; the contact-line stage must then see the
-    interface flags of the new order (it used to read the previous evaluation's, in the old order)."""
+    interface flags of the new order (it used to read the previous evaluation's, in the old order).  The step
+    re-sorts when a rebuild is pending or predicted for this step (`_rebuild_due_this_step`)."""
     sc = builtin_scene("sessile").replace(nx=40, box_x=5e-3, box_y=2.5e-3, skin=0.05)
     sim = Simulation(sc)
     checked = 0
     for _ in range(80):
-        if sim._resort_pending and sim.step_count > 0:
+        if (sim._resort_pending or sim._rebuild_due_this_step()) and sim.step_count > 0:
             ref = copy.deepcopy(sim)
             ref._sort_and_rebuild()
             expected = ref.evaluate(ref.x, ref.u).has_normal[:sim.nf]

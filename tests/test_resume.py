@@ -48,7 +48,8 @@ def assert_same_state(a: Simulation, b: Simulation):
 
 @pytest.mark.parametrize("name", list(SCENES))
 def test_resume_from_every_kind_of_step_is_bit_identical(name, tmp_path):
-    """Checkpoints taken between steps with and without a pending spatial re-sort, each resumed to the end
+    """Checkpoints taken between steps with and without a re-sort due at the next step (pending from a rebuild
+    inside the last evaluation, or predicted for the next one: `_rebuild_due_this_step`), each resumed to the end
     with at least one neighbour rebuild after the checkpoint, end in the uninterrupted run's state."""
     sc, n_end = SCENES[name], 60
     ref = Simulation(sc)
@@ -56,7 +57,8 @@ def test_resume_from_every_kind_of_step_is_bit_identical(name, tmp_path):
     while ref.step_count < n_end:
         ref.step()
         if 20 <= ref.step_count <= 45:
-            kind = "resort pending" if ref._resort_pending else "no resort pending"
+            due = ref._resort_pending or ref._rebuild_due_this_step()
+            kind = "resort pending" if due else "no resort pending"
             if kind not in saved:
                 ev = ref.last_eval
                 outputs = {k: getattr(ev, k).copy() for k in EVAL_FIELDS if getattr(ev, k) is not None}
