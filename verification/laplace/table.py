@@ -1,4 +1,5 @@
 """Markdown tables of Laplace runs:  python verification/laplace/table.py [FILE.jsonl ...] [--balance]
+                                    [--balance-records verification/laplace/records/round16_balance.json]
 
 FILE defaults to logs/verification/laplace.jsonl.  With --balance, a second table joins each run that wrote a
 final checkpoint (`laplace.py --checkpoint X.npz`) with the force balance `balance.py X.npz --json
@@ -27,6 +28,12 @@ def curvature_label(r):
 
 def main(argv):
     bal = "--balance" in argv
+    stored = None                      # --balance-records FILE: balance results by checkpoint stem (committed)
+    if "--balance-records" in argv:
+        k = argv.index("--balance-records")
+        stored = json.loads(Path(argv[k + 1]).read_text())
+        argv = argv[:k] + argv[k + 2:]
+        bal = True
     paths = [a for a in argv if a != "--balance"] or ["logs/verification/laplace.jsonl"]
     rows = sorted(load(paths), key=lambda r: (r["scheme"] != "renormalised", r.get("c_l", 10.0) != 10.0,
                                               -r["ratio"], -r.get("background_pressure", 0.1), r["R_over_dx"]))
@@ -46,10 +53,15 @@ def main(argv):
     print("|---|---|---|---|---|---|---|---|---|---|---|---|")
     for r in rows:
         ck = r.get("checkpoint")
-        bj = Path(ck).with_suffix(".balance.json") if ck else None
-        if not bj or not bj.exists():
-            continue
-        b = json.loads(bj.read_text())
+        if stored is not None:
+            b = stored.get(Path(ck).stem) if ck else None
+            if b is None:
+                continue
+        else:
+            bj = Path(ck).with_suffix(".balance.json") if ck else None
+            if not bj or not bj.exists():
+                continue
+            b = json.loads(bj.read_text())
         s = b["sigma_over_R"]
         print(f"| {r['ratio']:g} | {r['R_over_dx']:.1f} | {r.get('background_pressure', 0.1):g} | "
               f"{b['st_factor'] - 1:+.2%} | {b['dP_eos'] / b['dP_force'] - 1:+.2%} | {b['dP_eos'] / s - 1:+.2%} | "
