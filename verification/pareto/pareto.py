@@ -124,7 +124,9 @@ def run(names, out, repeats, t_end=T_END, resume=False):
         save_checkpoint(f"{stem}_checkpoint.npz", sim)
         shape, _, _ = compare_state(sc, st["positions"], st["phase"])
         med, ts = median_step_seconds(sim, repeats)
-        rec = grid_record(name, sc, ov, r, shape, n_particles=sim.n, checkpoint=f"{stem}_checkpoint.npz",
+        ck = Path(f"{stem}_checkpoint.npz").resolve()
+        ck = ck.relative_to(ROOT) if ck.is_relative_to(ROOT) else ck      # records carry no machine path
+        rec = grid_record(name, sc, ov, r, shape, n_particles=sim.n, checkpoint=str(ck),
                           step_median_s=med, step_blocks_s=ts)
         with open(out, "a") as f:
             f.write(json.dumps(rec) + "\n")
@@ -143,8 +145,11 @@ def time_pass(path, repeats, block=50):
         recs[r["name"]] = r
     sims = {}
     for n, r in recs.items():
-        if r.get("checkpoint") and Path(r["checkpoint"]).exists():
-            sims[n] = load_checkpoint(r["checkpoint"])[0]
+        ck = Path(r["checkpoint"]) if r.get("checkpoint") else None
+        if ck is not None and not ck.is_absolute():
+            ck = ROOT / ck                       # recorded relative to the repository
+        if ck is not None and ck.exists():
+            sims[n] = load_checkpoint(ck)[0]
         elif n in GRID:                          # an adopted record: time from the initial state after warm-up
             from refsph.simulation import Simulation
             sims[n] = Simulation(scene_for(n)[0])
