@@ -64,6 +64,7 @@ def test_sessile_summary_has_contact_angles_and_typing(tmp_path):
     assert np.all(np.abs(liquid_dummies[:, 0] - 5e-3) < 2.5e-3)
 
 
+@pytest.mark.filterwarnings("ignore:invalid value encountered:RuntimeWarning")   # the NaN the test provokes
 def test_unstable_run_stops_with_diagnosis_and_keeps_outputs(tmp_path):
     from refsph.run import run
     from refsph.scenes import builtin_scene
