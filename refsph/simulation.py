@@ -515,7 +515,9 @@ class Simulation:
             return False
         dt = 1.1 * self.last_dt
         v = self.u if self.a is None else self.u + (0.5 * dt) * self.a
-        return self.verlet.needs_rebuild(self.all_positions(self.x + dt * v))
+        d = self.x + dt * v                      # fluid rows only: the dummies never move
+        d -= self.verlet.x_build[:self.nf]
+        return bool(np.max(np.einsum("ij,ij->i", d, d), initial=0.0) > (0.5 * self.verlet.skin) ** 2)
 
     def step(self):
         """Advance one time step with the scene's integrator; check invariants."""
