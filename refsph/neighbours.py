@@ -3,8 +3,9 @@
 The half list (i < j) holds every pair closer than 3h + skin at build time; it stays valid (contains every
 pair closer than 3h) until some particle has moved more than skin/2 since the build, so it is rebuilt only
 then (`Simulation.step` rebuilds, sorted, at the start of the step whose drift would cross that limit, so
-that the evaluation inside the step does not have to).  Periodic boxes use cKDTree's `boxsize`; the image shift of each pair is stored at build time so that
-r_ij = r_i - r_j + shift_ij needs no minimum-image arithmetic per evaluation.
+that the evaluation inside the step does not have to).  Periodic boxes use cKDTree's `boxsize`; the image
+shift of each pair is stored at build time so that r_ij = r_i - r_j + shift_ij needs no minimum-image
+arithmetic per evaluation.
 """
 from __future__ import annotations
 

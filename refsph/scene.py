@@ -87,7 +87,8 @@ class Scene:
     adjust_delta: float = _f(1.0, "sigma", "delta of Eq. 21 in units of sigma (paper: 1)", lo=0.0, hi=10.0)
     adjust_variant: str = _f("paper", "-", "'paper' (Eq. 21 with kappa_i), 'kink' (kappa_i minus the drop's own "
                              "curvature next to the region, deviation D16) or 'young' (Eq. 19 at the measured "
-                             "angle, D19; on a curved floor against the local tangent)", choices=("paper", "kink", "young"))
+                             "angle, D19; on a curved floor against the local tangent)",
+                             choices=("paper", "kink", "young"))
     virtual_line_anchor: str = _f("p", "-", "where the desired contact line of the dummy typing is anchored: 'p' "
                                   "(through p, the l-g midpoint, deviation D17) or 'p_wall' (through p', as printed)",
                                   choices=("p", "p_wall"))

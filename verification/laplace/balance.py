@@ -115,7 +115,8 @@ def half_box_balance(arrays: dict, scene) -> dict:
     return dict(R=R, sigma=scene.sigma, F_S=F_S.tolist(), F_P=F_P, F_P_total_y=float(sum(F_P.values())),
                 F_P_x=float(fx[cross].sum()), st_factor=float(F_S[1] / (-2 * scene.sigma)),
                 dP_force=float(-F_S[1] / (2 * R)), dP_eos=dP_eos, P_l=P_l, P_g=P_g, q_l=q_l, q_g=q_g,
-                dP_predicted=dP_pred, cross_phase_nearest_dx=gap_dx, same_phase_nearest_dx=same_dx, sigma_over_R=scene.sigma / R,
+                dP_predicted=dP_pred, cross_phase_nearest_dx=gap_dx, same_phase_nearest_dx=same_dx,
+                sigma_over_R=scene.sigma / R,
                 residual_y=float(F_S[1] + sum(F_P.values())), number_density_profile=prof)
 
 

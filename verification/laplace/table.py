@@ -66,7 +66,8 @@ def main(argv):
         print(f"| {r['ratio']:g} | {r['R_over_dx']:.1f} | {r.get('background_pressure', 0.1):g} | "
               f"{b['st_factor'] - 1:+.2%} | {b['dP_eos'] / b['dP_force'] - 1:+.2%} | {b['dP_eos'] / s - 1:+.2%} | "
               f"{b['dP_eos'] - b['dP_force']:+.3f} | {b['residual_y'] / (2 * b['sigma']):+.2%} | "
-              f"{b.get('cross_phase_nearest_dx', float('nan')):.3f} / {b.get('same_phase_nearest_dx', float('nan')):.3f} | "
+              f"{b.get('cross_phase_nearest_dx', float('nan')):.3f} / "
+              f"{b.get('same_phase_nearest_dx', float('nan')):.3f} | "
               f"{b['q_l'] - 1:+.2e} | {b['q_g'] - 1:+.2e} | {b['dP_predicted'] / s - 1:+.2%} |")
     return 0
 
