@@ -66,6 +66,9 @@ class Scene:
     curvature_scheme: str = _f("renormalised", "-", "'paper' (Eq. 13 as printed) or 'renormalised' (tensor "
                                "normalisation, deviation D8)", choices=("paper", "renormalised"))
     curvature_correction: bool = _f(True, "-", "refer the Eq. 13 curvature to the interface (deviation D7)")
+    colour_gradient_correction: bool = _f(False, "-", "experimental (D22): multiply the Eq. 12 colour gradient by "
+                                          "the inverse of the kernel-gradient matrix L_i = sum_j V_j r_ji (x) "
+                                          "grad_i W_ij")
     viscosity_eta2: float = _f(0.01, "h^2", "eta^2 in Eq. 8 (Morris: 0.01 h^2; paper text (0.01h)^2)", lo=0.0, hi=1.0,
                                lo_open=True)
     # --- walls ---------------------------------------------------------------------------------------

@@ -378,6 +378,10 @@ class Simulation:
         cp = bi.subset(cross)
         gradC = colour_gradient(cp, F[cross], rx[cross], ry[cross], ev.density, ev.volume)
         has = interface_particles(bi, cross)
+        if s.colour_gradient_correction:                 # D22 (experimental): L^-1 gradC over all neighbours
+            from .surface_tension import corrected_colour_gradient, gradient_correction_matrix
+            L = gradient_correction_matrix(pg.index, pg.F, pg.rx, pg.ry, ev.volume)
+            gradC = corrected_colour_gradient(gradC, L, has)
         normals, _ = unit_normals(gradC, has)
         use = bi.gather_i(has) & bi.gather_j(has) & (W > 0)
         if s.curvature_scheme == "paper":

@@ -118,3 +118,41 @@ def test_no_threshold_gas_carries_normals_at_1000():
     gas = f["has"] & (phase == GAS)
     assert gas.sum() > 50                         # gas particles keep their normals at 1000:1
     assert np.all(np.linalg.norm(f["normals"][gas], axis=1) > 0.999)
+
+
+def _lattice_pairs(x, L, h):
+    from refsph.kernel import kernel, kernel_pair_values
+    from refsph.neighbours import PairIndex, find_pairs
+    L = np.broadcast_to(np.asarray(L, dtype=np.float64), (2,))
+    pl = find_pairs(x, 3 * h, boxsize=L)
+    r = x[pl.i] - x[pl.j]
+    r -= L * np.round(r / L)
+    W, F = kernel_pair_values((r ** 2).sum(1), h)
+    pi = PairIndex(pl.i, pl.j, len(x))
+    nd = pi.sum_sym(W) + kernel(np.zeros(1), h)[0]
+    return pi, F, r[:, 0], r[:, 1], 1.0 / nd
+
+
+def test_gradient_correction_matrix_is_the_identity_on_a_lattice_and_sees_a_gap():
+    """D22: L_i = sum_j V_j r_ji (x) grad W_ij is the lattice's second-moment sum (0.99754 I at h = dx: the
+    aliasing error of r^2 F, 10x that of sum W), and its normal part drops next to a gap."""
+    from refsph.surface_tension import corrected_colour_gradient, gradient_correction_matrix
+    dx, n = 1e-4, 30
+    x = lattice(n, dx)
+    pi, F, rx, ry, V = _lattice_pairs(x, n * dx, dx)
+    Lm = gradient_correction_matrix(pi, F, rx, ry, V)
+    assert np.allclose(Lm[:, 0, 0], Lm[:, 1, 1], rtol=1e-12)
+    assert np.allclose(Lm[:, 0, 0], 1.0, atol=3e-3) and np.allclose(Lm[:, 0, 1], 0.0, atol=1e-12)
+    # open a gap of 0.3 dx: shift the upper half of the box up (periodic in x only matters here)
+    y = x.copy()
+    y[y[:, 1] > 0.5 * n * dx, 1] += 0.3 * dx
+    pi, F, rx, ry, V = _lattice_pairs(y, [n * dx, n * dx + 0.3 * dx], dx)
+    Lg = gradient_correction_matrix(pi, F, rx, ry, V)
+    edge = np.abs(y[:, 1] - 0.5 * n * dx) < dx           # the row just below the gap
+    assert np.all(Lg[edge, 1, 1] < Lg[edge, 0, 0] - 0.02)
+    # the correction solves L g' = g on the particles with normals and leaves the others
+    g = np.random.default_rng(0).normal(size=(len(y), 2))
+    has = edge.copy()
+    gc = corrected_colour_gradient(g, Lg, has)
+    assert np.allclose(np.einsum("kab,kb->ka", Lg[has], gc[has]), g[has], rtol=1e-10)
+    assert np.array_equal(gc[~has], g[~has])
