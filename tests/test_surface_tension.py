@@ -143,7 +143,7 @@ def test_gradient_correction_matrix_is_the_identity_on_a_lattice_and_sees_a_gap(
     Lm = gradient_correction_matrix(pi, F, rx, ry, V)
     assert np.allclose(Lm[:, 0, 0], Lm[:, 1, 1], rtol=1e-12)
     assert np.allclose(Lm[:, 0, 0], 1.0, atol=3e-3) and np.allclose(Lm[:, 0, 1], 0.0, atol=1e-12)
-    # open a gap of 0.3 dx: shift the upper half of the box up (periodic in x only matters here)
+    # open a gap of 0.3 dx: shift the upper half of the lattice up (the box grows by 0.3 dx in y)
     y = x.copy()
     y[y[:, 1] > 0.5 * n * dx, 1] += 0.3 * dx
     pi, F, rx, ry, V = _lattice_pairs(y, [n * dx, n * dx + 0.3 * dx], dx)

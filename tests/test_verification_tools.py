@@ -93,8 +93,8 @@ def test_sessile_run_case_resumes_bit_for_bit_with_its_history(tmp_path):
 
 def test_laplace_half_box_balance_crossing_pairs_equal_the_pressure_force_on_the_half():
     """balance.py's cut decomposition: the Eq. 7 pairs crossing the two cuts sum to the total pressure force on
-    the upper half box (pairs inside it cancel), and the surface-tension integral of a disk is close to
-    -2 sigma."""
+    the upper half box (pairs inside it cancel), and the surface-tension integral over the upper half is of
+    the order of -2 sigma."""
     from refsph.golden import capture_step
     from refsph.simulation import Simulation
     from verification.laplace.balance import half_box_balance

@@ -77,22 +77,20 @@ def half_box_balance(arrays: dict, scene) -> dict:
     r = np.hypot(d[:, 0], d[:, 1])
     P = arrays["pressure"]["pressure"][:nf]
     h = scene.h_factor * scene.dx
-    dP_eos = float(P[liq & (r < R - 3 * h)].mean() - P[(phase == GAS) & (r > R + 3 * h)].mean())
+    core, far = liq & (r < R - 3 * h), (phase == GAS) & (r > R + 3 * h)
+    dP_eos = float(P[core].mean() - P[far].mean())
     # virial coefficient of the particle arrangement: q_i = -(1/2) sum_j (V_i^2 + V_j^2) F_ij ry_ij^2 / V_i,
     # 1 in the continuum (int y d/dy W = -1); a uniform pressure P pushes on a horizontal cut with P q, so the
     # mechanical jump is P_l q_l - P_g q_g and the equation-of-state jump carries P_l (1 - q_l) - P_g (1 - q_g)
     F = arrays["kernel"]["F"][keep]
-    r2 = nb["r2"][keep]
-    Vf = V
-    t = (Vf[i] ** 2 + Vf[j] ** 2) * F * ry * ry      # the yy part: the cuts are horizontal
-    q = -0.5 * (np.bincount(i, t, nf) + np.bincount(j, t, nf)) / Vf
-    core, far = liq & (r < R - 3 * h), (phase == GAS) & (r > R + 3 * h)
+    t = (V[i] ** 2 + V[j] ** 2) * F * ry * ry        # the yy part: the cuts are horizontal
+    q = -0.5 * (np.bincount(i, t, nf) + np.bincount(j, t, nf)) / V
     P_l, P_g, q_l, q_g = float(P[core].mean()), float(P[far].mean()), float(q[core].mean()), float(q[far].mean())
     dP_pred = float(-F_S[1] / (2 * R) + P_l * (1 - q_l) - P_g * (1 - q_g))
     # the gap between the phases: for each liquid particle with a gas neighbour, the distance to its nearest
     # gas particle (dx); and the same-phase nearest distance of those particles, for comparison
     lg = liq[i] != liq[j]
-    rr = np.sqrt(r2)
+    rr = np.sqrt(nb["r2"][keep])
     near_g = np.full(nf, np.inf)
     np.minimum.at(near_g, np.where(liq[i], i, j)[lg], rr[lg])
     ll = liq[i] & liq[j]
