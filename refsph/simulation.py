@@ -77,6 +77,13 @@ class Evaluation:
     #                                             for observers (port kit: refsph.golden)
 
 
+def _spread(a, nodes, n, fill=0):
+    """A band array (one row per band node) as an n-row array, `fill` off the band."""
+    out = np.full((n,) + a.shape[1:], fill, dtype=a.dtype)
+    out[nodes] = a
+    return out
+
+
 class Simulation:
     """State + walls + neighbour list for one Scene; `step()` advances by one time step."""
 
@@ -260,7 +267,16 @@ class Simulation:
                 # needs that pair; the band test would drop it (measured on a curved floor: 1.3% in f^S)
                 self.band_dd = np.arange(len(di))
                 bi, bj = np.concatenate([bi, di[self.band_dd]]), np.concatenate([bj, dj[self.band_dd]])
-            self.band_index = PairIndex(bi, bj, n)
+            # the band in its own index space (the particles its pairs touch, in global order, so sums keep their
+            # order and values): every per-particle array of Eqs. 9-14 is then as long as the band, not as n
+            nodes = np.zeros(n, bool)
+            nodes[bi] = True
+            nodes[bj] = True
+            self.band_nodes = np.nonzero(nodes)[0]
+            local = np.full(n, -1, dtype=np.int64)
+            local[self.band_nodes] = np.arange(len(self.band_nodes))
+            self.band_index = PairIndex(local[bi], local[bj], len(self.band_nodes))
+            self.band_dummy = self.band_nodes >= nf
         self.pair_count = len(i)
 
     def _pairs_for(self, x):
@@ -373,29 +389,34 @@ class Simulation:
         if self.contact_on:
             k = self.band_dd
             rx, ry, r2, W, F = (np.concatenate([a, b[k]]) for a, b in zip((rx, ry, r2, W, F), self.dd_pairs[2:]))
-        col = self.colour
+        # Eqs. 9-14 run in the band's index space (`band_nodes`, local ids); the results are spread back to all
+        # n particles at the end (zero off the band, as the sums over band pairs give there)
+        nodes, n = self.band_nodes, self.n
+        col, rho_b, V_b = self.colour[nodes], ev.density[nodes], ev.volume[nodes]
         cross = colour_pairs(bi, W, col)
         cp = bi.subset(cross)
-        gradC = colour_gradient(cp, F[cross], rx[cross], ry[cross], ev.density, ev.volume)
+        gradC = colour_gradient(cp, F[cross], rx[cross], ry[cross], rho_b, V_b)
         has = interface_particles(bi, cross)
         if s.colour_gradient_correction:                 # D22 (experimental): L^-1 gradC over all neighbours
             from .surface_tension import corrected_colour_gradient, gradient_correction_matrix
             L = gradient_correction_matrix(pg.index, pg.F, pg.rx, pg.ry, ev.volume)
-            gradC = corrected_colour_gradient(gradC, L, has)
+            gradC = corrected_colour_gradient(gradC, L[nodes], has)
         normals, _ = unit_normals(gradC, has)
         use = bi.gather_i(has) & bi.gather_j(has) & (W > 0)
         if s.curvature_scheme == "paper":
-            kappa = curvature(bi.subset(use), F[use], rx[use], ry[use], r2[use], normals, has, col, ev.volume)
+            kappa = curvature(bi.subset(use), F[use], rx[use], ry[use], r2[use], normals, has, col, V_b)
         else:
-            kappa = curvature_renormalised(bi.subset(use), F[use], rx[use], ry[use], normals, has, col, ev.volume)
-        ev.curvature_raw = kappa
+            kappa = curvature_renormalised(bi.subset(use), F[use], rx[use], ry[use], normals, has, col, V_b)
+        ev.curvature_raw = _spread(kappa, nodes, n)
         if s.curvature_correction:
-            frac = other_phase_fraction(bi, W, cross, ev.volume)
+            frac = other_phase_fraction(bi, W, cross, V_b)
             dist = interface_distance(frac, self.h)
-            ev.extra["other_phase_fraction"], ev.extra["interface_distance"] = frac, dist
+            ev.extra["other_phase_fraction"] = _spread(frac, nodes, n)
+            ev.extra["interface_distance"] = _spread(dist, nodes, n, interface_distance(np.zeros(1), self.h)[0])
             kappa = curvature_at_interface(kappa, dist)
         fs = surface_tension_force(kappa, gradC, s.sigma, has)
-        fs[self.nf:] = 0.0                       # dummies are fixed: they carry normals, not forces
+        fs[self.band_dummy] = 0.0                # dummies are fixed: they carry normals, not forces
+        gradC, has, normals, kappa, fs = (_spread(a, nodes, n) for a in (gradC, has, normals, kappa, fs))
         ev.extra["f_tension"] = fs               # Eq. 9 alone (f_surface adds the adjusting force)
         ev.grad_c, ev.has_normal, ev.normals, ev.curvature, ev.f_surface = gradC, has, normals, kappa, fs
         if self.contact_on and self.contacts:
@@ -564,7 +585,11 @@ class Simulation:
         particle ids and the offending values."""
         k = self.step_count
         ids = self.fluid_props["ids"]
+        # fast paths: a sum is finite when every term is (an overflow to inf only sends it to the exact test),
+        # column extremes instead of per-particle masks; the masks are built only to name a violation
         for name, arr in (("positions", self.x), ("velocities", self.u)):
+            if np.isfinite(arr.sum()):
+                continue
             bad = ~np.isfinite(arr).all(axis=1)
             if bad.any():
                 p = ids[bad][:5]
@@ -573,6 +598,8 @@ class Simulation:
         ev = getattr(self, "last_eval", None)
         if ev is not None:
             for name, arr in (("density", ev.density[:self.nf]), ("pressure", ev.pressure[:self.nf])):
+                if np.isfinite(arr.sum()):
+                    continue
                 bad = ~np.isfinite(arr)
                 if bad.any():
                     p = ids[bad][:5]
@@ -583,7 +610,9 @@ class Simulation:
             # particle may come closer than dx/2 to the dummies under load without leaving the fluid
             x0, x1, y0, y1 = self.walls.fluid_region
             t = 0.5 * self.dx
-            bad = (self.x[:, 0] < x0 - t) | (self.x[:, 0] > x1 + t) | (self.x[:, 1] < y0 - t) | (self.x[:, 1] > y1 + t)
+            px, py = self.x[:, 0], self.x[:, 1]
+            inside = px.min() >= x0 - t and px.max() <= x1 + t and py.min() >= y0 - t and py.max() <= y1 + t
+            bad = np.zeros(self.nf, bool) if inside else (px < x0 - t) | (px > x1 + t) | (py < y0 - t) | (py > y1 + t)
             if bad.any():
                 p = ids[bad][:5]
                 raise InstabilityError(f"step {k}: fluid particle(s) {p.tolist()} crossed a wall (past the first dummy "
@@ -594,7 +623,9 @@ class Simulation:
             # positions are wrapped into [0, L) on every re-sort and move less than the skin in between: one
             # kernel support outside the box means the wrap (or the integrator) failed
             L, t = np.array(self.boxsize), SUPPORT * self.h
-            bad = np.any((self.x < -t) | (self.x > L + t), axis=1)
+            px, py = self.x[:, 0], self.x[:, 1]
+            inside = px.min() >= -t and px.max() <= L[0] + t and py.min() >= -t and py.max() <= L[1] + t
+            bad = np.zeros(self.nf, bool) if inside else np.any((self.x < -t) | (self.x > L + t), axis=1)
             if bad.any():
                 p = ids[bad][:5]
                 raise InstabilityError(f"step {k}: fluid particle(s) {p.tolist()} left the periodic box "

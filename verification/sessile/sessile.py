@@ -115,6 +115,8 @@ def run_case(scene, t_end, samples=200, history_csv=None, checkpoint=None, check
     except InstabilityError as e:
         status = f"unstable: {e}"
     wall = time.perf_counter() - t0
+    if checkpoint is not None and status == "completed":      # the end state too, so a longer t_end extends the run
+        save_checkpoint(checkpoint, sim, dict(t_end=t_end, wall_time=wall))
     hist = np.array(hist, dtype=float)
     last = hist[hist[:, 0] >= 0.8 * hist[-1, 0]]
     tl, tr = float(np.nanmean(last[:, 2])), float(np.nanmean(last[:, 3]))
@@ -146,11 +148,23 @@ def main(argv=None):
     p.add_argument("--out", default="logs/verification/sessile.jsonl")
     p.add_argument("--tag", default=None, help="also write OUT_DIR/TAG_history.csv (as it runs) and "
                    "OUT_DIR/TAG_state.npz (the final state, format of state.npz)")
+    p.add_argument("--samples", type=int, default=200, help="history rows over [0, t_end] (default 200)")
+    p.add_argument("--checkpoint-every", type=int, default=0, metavar="STEPS",
+                   help="with --tag: save OUT_DIR/TAG_checkpoint.npz every STEPS steps (atomic)")
+    p.add_argument("--resume", action="store_true",
+                   help="with --tag: continue from OUT_DIR/TAG_checkpoint.npz and the rows of TAG_history.csv "
+                        "(a longer --t-end extends a finished run)")
     a = p.parse_args(argv)
+    if (a.checkpoint_every or a.resume) and not a.tag:
+        p.error("--checkpoint-every and --resume need --tag")
+    if a.samples < 1:
+        p.error(f"--samples must be >= 1, got {a.samples}")
     from refsph.scene import apply_overrides
     sc = apply_overrides(sessile_scene(a.theta, a.delta, a.nx, a.g), a.set)
     stem = Path(a.out).parent / a.tag if a.tag else None
-    r, sim = run_case(sc, a.t_end, history_csv=None if stem is None else f"{stem}_history.csv")
+    ckpt = f"{stem}_checkpoint.npz" if (a.checkpoint_every or a.resume) else None
+    r, sim = run_case(sc, a.t_end, samples=a.samples, history_csv=None if stem is None else f"{stem}_history.csv",
+                      checkpoint=ckpt, checkpoint_every=a.checkpoint_every or 5000, resume=a.resume)
     r["overrides"] = a.set
     if stem is not None:
         np.savez(f"{stem}_state.npz", **sim.state_arrays())
