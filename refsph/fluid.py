@@ -89,7 +89,9 @@ def viscous_pair_coefficient(pairs, F, r2, mu_ij, V2, eta2):
     v += pairs.gather_j(V2)
     v *= mu_ij
     v *= F
-    v *= r2 / (r2 + eta2)
+    t = r2 + eta2
+    np.divide(r2, t, out=t)
+    v *= t
     return v
 
 
@@ -112,15 +114,13 @@ def pair_velocity_difference(pairs, u, override=None):
 
     override = (pair indices, (k, 2) values): u_j as seen by i on those pairs (a dummy's ghost velocity)."""
     ux, uy = np.ascontiguousarray(u[:, 0]), np.ascontiguousarray(u[:, 1])
-    dux, duy = pairs.gather_j(ux), pairs.gather_j(uy)
+    ujx, ujy = pairs.gather_j(ux), pairs.gather_j(uy)
     if override is not None:
-        dux[override[0]] = override[1][:, 0]
-        duy[override[0]] = override[1][:, 1]
-    dux -= pairs.gather_i(ux)
-    duy -= pairs.gather_i(uy)
-    np.negative(dux, out=dux)
-    np.negative(duy, out=duy)
-    return dux, duy
+        ujx[override[0]] = override[1][:, 0]
+        ujy[override[0]] = override[1][:, 1]
+    np.subtract(pairs.gather_i(ux), ujx, out=ujx)
+    np.subtract(pairs.gather_i(uy), ujy, out=ujy)
+    return ujx, ujy
 
 
 def harmonic_mean_viscosity(mu_i, mu_j):

@@ -49,17 +49,18 @@ def kernel_pair_values(r2, h: float):
     """
     A = kernel_normalisation(h)
     q2 = r2 * (1.0 / (h * h))
-    e = np.exp(-q2)
+    outside = q2 >= CUTOFF_Q2        # zero from 3h on (see CUTOFF_Q2)
+    e = np.negative(q2)
+    np.exp(e, out=e)
     e -= E9                          # exp(-q^2) - e^-9 >= 0 inside 3h
-    inside = q2 < CUTOFF_Q2          # zero from 3h on (see CUTOFF_Q2)
-    e *= inside
+    np.putmask(e, outside, 0.0)
     F = (-2.0 * A / (h * h)) * e
     q2 -= 9.0                        # W = A (e^-q2 - e^-9 - e^-9 (9 - q^2)) = A (e + e^-9 (q^2 - 9))
     q2 *= E9
     q2 += e
-    q2 *= inside
-    W = A * q2
-    return W, F
+    np.putmask(q2, outside, 0.0)
+    q2 *= A
+    return q2, F
 
 
 def lattice_kernel_sum(h: float, dx: float) -> float:

@@ -366,10 +366,13 @@ class Simulation:
         if self.viscous_on:                                             # Eq. 8: g_ij = v u_ij
             dux, duy = pair_velocity_difference(pi, uall, u_override)
             vp = viscous_pair_coefficient(pi, pg.F, pg.r2, self.mu_ij, V2, s.viscosity_eta2 * self.h ** 2)
-            gx = vp * dux
-            gx -= sp * pg.rx
-            gy = vp * duy
-            gy -= sp * pg.ry
+            gx, gy = dux, duy                                           # in place: u_ij is not kept
+            gx *= vp
+            t = sp * pg.rx
+            gx -= t
+            gy *= vp
+            np.multiply(sp, pg.ry, out=t)
+            gy -= t
             ev.extra["viscous_coefficient"] = vp
         else:
             gx, gy = -sp * pg.rx, -sp * pg.ry
