@@ -24,7 +24,7 @@ from .fluid import (equation_of_state, tait_internal_energy, harmonic_mean_visco
 from .fluid import accelerations
 from .kernel import SUPPORT, kernel, kernel_pair_values, lattice_kernel_sum
 from ._perf import tune_malloc
-from .neighbours import PairIndex, VerletList, spatial_order
+from .neighbours import PairIndex, VerletList, row_norm2, spatial_order
 from .scene import Scene, SceneError
 from .scenes import build
 from .surface_tension import (colour_gradient, colour_pairs, curvature, curvature_at_interface, curvature_renormalised,
@@ -465,7 +465,7 @@ class Simulation:
     def time_step(self):
         """Eqs. 15-17 at the current state; returns (dt, limiting criterion, all criteria)."""
         s = self.scene
-        umax = float(np.sqrt(np.max(np.einsum("ij,ij->i", self.u, self.u), initial=0.0)))
+        umax = float(np.sqrt(np.max(row_norm2(self.u), initial=0.0)))
         if not np.isfinite(umax):
             self.check_invariants()          # names the particles with non-finite velocities
         crit = time_step_criteria(self.h, self.c_max, umax, self.rho_min, s.sigma, self.rho_over_mu_min,
@@ -545,7 +545,7 @@ class Simulation:
         v = self.u if self.a is None else self.u + (0.5 * dt) * self.a
         d = self.x + dt * v                      # fluid rows only: the dummies never move
         d -= self.verlet.x_build[:self.nf]
-        return bool(np.max(np.einsum("ij,ij->i", d, d), initial=0.0) > (0.5 * self.verlet.skin) ** 2)
+        return bool(np.max(row_norm2(d), initial=0.0) > (0.5 * self.verlet.skin) ** 2)
 
     def step(self):
         """Advance one time step with the scene's integrator; check invariants."""

@@ -75,7 +75,7 @@ def corrected_colour_gradient(gradC, L, has_normal):
 
 def unit_normals(gradC, has_normal):
     """Eq. (11): n_i = gradC_i/|gradC_i| on particles with normals, 0 elsewhere.  Returns (n, |gradC|)."""
-    mag = np.sqrt(np.einsum("ij,ij->i", gradC, gradC))
+    mag = np.sqrt(gradC[:, 0] * gradC[:, 0] + gradC[:, 1] * gradC[:, 1])
     ok = has_normal & (mag > 0)
     nrm = np.zeros_like(gradC)
     nrm[ok] = gradC[ok] / mag[ok, None]
