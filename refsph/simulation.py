@@ -77,6 +77,12 @@ class Evaluation:
     #                                             for observers (port kit: refsph.golden)
 
 
+def _finite_sum(a) -> bool:
+    """True when the sum of `a` is finite, so every element is (False may also mean an overflow)."""
+    with np.errstate(over="ignore", invalid="ignore"):
+        return bool(np.isfinite(a.sum()))
+
+
 def _spread(a, nodes, n, fill=0):
     """A band array (one row per band node) as an n-row array, `fill` off the band."""
     out = np.full((n,) + a.shape[1:], fill, dtype=a.dtype)
@@ -591,7 +597,7 @@ class Simulation:
         # fast paths: a sum is finite when every term is (an overflow to inf only sends it to the exact test),
         # column extremes instead of per-particle masks; the masks are built only to name a violation
         for name, arr in (("positions", self.x), ("velocities", self.u)):
-            if np.isfinite(arr.sum()):
+            if _finite_sum(arr):
                 continue
             bad = ~np.isfinite(arr).all(axis=1)
             if bad.any():
@@ -601,7 +607,7 @@ class Simulation:
         ev = getattr(self, "last_eval", None)
         if ev is not None:
             for name, arr in (("density", ev.density[:self.nf]), ("pressure", ev.pressure[:self.nf])):
-                if np.isfinite(arr.sum()):
+                if _finite_sum(arr):
                     continue
                 bad = ~np.isfinite(arr)
                 if bad.any():

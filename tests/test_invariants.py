@@ -156,3 +156,14 @@ def test_clean_runs_pass_every_check():
     for sc in (periodic(perturbation=0.1), walled()):
         sim = stepped(sc, 10)
         sim.check_invariants()
+
+
+def test_fast_finite_check_overflow_is_no_violation():
+    """The finite checks sum each array first (one pass); a sum that overflows to inf from finite values
+    falls through to the per-particle test, which finds nothing: no error."""
+    sim = stepped(periodic())
+    sim.u[:3] = 1e308                       # finite, but their sum overflows
+    sim.check_invariants()
+    sim.u[5, 1] = np.nan                    # and a real violation is still named
+    with pytest.raises(InstabilityError, match="non-finite velocities"):
+        sim.check_invariants()

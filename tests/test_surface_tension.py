@@ -156,3 +156,48 @@ def test_gradient_correction_matrix_is_the_identity_on_a_lattice_and_sees_a_gap(
     gc = corrected_colour_gradient(g, Lg, has)
     assert np.allclose(np.einsum("kab,kb->ka", Lg[has], gc[has]), g[has], rtol=1e-10)
     assert np.array_equal(gc[~has], g[~has])
+
+
+@pytest.mark.parametrize("scene_name", ["square-drop", "sessile"])
+def test_band_index_space_equals_the_full_index_computation(scene_name):
+    """Simulation._surface_tension runs Eqs. 9-14 in the band's own index space (band-sized arrays) and spreads
+    the results back.  The same stage functions over the band pairs in the full index space (n-sized arrays)
+    give the same arrays to the last bit, and zero off the band."""
+    from refsph.scenes import builtin_scene
+    from refsph.simulation import Simulation
+    from refsph.surface_tension import (colour_gradient, colour_pairs, curvature_at_interface,
+                                        curvature_renormalised, interface_distance, interface_particles,
+                                        other_phase_fraction, surface_tension_force, unit_normals)
+    from refsph.neighbours import PairIndex
+    sc = builtin_scene(scene_name).replace(nx=40, box_x=4e-3, box_y=2e-3 if scene_name == "sessile" else 4e-3,
+                                           lump_x=1.6e-3, lump_y=0.8e-3 if scene_name == "sessile" else 1.6e-3)
+    sim = Simulation(sc)
+    for _ in range(20):
+        sim.step()
+    ev = sim.evaluate(sim.x, sim.u)
+    pg, bp, n = ev.pairs, sim.band_pairs, sim.n
+    gi, gj = pg.index.i[bp], pg.index.j[bp]
+    rx, ry, r2, W, F = pg.rx[bp], pg.ry[bp], pg.r2[bp], pg.W[bp], pg.F[bp]
+    if sim.contact_on:
+        di, dj, *geo = sim.dd_pairs
+        gi, gj = np.concatenate([gi, di]), np.concatenate([gj, dj])
+        rx, ry, r2, W, F = (np.concatenate([a, b]) for a, b in zip((rx, ry, r2, W, F), geo))
+    bi = PairIndex(gi, gj, n)
+    col = sim.colour
+    cross = colour_pairs(bi, W, col)
+    gradC = colour_gradient(bi.subset(cross), F[cross], rx[cross], ry[cross], ev.density, ev.volume)
+    has = interface_particles(bi, cross)
+    normals, _ = unit_normals(gradC, has)
+    use = bi.gather_i(has) & bi.gather_j(has) & (W > 0)
+    kappa = curvature_renormalised(bi.subset(use), F[use], rx[use], ry[use], normals, has, col, ev.volume)
+    assert np.array_equal(kappa, ev.curvature_raw)
+    kappa = curvature_at_interface(kappa, interface_distance(other_phase_fraction(bi, W, cross, ev.volume), sim.h))
+    fs = surface_tension_force(kappa, gradC, sc.sigma, has)
+    fs[sim.nf:] = 0.0
+    for name, full, band in (("grad_c", gradC, ev.grad_c), ("has_normal", has, ev.has_normal),
+                             ("normals", normals, ev.normals), ("f_tension", fs, ev.extra["f_tension"])):
+        assert np.array_equal(full, band), name
+    assert np.array_equal(kappa, ev.curvature)
+    off = np.ones(n, bool)
+    off[sim.band_nodes] = False
+    assert off.any() and has.sum() > 20 and not np.any(ev.grad_c[off]) and not np.any(ev.curvature[off])

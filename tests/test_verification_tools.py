@@ -120,3 +120,12 @@ def test_laplace_half_box_balance_crossing_pairs_equal_the_pressure_force_on_the
     assert abs(b["F_P"]["liquid-liquid"]) > 1e-3      # the chord term: not a trivially empty sum
     # the lump is still square after 3 steps: its upper half's tension is still that of the square's corners
     assert 0.8 < b["st_factor"] < 1.2
+
+
+def test_sessile_cli_checkpoint_options_need_a_tag_and_valid_samples(capsys):
+    from verification.sessile.sessile import main
+    for argv, text in ((["--resume"], "need --tag"), (["--checkpoint-every", "100"], "need --tag"),
+                       (["--samples", "0"], "--samples must be >= 1")):
+        with pytest.raises(SystemExit) as e:
+            main(argv)
+        assert e.value.code == 2 and text in capsys.readouterr().err
