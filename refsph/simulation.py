@@ -273,6 +273,14 @@ class Simulation:
                 # needs that pair; the band test would drop it (measured on a curved floor: 1.3% in f^S)
                 self.band_dd = np.arange(len(di))
                 bi, bj = np.concatenate([bi, di[self.band_dd]]), np.concatenate([bj, dj[self.band_dd]])
+                # the band's pair geometry: the dummy-dummy part is fixed, so it is filled once per rebuild and each
+                # evaluation writes only the fluid part (rx, ry, r2, W, F)
+                nb = len(self.band_pairs)
+                self._band_geometry = []
+                for b in self.dd_pairs[2:]:
+                    buf = np.empty(nb + len(self.band_dd))
+                    buf[nb:] = b[self.band_dd]
+                    self._band_geometry.append(buf)
             # the band in its own index space (the particles its pairs touch, in global order, so sums keep their
             # order and values): every per-particle array of Eqs. 9-14 is then as long as the band, not as n
             nodes = np.zeros(n, bool)
@@ -394,10 +402,12 @@ class Simulation:
     def _surface_tension(self, ev: Evaluation):
         s, pg = self.scene, ev.pairs
         bp, bi = self.band_pairs, self.band_index
-        rx, ry, r2, W, F = pg.rx[bp], pg.ry[bp], pg.r2[bp], pg.W[bp], pg.F[bp]
         if self.contact_on:
-            k = self.band_dd
-            rx, ry, r2, W, F = (np.concatenate([a, b[k]]) for a, b in zip((rx, ry, r2, W, F), self.dd_pairs[2:]))
+            for a, buf in zip((pg.rx, pg.ry, pg.r2, pg.W, pg.F), self._band_geometry):
+                np.take(a, bp, out=buf[:len(bp)])
+            rx, ry, r2, W, F = self._band_geometry
+        else:
+            rx, ry, r2, W, F = pg.rx[bp], pg.ry[bp], pg.r2[bp], pg.W[bp], pg.F[bp]
         # Eqs. 9-14 run in the band's index space (`band_nodes`, local ids); the results are spread back to all
         # n particles at the end (zero off the band, as the sums over band pairs give there)
         nodes, n = self.band_nodes, self.n

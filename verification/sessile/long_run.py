@@ -3,7 +3,9 @@ equilibrium: no drift of the contact angle beyond 0.5 deg, no particle escape, s
 
 Reads the history CSV that `verification/sessile/sessile.py --tag TAG` writes (TAG_history.csv) and prints:
   t_eq        the time to equilibrium of sessile.py (kinetic energy below 1e-3 of its peak from then on and the
-              cap angle changing by less than 0.5 deg over the next 5 ms); with --ke-frac a looser KE criterion
+              cap angle changing by less than 0.5 deg over the next 5 ms); with --ke-frac a looser KE criterion,
+              with --dtheta / --window a stricter angle criterion (a drop that still settles at 0.4 deg per 20 ms
+              passes the 0.5 deg / 5 ms rule, so its hold would count the settling as drift)
   hold        t_end / t_eq (target >= 10)
   drift       over [t_eq, t_end]: max - min of the cap angle and of the circle-fit angle, and the change of the
               local-fit angles L / R between the first and the last 10% of that window (means)
@@ -23,12 +25,12 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[2]))
 from verification.sessile.sessile import equilibrium_time  # noqa: E402
 
 
-def analyse(csv, ke_frac=1e-3):
+def analyse(csv, ke_frac=1e-3, dtheta=0.5, window=5e-3):
     d = np.genfromtxt(csv, delimiter=",", names=True)
     t = d["t_s"]
     hist = np.stack([t, d["kinetic_energy_J_per_m"], d["theta_left_deg"], d["theta_right_deg"], d["theta_cap_deg"],
                      d["theta_circle_deg"]], 1)
-    teq = equilibrium_time(hist, ke_frac=ke_frac)
+    teq = equilibrium_time(hist, ke_frac=ke_frac, dtheta=dtheta, window=window)
     out = dict(file=str(csv), t_end=float(t[-1]), t_eq=teq, ke_peak=float(hist[:, 1].max()),
                ke_end=float(hist[-1, 1]))
     w = t >= (teq if teq is not None else 0.5 * t[-1])
@@ -52,12 +54,16 @@ def main(argv=None):
     p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     p.add_argument("csv", nargs="+")
     p.add_argument("--ke-frac", type=float, default=1e-3)
+    p.add_argument("--dtheta", type=float, default=0.5, help="rest rule: cap angle within this (deg) ...")
+    p.add_argument("--window", type=float, default=5e-3, help="... over this long (s); defaults: sessile.py's rule")
     a = p.parse_args(argv)
+    print(f"rest rule: kinetic energy below {a.ke_frac:g} of its peak from then on, cap angle within {a.dtheta:g} deg "
+          f"over {a.window * 1e3:g} ms")
     print("| run | t_end (s) | t_eq (s) | hold t_end/t_eq | window (s) | cap range (deg) | circle range (deg) | "
           "cap first / last 10% | local L / R change (deg) | KE peak / end (J/m) | max |u| last 10%: fluid / liquid (m/s) |")
     print("|---|---|---|---|---|---|---|---|---|---|---|")
     for f in a.csv:
-        r = analyse(f, a.ke_frac)
+        r = analyse(f, a.ke_frac, a.dtheta, a.window)
         teq = "not reached" if r["t_eq"] is None else f"{r['t_eq']:.4f}"
         hold = "-" if r["hold"] is None else f"{r['hold']:.1f}"
         u = f"{r.get('umax_tail', float('nan')):.2e} / {r.get('umax_liquid_tail', float('nan')):.2e}"
