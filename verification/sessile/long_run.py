@@ -25,7 +25,20 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[2]))
 from verification.sessile.sessile import equilibrium_time  # noqa: E402
 
 
-def analyse(csv, ke_frac=1e-3, dtheta=0.5, window=5e-3):
+MEASURES = (("cap", "theta_cap_deg"), ("circle", "theta_circle_deg"), ("local L", "theta_left_deg"),
+            ("local R", "theta_right_deg"))
+
+
+def block_drift(t, v, block):
+    """Over consecutive blocks of `block` seconds: (range of the samples, range of the block means, last block
+    mean - first block mean).  The block means separate a drift of the angle from the jitter of one sample (at
+    50x25 the cap angle moves by about 1.4 deg per 0.1 dx of the top particle's height)."""
+    k = np.floor((t - t[0]) / block).astype(int)
+    means = np.array([np.nanmean(v[k == b]) for b in np.unique(k) if np.any(np.isfinite(v[k == b]))])
+    return float(np.nanmax(v) - np.nanmin(v)), float(means.max() - means.min()), float(means[-1] - means[0])
+
+
+def analyse(csv, ke_frac=1e-3, dtheta=0.5, window=5e-3, block=0.02):
     d = np.genfromtxt(csv, delimiter=",", names=True)
     t = d["t_s"]
     hist = np.stack([t, d["kinetic_energy_J_per_m"], d["theta_left_deg"], d["theta_right_deg"], d["theta_cap_deg"],
@@ -44,6 +57,7 @@ def analyse(csv, ke_frac=1e-3, dtheta=0.5, window=5e-3):
                cap_first_last=(float(np.nanmean(d["theta_cap_deg"][first])), float(np.nanmean(d["theta_cap_deg"][last]))),
                local_change=(float(np.nanmean(d["theta_left_deg"][last]) - np.nanmean(d["theta_left_deg"][first])),
                              float(np.nanmean(d["theta_right_deg"][last]) - np.nanmean(d["theta_right_deg"][first]))))
+    out["blocks"] = {name: block_drift(tw, d[col][w], block) for name, col in MEASURES}
     tail = t >= t[-1] - 0.1 * t[-1]
     if "umax_m_per_s" in d.dtype.names:
         out.update(umax_tail=float(d["umax_m_per_s"][tail].max()), umax_liquid_tail=float(d["umax_liquid_m_per_s"][tail].max()))
@@ -56,20 +70,31 @@ def main(argv=None):
     p.add_argument("--ke-frac", type=float, default=1e-3)
     p.add_argument("--dtheta", type=float, default=0.5, help="rest rule: cap angle within this (deg) ...")
     p.add_argument("--window", type=float, default=5e-3, help="... over this long (s); defaults: sessile.py's rule")
+    p.add_argument("--block", type=float, default=0.02, help="block length (s) of the drift table's means")
     a = p.parse_args(argv)
     print(f"rest rule: kinetic energy below {a.ke_frac:g} of its peak from then on, cap angle within {a.dtheta:g} deg "
           f"over {a.window * 1e3:g} ms")
     print("| run | t_end (s) | t_eq (s) | hold t_end/t_eq | window (s) | cap range (deg) | circle range (deg) | "
           "cap first / last 10% | local L / R change (deg) | KE peak / end (J/m) | max |u| last 10%: fluid / liquid (m/s) |")
     print("|---|---|---|---|---|---|---|---|---|---|---|")
+    rows = []
     for f in a.csv:
-        r = analyse(f, a.ke_frac, a.dtheta, a.window)
+        r = analyse(f, a.ke_frac, a.dtheta, a.window, a.block)
+        rows.append(r)
         teq = "not reached" if r["t_eq"] is None else f"{r['t_eq']:.4f}"
         hold = "-" if r["hold"] is None else f"{r['hold']:.1f}"
         u = f"{r.get('umax_tail', float('nan')):.2e} / {r.get('umax_liquid_tail', float('nan')):.2e}"
         print(f"| {Path(f).name} | {r['t_end']:.3f} | {teq} | {hold} | {r['window'][0]:.3f}-{r['window'][1]:.3f} | "
               f"{r['cap_range']:.2f} | {r['circle_range']:.2f} | {r['cap_first_last'][0]:.2f} / {r['cap_first_last'][1]:.2f} | "
               f"{r['local_change'][0]:+.2f} / {r['local_change'][1]:+.2f} | {r['ke_peak']:.1e} / {r['ke_end']:.1e} | {u} |")
+
+    print(f"\nOver [t_eq, t_end], blocks of {a.block * 1e3:g} ms: range of the samples / range of the block means / "
+          "last - first block mean (deg)")
+    print("| run | " + " | ".join(name for name, _ in MEASURES) + " |")
+    print("|---|" + "---|" * len(MEASURES))
+    for r in rows:
+        print(f"| {Path(r['file']).name} | " + " | ".join(
+            "{:.2f} / {:.2f} / {:+.2f}".format(*r["blocks"][name]) for name, _ in MEASURES) + " |")
 
 
 if __name__ == "__main__":
