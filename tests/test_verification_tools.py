@@ -129,3 +129,16 @@ def test_sessile_cli_checkpoint_options_need_a_tag_and_valid_samples(capsys):
         with pytest.raises(SystemExit) as e:
             main(argv)
         assert e.value.code == 2 and text in capsys.readouterr().err
+
+
+def test_long_run_block_drift_separates_a_drift_from_sample_jitter():
+    """verification/sessile/long_run.py block_drift: alternating +-0.4 deg jitter on a 0.3 deg linear drift gives a
+    sample range of about 1.1 deg but a block-mean range and a last - first change of about the drift."""
+    from verification.sessile.long_run import block_drift
+    t = np.arange(0.0, 1.0, 1e-3)
+    v = 55.0 + 0.3 * t + 0.4 * np.where(np.arange(len(t)) % 2 == 0, 1.0, -1.0)
+    raw, blocks, change = block_drift(t, v, 0.1)
+    assert abs(raw - 1.1) < 0.01
+    assert abs(blocks - 0.27) < 0.01 and abs(change - 0.27) < 0.01      # block means 0.05 ... 0.95 s apart
+    v[100:200] = np.nan                                                  # a block without a fit is skipped
+    assert abs(block_drift(t, v, 0.1)[1] - 0.27) < 0.01
