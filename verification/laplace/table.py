@@ -37,20 +37,20 @@ def main(argv):
     paths = [a for a in argv if a != "--balance"] or ["logs/verification/laplace.jsonl"]
     rows = sorted(load(paths), key=lambda r: (r["scheme"] != "renormalised", r.get("c_l", 10.0) != 10.0,
                                               -r["ratio"], -r.get("background_pressure", 0.1), r["R_over_dx"]))
-    print("| density ratio | R/dx | curvature | c_l (m/s) | P_b (B_l) | sigma/R (Pa) | measured dP (Pa) | error | "
-          "KE end/peak | steps | wall s |")
-    print("|---|---|---|---|---|---|---|---|---|---|---|")
+    print("| density ratio | R/dx | curvature | c_l (m/s) | mu_l (Pa s) | P_b (B_l) | sigma/R (Pa) | "
+          "measured dP (Pa) | error | KE end/peak | steps | wall s |")
+    print("|---|---|---|---|---|---|---|---|---|---|---|---|")
     for r in rows:
         print(f"| {r['ratio']:g} | {r['R_over_dx']:.1f} | {curvature_label(r)} | {r.get('c_l', 10.0):g} | "
-              f"{r.get('background_pressure', 0.1):g} | {r['sigma_over_R']:.2f} | {r['dP']:.2f} | "
+              f"{r.get('mu_l', float('nan')):g} | {r.get('background_pressure', 0.1):g} | {r['sigma_over_R']:.2f} | {r['dP']:.2f} | "
               f"{100 * r['rel_error']:+.1f}% | {r['ke_end_over_peak']:.1e} | {r['steps']} | {r['wall_time']:.0f} |")
     if not bal:
         return 0
     print()
-    print("| density ratio | R/dx | P_b (B_l) | surface-tension integral st_factor - 1 | pressure-term part "
-          "dP_eos/dP_force - 1 | dP_eos error (final state) | dP_eos - dP_force (Pa) | balance residual / 2 sigma | "
+    print("| density ratio | R/dx | mu_l (Pa s) | P_b (B_l) | surface-tension integral st_factor - 1 | "
+          "pressure-term part dP_eos/dP_force - 1 | dP_eos error (final state) | dP_eos - dP_force (Pa) | balance residual / 2 sigma | "
           "outer liquid: nearest gas / nearest liquid (dx) | q_l - 1 | q_g - 1 | virial-predicted dP_eos error |")
-    print("|---|---|---|---|---|---|---|---|---|---|---|---|")
+    print("|---|---|---|---|---|---|---|---|---|---|---|---|---|")
     for r in rows:
         ck = r.get("checkpoint")
         if stored is not None:
@@ -63,8 +63,8 @@ def main(argv):
                 continue
             b = json.loads(bj.read_text())
         s = b["sigma_over_R"]
-        print(f"| {r['ratio']:g} | {r['R_over_dx']:.1f} | {r.get('background_pressure', 0.1):g} | "
-              f"{b['st_factor'] - 1:+.2%} | {b['dP_eos'] / b['dP_force'] - 1:+.2%} | {b['dP_eos'] / s - 1:+.2%} | "
+        print(f"| {r['ratio']:g} | {r['R_over_dx']:.1f} | {r.get('mu_l', float('nan')):g} | "
+              f"{r.get('background_pressure', 0.1):g} | {b['st_factor'] - 1:+.2%} | {b['dP_eos'] / b['dP_force'] - 1:+.2%} | {b['dP_eos'] / s - 1:+.2%} | "
               f"{b['dP_eos'] - b['dP_force']:+.3f} | {b['residual_y'] / (2 * b['sigma']):+.2%} | "
               f"{b.get('cross_phase_nearest_dx', float('nan')):.3f} / "
               f"{b.get('same_phase_nearest_dx', float('nan')):.3f} | "
