@@ -42,13 +42,15 @@ def main(argv):
     print("|---|---|---|---|---|---|---|---|---|---|---|---|")
     for r in rows:
         print(f"| {r['ratio']:g} | {r['R_over_dx']:.1f} | {curvature_label(r)} | {r.get('c_l', 10.0):g} | "
-              f"{r.get('mu_l', float('nan')):g} | {r.get('background_pressure', 0.1):g} | {r['sigma_over_R']:.2f} | {r['dP']:.2f} | "
+              f"{r.get('mu_l', float('nan')):g} | {r.get('background_pressure', 0.1):g} | {r['sigma_over_R']:.2f} | "
+              f"{r['dP']:.2f} | "
               f"{100 * r['rel_error']:+.1f}% | {r['ke_end_over_peak']:.1e} | {r['steps']} | {r['wall_time']:.0f} |")
     if not bal:
         return 0
     print()
     print("| density ratio | R/dx | mu_l (Pa s) | P_b (B_l) | surface-tension integral st_factor - 1 | "
-          "pressure-term part dP_eos/dP_force - 1 | dP_eos error (final state) | dP_eos - dP_force (Pa) | balance residual / 2 sigma | "
+          "pressure-term part dP_eos/dP_force - 1 | dP_eos error (final state) | dP_eos - dP_force (Pa) | "
+          "balance residual / 2 sigma | "
           "outer liquid: nearest gas / nearest liquid (dx) | q_l - 1 | q_g - 1 | virial-predicted dP_eos error |")
     print("|---|---|---|---|---|---|---|---|---|---|---|---|---|")
     for r in rows:
@@ -64,7 +66,8 @@ def main(argv):
             b = json.loads(bj.read_text())
         s = b["sigma_over_R"]
         print(f"| {r['ratio']:g} | {r['R_over_dx']:.1f} | {r.get('mu_l', float('nan')):g} | "
-              f"{r.get('background_pressure', 0.1):g} | {b['st_factor'] - 1:+.2%} | {b['dP_eos'] / b['dP_force'] - 1:+.2%} | {b['dP_eos'] / s - 1:+.2%} | "
+              f"{r.get('background_pressure', 0.1):g} | {b['st_factor'] - 1:+.2%} | "
+              f"{b['dP_eos'] / b['dP_force'] - 1:+.2%} | {b['dP_eos'] / s - 1:+.2%} | "
               f"{b['dP_eos'] - b['dP_force']:+.3f} | {b['residual_y'] / (2 * b['sigma']):+.2%} | "
               f"{b.get('cross_phase_nearest_dx', float('nan')):.3f} / "
               f"{b.get('same_phase_nearest_dx', float('nan')):.3f} | "
