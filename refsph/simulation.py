@@ -249,6 +249,12 @@ class Simulation:
         mu = np.concatenate([self.fluid_props["mu"], np.zeros(self.nw)])
         muij = harmonic_mean_viscosity(mu[i], mu[j])
         self.fw = np.nonzero(j >= nf)[0]            # fluid-wall pairs: i fluid, j dummy (i < j)
+        if self.nw:                         # their index subsets by the fluid's phase, fixed until the next build
+            fi, wj = i[self.fw], j[self.fw]
+            lp = self.fluid_props["phase"][fi] == LIQUID
+            self._fw_sets = dict(fi=fi, wj=wj, k=wj - nf, liq=lp, fw_l=self.fw[lp], fw_g=self.fw[~lp],
+                                 fi_l=fi[lp], wj_l=wj[lp], k_l=wj[lp] - nf,
+                                 fi_g=fi[~lp], wj_g=wj[~lp], k_g=wj[~lp] - nf)
         if self.nw:
             if self.scene.wall_slip == "no-slip":
                 muij[self.fw] = mu[i[self.fw]]        # the fluid's own viscosity against the wall
@@ -338,10 +344,10 @@ class Simulation:
         p_override = u_override = None
         kept = {}                            # intermediate stage outputs kept for observers (port kit)
         if nw:
-            fw = self.fw
-            fi, wj, Wfw = i[fw], j[fw], pg.W[fw]
-            k = wj - nf
-            liq_pair = fp["phase"][fi] == LIQUID
+            fw, c = self.fw, self._fw_sets
+            fi, wj, k, liq_pair = c["fi"], c["wj"], c["k"], c["liq"]
+            Wfw = pg.W[fw]
+            W_l, W_g = pg.W[c["fw_l"]], pg.W[c["fw_g"]]
             if self.summation_wall:
                 # dummies: fixed particles with their own number density and Tait law (D15)
                 n_w = nd[nf:] + self.wall_nd_static
@@ -349,8 +355,8 @@ class Simulation:
                 V[nf:] = 1.0 / n_w
                 kept["wall_number_density"] = n_w
                 if s.wall_slip == "no-slip":
-                    swl = np.bincount(k[liq_pair], Wfw[liq_pair], nw)
-                    swg = np.bincount(k[~liq_pair], Wfw[~liq_pair], nw)
+                    swl = np.bincount(c["k_l"], W_l, nw)
+                    swg = np.bincount(c["k_g"], W_g, nw)
             else:
                 # dummies: one pressure (and ghost velocity) per fluid phase, each fluid particle sees its own (D14)
                 byp = wall_pressure_by_phase(fi, wj, Wfw, pg.rx[fw], pg.ry[fw], P, rho, self.gravity_vec, nw, nf,
@@ -361,8 +367,8 @@ class Simulation:
                 p_override = (fw, np.where(liq_pair, Pl[k], Pg[k]) * V[nf] ** 2)
             if s.wall_slip == "no-slip":
                 # ghost velocity per fluid phase (D14), used in the viscous term only
-                gl = wall_ghost_velocity(fi[liq_pair], wj[liq_pair], Wfw[liq_pair], uall, swl, nw, nf)
-                gg = wall_ghost_velocity(fi[~liq_pair], wj[~liq_pair], Wfw[~liq_pair], uall, swg, nw, nf)
+                gl = wall_ghost_velocity(c["fi_l"], c["wj_l"], W_l, uall, swl, nw, nf)
+                gg = wall_ghost_velocity(c["fi_g"], c["wj_g"], W_g, uall, swg, nw, nf)
                 ghost = np.where((swl > 0)[:, None], gl, gg)
                 kept["ghost_velocity_by_phase"] = {LIQUID: gl, GAS: gg}
                 u_override = (fw, np.where(liq_pair[:, None], gl[k], gg[k]))

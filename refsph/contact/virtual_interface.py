@@ -22,6 +22,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .. import GAS, LIQUID
+from ..neighbours import row_norm2
 
 
 @dataclass
@@ -105,7 +106,7 @@ def adjusting_force(positions, is_liquid, has_normal, kappa, grad_c_mag, contact
     f = np.zeros((len(positions), 2))
     members = []
     for k, c in enumerate(contacts):
-        near = is_liquid & has_normal & (np.linalg.norm(positions - c.p_wall, axis=1) < r_v)
+        near = is_liquid & has_normal & (row_norm2(positions - c.p_wall) < r_v * r_v)
         idx = np.nonzero(near)[0]
         kap = kappa[idx] if kappa_ref is None else kappa[idx] - kappa_ref[k]
         f[idx] += (-delta * kap * grad_c_mag[idx])[:, None] * c.tangent[None, :]
@@ -195,7 +196,7 @@ def young_adjusting_force(positions, is_liquid, has_normal, grad_c_mag, volume, 
     f = np.zeros((len(positions), 2))
     members, forces = [], []
     for c, th in zip(contacts, theta_deg):
-        near = is_liquid & has_normal & (np.linalg.norm(positions - c.p_wall, axis=1) < r_v)
+        near = is_liquid & has_normal & (row_norm2(positions - c.p_wall) < r_v * r_v)
         idx = np.nonzero(near)[0]
         F = young_force_eq19(sigma, theta_eq_deg, th) if np.isfinite(th) else 0.0
         w = grad_c_mag[idx]
