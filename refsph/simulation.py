@@ -252,7 +252,8 @@ class Simulation:
         if self.nw:                         # their index subsets by the fluid's phase, fixed until the next build
             fi, wj = i[self.fw], j[self.fw]
             lp = self.fluid_props["phase"][fi] == LIQUID
-            self._fw_sets = dict(fi=fi, wj=wj, k=wj - nf, liq=lp, fw_l=self.fw[lp], fw_g=self.fw[~lp],
+            self._fw_sets = dict(fi=fi, wj=wj, k=wj - nf, liq=lp, liq_at=np.nonzero(lp)[0],
+                                 fw_l=self.fw[lp], fw_g=self.fw[~lp],
                                  fi_l=fi[lp], wj_l=wj[lp], k_l=wj[lp] - nf,
                                  fi_g=fi[~lp], wj_g=wj[~lp], k_g=wj[~lp] - nf)
         if self.nw:
@@ -371,7 +372,9 @@ class Simulation:
                 gg = wall_ghost_velocity(c["fi_g"], c["wj_g"], W_g, uall, swg, nw, nf)
                 ghost = np.where((swl > 0)[:, None], gl, gg)
                 kept["ghost_velocity_by_phase"] = {LIQUID: gl, GAS: gg}
-                u_override = (fw, np.where(liq_pair[:, None], gl[k], gg[k]))
+                ug = gg[k]                                           # u_j seen by i: its own phase's ghost
+                ug[c["liq_at"]] = gl[c["k_l"]]
+                u_override = (fw, ug)
             uall[nf:] = 0.0
         ev = Evaluation(pg, nd, rho, V, P, ghost)
         ev.extra["x"] = x
@@ -457,7 +460,7 @@ class Simulation:
             if s.adjust_variant == "young":                                 # deviation D19
                 fa, members, forces = self._young_force(ev, xall, liq, has, gradC, r_v)
             else:
-                fa, members = adjusting_force(xall, liq, has, kappa, np.linalg.norm(gradC, axis=1), self.contacts,
+                fa, members = adjusting_force(xall, liq, has, kappa, np.sqrt(row_norm2(gradC)), self.contacts,
                                               r_v, s.adjust_delta * s.sigma, kref)
             ev.f_adjust = fa
             ev.extra["adjust_members"] = members
@@ -477,7 +480,7 @@ class Simulation:
             th = contact_angles_at_curved(pts, self.contacts, self.walls.curve, self.dx, band=band)
         else:
             th = contact_angles_at(pts, self.contacts, self.walls.fluid_region[2], self.dx, band=band)
-        fa, members, forces = young_adjusting_force(xall, liq, has, np.linalg.norm(gradC, axis=1), ev.volume,
+        fa, members, forces = young_adjusting_force(xall, liq, has, np.sqrt(row_norm2(gradC)), ev.volume,
                                                     self.contacts, r_v, s.sigma, s.theta_eq_deg, th)
         ev.extra["adjust_theta_measured"] = np.array(th)
         ev.extra["adjust_young_force"] = np.array(forces)
