@@ -86,10 +86,9 @@ def type_dummies(dummy_positions, contacts: list[ContactPoint], theta_input_deg:
             a, b = cs[0].p_wall, cs[1].p_wall
             ab = b - a
             s = np.clip(((x - a) @ ab) / max(ab @ ab, 1e-300), 0.0, 1.0)
-            dist = np.linalg.norm(x - (a + s[:, None] * ab), axis=1)
-            liquid &= dist < reach
+            liquid &= row_norm2(x - (a + s[:, None] * ab)) < reach * reach
         else:
-            liquid &= np.linalg.norm(x - cs[0].p_wall, axis=1) < reach
+            liquid &= row_norm2(x - cs[0].p_wall) < reach * reach
         colour[liquid] = LIQUID
     return colour
 
