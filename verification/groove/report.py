@@ -57,9 +57,12 @@ def equilibrium_time(h, dx, ke_frac=1e-3, dmove=0.5, window=5e-3):
 
 def run_key(r) -> str:
     """The reference entry of a run: case, delta_theta, end time (a run extended with --resume is another) and
-    the adjusting-force variant when it is not the paper's."""
+    the adjusting-force variant when it is not the paper's, the liquid viscosity when it is not 0.1 Pa s (the
+    settings of RESULTS' groove runs)."""
     v = r.get("adjust_variant", "paper")
-    return f"{r['case']} delta {r['delta_theta_deg']:g} t {r['time']:.3f}" + ("" if v == "paper" else f" {v}")
+    mu = r.get("mu_l", 0.1)
+    return (f"{r['case']} delta {r['delta_theta_deg']:g} t {r['time']:.3f}" + ("" if v == "paper" else f" {v}")
+            + ("" if mu == 0.1 else f" mu_l {mu:g}"))
 
 
 def analyse(folder: Path) -> dict:
