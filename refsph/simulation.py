@@ -256,7 +256,6 @@ class Simulation:
                                  fw_l=self.fw[lp], fw_g=self.fw[~lp],
                                  fi_l=fi[lp], wj_l=wj[lp], k_l=wj[lp] - nf,
                                  fi_g=fi[~lp], wj_g=wj[~lp], k_g=wj[~lp] - nf)
-        if self.nw:
             if self.scene.wall_slip == "no-slip":
                 muij[self.fw] = mu[i[self.fw]]        # the fluid's own viscosity against the wall
             else:
