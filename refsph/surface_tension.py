@@ -51,7 +51,8 @@ def interface_particles(pairs, cross):
 def gradient_correction_matrix(pairs, F, rx, ry, V):
     """L_i = sum_j V_j r_ji (x) grad_i W_ij = -sum_j V_j F_ij r_ij (x) r_ij over all neighbours (the identity in the
     continuum; its normal part falls where the neighbours thin out, e.g. at a gap between the phases).
-    Returns (n, 2, 2).  Used by the experimental option D22 (`colour_gradient_correction`)."""
+    Returns (n, 2, 2).  Used by the experimental option D22 (`colour_gradient_correction`) over all neighbours, and
+    by `curvature_renormalised` (D8) over the neighbours with normals."""
     Vi, Vj = pairs.gather_i(V), pairs.gather_j(V)
     L = np.empty((pairs.n, 2, 2))
     for (a, b), w in (((0, 0), F * rx * rx), ((0, 1), F * rx * ry), ((1, 1), F * ry * ry)):
@@ -123,11 +124,8 @@ def curvature_renormalised(pairs, F, rx, ry, normals, has_normal, cphase, V):
     n = pairs.n
     phi = np.where(pairs.gather_i(cphase) == pairs.gather_j(cphase), 1.0, -1.0)
     Vi, Vj = pairs.gather_i(V), pairs.gather_j(V)
-    mF = -F
-    a, b, c = mF * rx * rx, mF * rx * ry, mF * ry * ry
-    Mxx = pairs.sum_i(a * Vj) + pairs.sum_j(a * Vi)
-    Mxy = pairs.sum_i(b * Vj) + pairs.sum_j(b * Vi)
-    Myy = pairs.sum_i(c * Vj) + pairs.sum_j(c * Vi)
+    M = gradient_correction_matrix(pairs, F, rx, ry, V)          # over the neighbours with normals
+    Mxx, Mxy, Myy = M[:, 0, 0], M[:, 0, 1], M[:, 1, 1]
     det = Mxx * Myy - Mxy * Mxy
     ok = has_normal & (det > 1e-12 * (Mxx + Myy) ** 2)
     inv = np.divide(1.0, det, out=np.zeros(n), where=ok)
