@@ -78,6 +78,8 @@ def simulation_state(sim) -> tuple[dict, dict]:
         arrays["contact_g"] = np.array([c.g for c in cs], np.int64)
         for k in ("p", "p_wall", "tangent", "normal"):
             arrays["contact_" + k] = np.array([getattr(c, k) for c in cs], np.float64).reshape(len(cs), 2)
+    if len(sim.young_integral):
+        arrays["young_integral"] = np.array(sim.young_integral, np.float64)
     meta = dict(format=FORMAT, version=VERSION, refsph=__version__, scene=sim.scene.to_dict(),
                 nf=sim.nf, nw=sim.nw, step=sim.step_count, resort_pending=bool(sim._resort_pending),
                 evaluations=sim.evaluations, neighbour_builds=sim.verlet.builds,
@@ -191,6 +193,8 @@ def restore_simulation(arrays: dict, meta: dict, where: str = "checkpoint"):
             sim.contacts.append(ContactPoint(*(int(arrays["contact_" + n][k]) for n in ("side", "drop", "l", "g")),
                                              *(arrays["contact_" + n][k].copy() for n in ("p", "p_wall", "tangent",
                                                                                           "normal"))))
+    if "young_integral" in arrays:
+        sim.young_integral = arrays["young_integral"].copy()
     if "x_build" in arrays:
         # the same positions give the same cKDTree pairs, order and image shifts; the band lists depend
         # only on the fluid phases (and, with the contact angle, on every fluid-dummy pair), not on the

@@ -97,6 +97,11 @@ class Scene:
                                   choices=("p", "p_wall"))
     young_band: float = _f(1.5, "dx", "lower edge above the wall of the 4.5 dx tall local-fit band that measures the "
                            "angle of the 'young' variant (D19)", lo=0.5, hi=20.0)
+    young_integral_time: float = _f(0.0, "s", "integral time tau_I of the 'young' variant's integral action "
+                                    "(D23): dI/dt = (cos theta_eq - cos theta)/tau_I, F = sigma (cos theta_eq - "
+                                    "cos theta + I); 0: off (Eq. 19 alone)", lo=0.0, hi=10.0)
+    young_integral_window: float = _f(10.0, "deg", "D23 integrates only while |theta - theta_eq| is below this "
+                                      "(no wind-up while the drop spreads)", lo=0.0, lo_open=True, hi=90.0)
     contact_detection: str = _f("first-layer", "-", "how l and g are found: 'first-layer' rule or 'dilts' "
                                 "(arc coverage, section 3.3)", choices=("first-layer", "dilts"))
     dilts_radius: float = _f(1.5, "h", "coverage radius of the Dilts test (paper: 3h)", lo=0.5, hi=3.0)

@@ -152,6 +152,7 @@ class Simulation:
         # also need the (static) dummy-dummy pairs
         self.contact_on = bool(s.contact_angle and walls is not None)
         self.contacts, self.contact_diag = [], {}
+        self.young_integral = np.zeros(0)          # D23: per contact point, in units of sigma
         if self.contact_on:
             from .neighbours import find_pairs
             dd = find_pairs(self.wall_x, SUPPORT * self.h)
@@ -479,8 +480,9 @@ class Simulation:
             th = contact_angles_at_curved(pts, self.contacts, self.walls.curve, self.dx, band=band)
         else:
             th = contact_angles_at(pts, self.contacts, self.walls.fluid_region[2], self.dx, band=band)
+        integral = self.young_integral if s.young_integral_time > 0 else None       # deviation D23
         fa, members, forces = young_adjusting_force(xall, liq, has, np.sqrt(row_norm2(gradC)), ev.volume,
-                                                    self.contacts, r_v, s.sigma, s.theta_eq_deg, th)
+                                                    self.contacts, r_v, s.sigma, s.theta_eq_deg, th, integral)
         ev.extra["adjust_theta_measured"] = np.array(th)
         ev.extra["adjust_young_force"] = np.array(forces)
         return fa, members, forces
@@ -503,7 +505,19 @@ class Simulation:
         ev = self.last_eval if getattr(self, "last_eval", None) is not None else self.evaluate(self.x, self.u)
         if self.a is None and s.integrator == "kdk":
             self.a = ev.acceleration
+        old = self.contacts
+        if s.adjust_variant == "young" and s.young_integral_time > 0:                # deviation D23
+            # the last step's integral update (at its measured angles and dt), here so that a checkpoint
+            # between steps holds the integral its last evaluation used
+            from .contact.virtual_interface import young_integral_step
+            th = ev.extra.get("adjust_theta_measured")
+            if old and th is not None and len(th) == len(self.young_integral) and self.last_dt is not None:
+                self.young_integral = young_integral_step(self.young_integral, s.theta_eq_deg, th, self.last_dt,
+                                                          s.young_integral_time, s.young_integral_window)
         self.contacts = self.find_contact_points(ev)
+        if s.adjust_variant == "young" and s.young_integral_time > 0:
+            from .contact.virtual_interface import carry_young_integral
+            self.young_integral = carry_young_integral(old, self.young_integral, self.contacts, 3.0 * self.dx)
         theta_in = s.theta_eq_deg + s.delta_theta_deg                 # Eq. 27
         lines = self.contacts
         if s.virtual_line_anchor == "p":                              # deviation D17: the line passes through p

@@ -33,7 +33,10 @@ def walled_sessile(**kw):
 
 
 SCENES = {"periodic": periodic_drop(), "sessile-contact": walled_sessile(),
-          "sessile-pc-dilts-adami": walled_sessile(integrator="pc", contact_detection="dilts", wall_pressure="adami")}
+          "sessile-pc-dilts-adami": walled_sessile(integrator="pc", contact_detection="dilts", wall_pressure="adami"),
+          # D23: the integral of the measured-angle force is state that a checkpoint must carry
+          "sessile-young-integral": walled_sessile(adjust_variant="young", young_integral_time=1e-5,
+                                                   young_integral_window=90.0)}
 
 
 def assert_same_state(a: Simulation, b: Simulation):
@@ -42,6 +45,9 @@ def assert_same_state(a: Simulation, b: Simulation):
         assert np.array_equal(sa[k], sb[k]), k
     assert np.array_equal(a.x, b.x) and np.array_equal(a.u, b.u)          # also the same (sorted) row order
     assert np.array_equal(a.fluid_props["ids"], b.fluid_props["ids"])
+    assert np.array_equal(a.young_integral, b.young_integral)
+    if a.scene.young_integral_time > 0:
+        assert len(a.young_integral) == 2 and np.all(a.young_integral != 0.0)
     assert a.time == b.time and a.step_count == b.step_count and a.last_dt == b.last_dt
     assert np.array_equal(a.verlet.pairs.i, b.verlet.pairs.i) and np.array_equal(a.verlet.pairs.j, b.verlet.pairs.j)
 

@@ -185,3 +185,52 @@ def test_young_force_sums_to_eq19_along_tau_and_vanishes_at_theta_eq():
             assert np.all(has[m]) and np.all(np.linalg.norm(x[m] - c.p_wall, axis=1) < r_v)
     f, _, F = young_adjusting_force(x, liq, has, gmag, V, cs, r_v, sigma, 60.0, [60.0, np.nan])
     assert np.allclose(F, 0.0) and not f.any()
+
+
+def test_young_integral_adds_sigma_i_to_the_force_along_tau():
+    """D23: with an integral I per contact point the spread force sums to sigma (cos theta_eq - cos theta + I)
+    tau_w, and at theta = theta_eq it is sigma I alone."""
+    from refsph.contact.virtual_interface import young_adjusting_force
+    rng = np.random.default_rng(4)
+    cs = floor_contacts(-20 * DX, 20 * DX)
+    x = np.concatenate([rng.uniform([-23 * DX, 0], [-17 * DX, 3 * DX], (40, 2)),
+                        rng.uniform([17 * DX, 0], [23 * DX, 3 * DX], (40, 2))])
+    liq, has = np.ones(len(x), bool), np.ones(len(x), bool)
+    gmag, V = rng.uniform(1e3, 5e3, len(x)), np.full(len(x), DX * DX)
+    sigma = 0.072
+    integral = np.array([0.03, -0.05])
+    for th in (60.0, 50.0):
+        f, members, F = young_adjusting_force(x, liq, has, gmag, V, cs, 3 * DX, sigma, 60.0, [th, th], integral)
+        for c, m, Fk, ik in zip(cs, members, F, integral):
+            want = young_force_eq19(sigma, 60.0, th) + sigma * ik
+            assert Fk == pytest.approx(want, rel=1e-12)
+            assert np.allclose((f[m] * V[m, None]).sum(0), want * c.tangent, rtol=1e-12, atol=1e-18)
+
+
+def test_young_integral_step_integrates_clamps_and_holds_outside_its_window():
+    """D23: I_new = I + (cos theta_eq - cos theta) dt / tau_I inside the window, clamped to [-1, 1]; unchanged
+    outside the window and where theta is nan."""
+    from refsph.contact.virtual_interface import young_integral_step
+    I0 = np.array([0.0, 0.1, 0.2, 0.95, -0.3])
+    th = np.array([55.0, 65.0, 80.0, 51.0, np.nan])
+    out = young_integral_step(I0, 60.0, th, dt=2e-6, tau=1e-4, window_deg=10.0)
+    e = np.cos(np.radians(60.0)) - np.cos(np.radians(th))
+    assert out[0] == pytest.approx(0.02 * e[0], rel=1e-12) and out[0] < 0      # below theta_eq: retract (I < 0)
+    assert out[1] == pytest.approx(0.1 + 0.02 * e[1], rel=1e-12) and out[1] > 0.1
+    assert out[2] == 0.2 and out[4] == -0.3                                  # outside the window, nan
+    assert out[3] == pytest.approx(0.95 + 0.02 * e[3], rel=1e-12)
+    big = young_integral_step(np.array([0.99, -0.99]), 60.0, [69.0, 51.0], dt=1.0, tau=1e-3, window_deg=10.0)
+    assert np.array_equal(big, [1.0, -1.0])
+    assert np.array_equal(I0, [0.0, 0.1, 0.2, 0.95, -0.3])                  # the input is not changed
+
+
+def test_carry_young_integral_matches_side_and_nearest_point():
+    """D23: a contact point keeps the integral of the previous one on its side within reach; a new one starts
+    at 0; the order of the lists does not matter."""
+    from refsph.contact.virtual_interface import carry_young_integral
+    old = floor_contacts(-20 * DX, 20 * DX)
+    I_old = np.array([0.04, -0.02])
+    new = floor_contacts(-19.5 * DX, 21 * DX)[::-1]                          # right first
+    assert np.array_equal(carry_young_integral(old, I_old, new, 3 * DX), [-0.02, 0.04])
+    far = floor_contacts(-30 * DX, 20 * DX)
+    assert np.array_equal(carry_young_integral(old, I_old, far, 3 * DX), [0.0, -0.02])

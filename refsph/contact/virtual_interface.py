@@ -182,7 +182,7 @@ def contact_angles_at_curved(points, contacts: list[ContactPoint], curve, dx: fl
 
 
 def young_adjusting_force(positions, is_liquid, has_normal, grad_c_mag, volume, contacts: list[ContactPoint],
-                          r_v: float, sigma: float, theta_eq_deg: float, theta_deg):
+                          r_v: float, sigma: float, theta_eq_deg: float, theta_deg, integral=None):
     """Variant 'young' (deviation D19): Eq. (19) made the force that acts.  Per contact point the unbalanced
     Young force F = sigma (cos theta_eq - cos theta) (N/m, theta the measured angle) is spread along tau_w over
     the liquid particles with normals within r_v of p', weighted by |gradC_i|:
@@ -190,14 +190,17 @@ def young_adjusting_force(positions, is_liquid, has_normal, grad_c_mag, volume, 
         f_i = F |gradC_i| / (sum_k |gradC_k| V_k) tau_w,   so that  sum_i f_i V_i = F tau_w.
 
     F > 0 (theta > theta_eq) spreads the drop, F < 0 retracts it; F = 0 where theta is nan.  It needs no
-    correction angle: the force vanishes when the measured angle equals theta_eq.  Returns (force per volume
-    (n, 2), member indices per contact point, F per contact point)."""
+    correction angle: the force vanishes when the measured angle equals theta_eq.  `integral` (per contact
+    point, in units of sigma; deviation D23, `young_integral_step`) adds sigma I to F.  Returns (force per
+    volume (n, 2), member indices per contact point, F per contact point)."""
     f = np.zeros((len(positions), 2))
     members, forces = [], []
-    for c, th in zip(contacts, theta_deg):
+    for k, (c, th) in enumerate(zip(contacts, theta_deg)):
         near = is_liquid & has_normal & (row_norm2(positions - c.p_wall) < r_v * r_v)
         idx = np.nonzero(near)[0]
         F = young_force_eq19(sigma, theta_eq_deg, th) if np.isfinite(th) else 0.0
+        if integral is not None:
+            F += sigma * float(integral[k])
         w = grad_c_mag[idx]
         norm = float(np.sum(w * volume[idx]))
         if len(idx) and norm > 0 and F != 0.0:
@@ -205,3 +208,39 @@ def young_adjusting_force(positions, is_liquid, has_normal, grad_c_mag, volume, 
         members.append(idx)
         forces.append(float(F))
     return f, members, forces
+
+
+def young_integral_step(integral, theta_eq_deg: float, theta_deg, dt: float, tau: float, window_deg: float):
+    """Deviation D23: integral action on the measured-angle force (D19), one step of
+
+        dI/dt = (cos theta_eq - cos theta) / tau_I      (dimensionless, F = sigma (cos theta_eq - cos theta + I)),
+
+    so that a drop at rest has its measured angle at theta_eq even where the line's pinning (or any bias of
+    the discretisation) holds a force: the integral grows until it carries that force.  I changes only while
+    |theta - theta_eq| < `window_deg` (conditional integration: no wind-up while the drop spreads) and where
+    theta is finite; |I| <= 1 (a force of sigma at most).  Returns the new I (a new array)."""
+    th = np.asarray(theta_deg, dtype=np.float64)
+    out = np.array(integral, dtype=np.float64, copy=True)
+    ok = np.isfinite(th) & (np.abs(th - theta_eq_deg) < window_deg)
+    e = np.cos(np.deg2rad(theta_eq_deg)) - np.cos(np.deg2rad(th[ok]))
+    out[ok] = np.clip(out[ok] + e * (dt / tau), -1.0, 1.0)
+    return out
+
+
+def carry_young_integral(old_contacts: list[ContactPoint], old_integral, new_contacts: list[ContactPoint],
+                         reach: float):
+    """D23: the integral of each newly found contact point is that of the previous step's contact point on the
+    same side nearest to it, if nearer than `reach` (m); otherwise 0 (a new contact line starts without
+    integral)."""
+    out = np.zeros(len(new_contacts))
+    for k, c in enumerate(new_contacts):
+        best, d_best = None, reach
+        for m, o in enumerate(old_contacts):
+            if o.side != c.side:
+                continue
+            d = float(np.hypot(*(np.asarray(o.p_wall) - np.asarray(c.p_wall))))
+            if d < d_best:
+                best, d_best = m, d
+        if best is not None:
+            out[k] = old_integral[best]
+    return out

@@ -111,7 +111,9 @@ def run_case(scene, t_end, samples=200, history_csv=None, checkpoint=None, check
                                 f",{sim.step_count},{time.perf_counter() - t0:.1f}\n")
                 if len(hist) % 10 == 0:
                     print(f"  t = {sim.time:.4f} s  KE = {hist[-1][1]:.3e} J/m  theta L/R = {hist[-1][2]:.1f} / "
-                          f"{hist[-1][3]:.1f} deg  cap {hist[-1][4]:.1f}  circle {hist[-1][5]:.1f}", flush=True)
+                          f"{hist[-1][3]:.1f} deg  cap {hist[-1][4]:.1f}  circle {hist[-1][5]:.1f}" +
+                          (f"  I = {np.round(sim.young_integral, 4).tolist()}" if len(sim.young_integral) else ""),
+                          flush=True)
     except InstabilityError as e:
         status = f"unstable: {e}"
     wall = time.perf_counter() - t0
