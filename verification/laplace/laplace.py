@@ -52,7 +52,10 @@ def pressure_jump(sim: Simulation, R: float) -> float:
     return float(P[inner].mean() - P[outer].mean())
 
 
-def run_case(scene: Scene, t_end: float, samples: int = 400, checkpoint=None):
+def run_case(scene: Scene, t_end: float, samples: int = 400, checkpoint=None, checkpoint_every=0):
+    """Run to t_end; with `checkpoint` the final state is saved there, and with checkpoint_every > 0 also the
+    current state every that many steps (a stopped long run leaves a state for `balance.py`), with a progress
+    line (t, dP/(sigma/R), liquid KE) at each save."""
     sim = Simulation(scene)
     area = scene.lump_x * scene.lump_y
     R = math.sqrt(area / math.pi)
@@ -68,6 +71,11 @@ def run_case(scene: Scene, t_end: float, samples: int = 400, checkpoint=None):
         if sim.time >= next_t:
             hist.append((sim.time, pressure_jump(sim, R), ke))
             next_t += t_end / samples
+        if checkpoint and checkpoint_every and sim.step_count % checkpoint_every == 0:
+            from refsph.checkpoint import save_checkpoint
+            save_checkpoint(checkpoint, sim)
+            print(f"  t = {sim.time:.4f} s  step {sim.step_count}  dP/(sigma/R) {hist[-1][1] / expected:.4f}  "
+                  f"KE_l {ke:.3e} J/m  wall {time.perf_counter() - t0:.0f} s", flush=True)
     hist = np.array(hist)
     if checkpoint:                       # the final state, for `balance.py` (force balance of the half box)
         from refsph.checkpoint import save_checkpoint
@@ -101,11 +109,13 @@ def main(argv=None):
                    help="override a scene field (as refsph run --set), e.g. c_l=5")
     p.add_argument("--out", default="logs/verification/laplace.jsonl")
     p.add_argument("--checkpoint", help="write the final state here (input of verification/laplace/balance.py)")
+    p.add_argument("--checkpoint-every", type=int, default=0, metavar="N",
+                   help="with --checkpoint: also save the state there every N steps, with a progress line")
     a = p.parse_args(argv)
     from refsph.scene import apply_overrides
     sc = apply_overrides(laplace_scene(a.ratio, a.r_dx, mu_l=a.mu_l, correction=not a.no_correction,
                                        integrator=a.integrator, scheme=a.scheme), a.set)
-    res = run_case(sc, a.t_end, checkpoint=a.checkpoint)
+    res = run_case(sc, a.t_end, checkpoint=a.checkpoint, checkpoint_every=a.checkpoint_every)
     res.update(c_l=sc.c_l, background_pressure=sc.background_pressure, overrides=a.set, checkpoint=a.checkpoint)
     out = Path(a.out)
     out.parent.mkdir(parents=True, exist_ok=True)
