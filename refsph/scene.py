@@ -177,6 +177,10 @@ class Scene:
         if not 0.0 < th < 180.0:
             raise SceneError(f"delta_theta_deg = {self.delta_theta_deg!r}: theta_eq_deg + delta_theta_deg = {th:g} "
                              f"must lie in (0, 180) deg")
+        if self.young_integral_time > 0 and self.adjust_variant != "young":
+            raise SceneError(f"young_integral_time = {self.young_integral_time!r} s: the integral action (D23) acts "
+                             f"on the measured-angle force; it needs adjust_variant = 'young' (got "
+                             f"{self.adjust_variant!r}), or young_integral_time = 0")
         if self.boundary == "box" and self.wall_layers * dx < 3.0 * self.h * (1 - 1e-9):
             need = math.ceil(3.0 * self.h / dx - 1e-9)
             raise SceneError(f"wall_layers = {self.wall_layers!r}: the dummy layers must cover the kernel support "
