@@ -71,6 +71,8 @@ def main(argv=None):
     p.add_argument("--dtheta", type=float, default=0.5, help="rest rule: cap angle within this (deg) ...")
     p.add_argument("--window", type=float, default=5e-3, help="... over this long (s); defaults: sessile.py's rule")
     p.add_argument("--block", type=float, default=0.02, help="block length (s) of the drift table's means")
+    p.add_argument("--png", help="plot the angle histories (20 ms block means over the samples, t_eq marked) and "
+                   "the kinetic energy")
     a = p.parse_args(argv)
     print(f"rest rule: kinetic energy below {a.ke_frac:g} of its peak from then on, cap angle within {a.dtheta:g} deg "
           f"over {a.window * 1e3:g} ms")
@@ -95,6 +97,41 @@ def main(argv=None):
     for r in rows:
         print(f"| {Path(r['file']).name} | " + " | ".join(
             "{:.2f} / {:.2f} / {:+.2f}".format(*r["blocks"][name]) for name, _ in MEASURES) + " |")
+    if a.png:
+        plot(a.csv, rows, a.png, a.block)
+
+
+def plot(csvs, rows, png, block):
+    """Angles (samples light, block means bold) and kinetic energy against time, one column per run."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    fig, ax = plt.subplots(2, len(csvs), figsize=(6.5 * len(csvs), 7), squeeze=False, sharex="col")
+    for k, (f, r) in enumerate(zip(csvs, rows)):
+        d = np.genfromtxt(f, delimiter=",", names=True)
+        t = d["t_s"]
+        for (name, col), c in zip(MEASURES, ("C0", "C1", "C2", "C3")):
+            v = d[col]
+            ax[0, k].plot(t, v, color=c, alpha=0.25, lw=0.6)
+            b = np.floor(t / block).astype(int)
+            ub = np.unique(b)
+            ax[0, k].plot([t[b == i].mean() for i in ub], [np.nanmean(v[b == i]) for i in ub], color=c, lw=1.6,
+                          label=name)
+        ax[1, k].semilogy(t, d["kinetic_energy_J_per_m"], color="k", lw=0.8)
+        for a_ in ax[:, k]:
+            if r["t_eq"] is not None:
+                a_.axvline(r["t_eq"], color="grey", ls="--", lw=0.8)
+        ax[0, k].set_title(Path(f).name, fontsize=9)
+        ax[0, k].set_ylabel("contact angle (deg)")
+        ax[1, k].set_ylabel("kinetic energy (J/m)")
+        ax[1, k].set_xlabel("t (s)")
+        lo = np.nanpercentile(np.concatenate([d[c] for _, c in MEASURES]), 2)
+        hi = np.nanpercentile(np.concatenate([d[c] for _, c in MEASURES]), 98)
+        ax[0, k].set_ylim(lo - 2, hi + 2)
+        ax[0, k].legend(fontsize=8, loc="upper right")
+    fig.tight_layout()
+    fig.savefig(png, dpi=110)
+    print(f"wrote {png}")
 
 
 if __name__ == "__main__":
