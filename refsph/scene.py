@@ -102,6 +102,8 @@ class Scene:
                                     "cos theta + I); 0: off (Eq. 19 alone)", lo=0.0, hi=10.0)
     young_integral_window: float = _f(10.0, "deg", "D23 integrates only while |theta - theta_eq| is below this "
                                       "(no wind-up while the drop spreads)", lo=0.0, lo_open=True, hi=90.0)
+    young_integral_deadband: float = _f(1.0, "deg", "D23 holds I while |theta - theta_eq| is below this (no hunting "
+                                        "of a pinned line on the fit's noise)", lo=0.0, hi=10.0)
     contact_detection: str = _f("first-layer", "-", "how l and g are found: 'first-layer' rule or 'dilts' "
                                 "(arc coverage, section 3.3)", choices=("first-layer", "dilts"))
     dilts_radius: float = _f(1.5, "h", "coverage radius of the Dilts test (paper: 3h)", lo=0.5, hi=3.0)
@@ -181,6 +183,9 @@ class Scene:
             raise SceneError(f"young_integral_time = {self.young_integral_time!r} s: the integral action (D23) acts "
                              f"on the measured-angle force; it needs adjust_variant = 'young' (got "
                              f"{self.adjust_variant!r}), or young_integral_time = 0")
+        if self.young_integral_deadband >= self.young_integral_window:
+            raise SceneError(f"young_integral_deadband = {self.young_integral_deadband!r} deg: must be below "
+                             f"young_integral_window = {self.young_integral_window!r} deg")
         if self.boundary == "box" and self.wall_layers * dx < 3.0 * self.h * (1 - 1e-9):
             need = math.ceil(3.0 * self.h / dx - 1e-9)
             raise SceneError(f"wall_layers = {self.wall_layers!r}: the dummy layers must cover the kernel support "

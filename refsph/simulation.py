@@ -513,7 +513,8 @@ class Simulation:
             th = ev.extra.get("adjust_theta_measured")
             if old and th is not None and len(th) == len(self.young_integral) and self.last_dt is not None:
                 self.young_integral = young_integral_step(self.young_integral, s.theta_eq_deg, th, self.last_dt,
-                                                          s.young_integral_time, s.young_integral_window)
+                                                          s.young_integral_time, s.young_integral_window,
+                                                          s.young_integral_deadband)
         self.contacts = self.find_contact_points(ev)
         if s.adjust_variant == "young" and s.young_integral_time > 0:
             from .contact.virtual_interface import carry_young_integral

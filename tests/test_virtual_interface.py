@@ -222,6 +222,9 @@ def test_young_integral_step_integrates_clamps_and_holds_outside_its_window():
     big = young_integral_step(np.array([0.99, -0.99]), 60.0, [69.0, 51.0], dt=1.0, tau=1e-3, window_deg=10.0)
     assert np.array_equal(big, [1.0, -1.0])
     assert np.array_equal(I0, [0.0, 0.1, 0.2, 0.95, -0.3])                  # the input is not changed
+    held = young_integral_step(I0[:2], 60.0, [59.5, 61.5], dt=2e-6, tau=1e-4, window_deg=10.0, deadband_deg=1.0)
+    assert held[0] == 0.0 and held[1] == pytest.approx(0.1 + 0.02 * (np.cos(np.radians(60.0))
+                                                                      - np.cos(np.radians(61.5))), rel=1e-12)
 
 
 def test_carry_young_integral_matches_side_and_nearest_point():

@@ -210,18 +210,21 @@ def young_adjusting_force(positions, is_liquid, has_normal, grad_c_mag, volume, 
     return f, members, forces
 
 
-def young_integral_step(integral, theta_eq_deg: float, theta_deg, dt: float, tau: float, window_deg: float):
+def young_integral_step(integral, theta_eq_deg: float, theta_deg, dt: float, tau: float, window_deg: float,
+                        deadband_deg: float = 0.0):
     """Deviation D23: integral action on the measured-angle force (D19), one step of
 
         dI/dt = (cos theta_eq - cos theta) / tau_I      (dimensionless, F = sigma (cos theta_eq - cos theta + I)),
 
     so that a drop at rest has its measured angle at theta_eq even where the line's pinning (or any bias of
     the discretisation) holds a force: the integral grows until it carries that force.  I changes only while
-    |theta - theta_eq| < `window_deg` (conditional integration: no wind-up while the drop spreads) and where
-    theta is finite; |I| <= 1 (a force of sigma at most).  Returns the new I (a new array)."""
+    `deadband_deg` <= |theta - theta_eq| < `window_deg` (conditional integration: no wind-up while the drop
+    spreads, and no hunting of a pinned line driven by the fit's sample noise near theta_eq) and where theta is
+    finite; |I| <= 1 (a force of sigma at most).  Returns the new I (a new array)."""
     th = np.asarray(theta_deg, dtype=np.float64)
     out = np.array(integral, dtype=np.float64, copy=True)
-    ok = np.isfinite(th) & (np.abs(th - theta_eq_deg) < window_deg)
+    err = np.abs(th - theta_eq_deg)
+    ok = np.isfinite(th) & (err < window_deg) & (err >= deadband_deg)
     e = np.cos(np.deg2rad(theta_eq_deg)) - np.cos(np.deg2rad(th[ok]))
     out[ok] = np.clip(out[ok] + e * (dt / tau), -1.0, 1.0)
     return out
