@@ -202,7 +202,10 @@ class Simulation:
                 st.append("curvature at interface (D7)")
             st.append("surface tension (Eq. 9)")
             if self.contact_on:
-                st.append("adjusting force (Eq. 21)")
+                v = self.scene.adjust_variant
+                st.append({"paper": "adjusting force (Eq. 21)", "kink": "adjusting force (Eq. 21, kink D16)",
+                           "young": "adjusting force (Eq. 19 at the measured angle, D19"
+                                    + (" + integral D23)" if self.scene.young_integral_time > 0 else ")")}[v])
         st += ["pressure force (Eq. 7)"]
         if self.scene.mu_l > 0 or self.scene.mu_g > 0:
             st.append("viscous force (Eq. 8)")
