@@ -61,8 +61,10 @@ def run_key(r) -> str:
     settings of RESULTS' groove runs)."""
     v = r.get("adjust_variant", "paper")
     mu = r.get("mu_l", 0.1)
+    tau = r.get("young_integral_time", 0.0)
     return (f"{r['case']} delta {r['delta_theta_deg']:g} t {r['time']:.3f}" + ("" if v == "paper" else f" {v}")
-            + ("" if mu == 0.1 else f" mu_l {mu:g}"))
+            + ("" if mu == 0.1 else f" mu_l {mu:g}")
+            + ("" if not tau else f" D23 {tau:g} s / {r.get('young_integral_deadband', 0.0):g} deg"))
 
 
 def analyse(folder: Path) -> dict:
@@ -78,7 +80,8 @@ def analyse(folder: Path) -> dict:
              theta_left_mean_deg=float(np.nanmean(last[:, 2])), theta_right_mean_deg=float(np.nanmean(last[:, 3])),
              theta_min_deg=float(np.nanmin(last[:, 2:4])), theta_max_deg=float(np.nanmax(last[:, 2:4])),
              umax_liquid_end=float(last[-1, 6]), delta_theta_deg=scene.delta_theta_deg, h_factor=scene.h_factor,
-             adjust_variant=scene.adjust_variant,
+             adjust_variant=scene.adjust_variant, young_integral_time=scene.young_integral_time,
+             young_integral_deadband=scene.young_integral_deadband,
              mu_l=scene.mu_l, nx=scene.nx, box_x=scene.box_x, history=h)
     if "x0_mm" in r:
         ok = (max(r["contact_err_left_dx"], r["contact_err_right_dx"]) <= TARGET_CONTACT_DX
@@ -102,7 +105,9 @@ HEADER = ("| case | delta_theta | t (s) | t_eq (s) | area mm^2 | analytic x0 mm 
 
 def row(r):
     te = r["theta_eq_deg"]
-    dt = "D19 (none)" if r.get("adjust_variant") == "young" else f"{r['delta_theta_deg']:g}"
+    dt = f"{r['delta_theta_deg']:g}"
+    if r.get("adjust_variant") == "young":
+        dt = "D19 + D23 (none)" if r.get("young_integral_time", 0.0) > 0 else "D19 (none)"
     return (f"| {r['case']} | {dt} | {r['time']:.4f} | {fmt(r, 't_eq', '{:.4f}')} | "
             f"{fmt(r, 'area_mm2', '{:.3f}')} | {fmt(r, 'x0_mm', '{:.3f}')} | {fmt(r, 'contact_err_left_dx')} / "
             f"{fmt(r, 'contact_err_right_dx')} | {fmt(r, 'theta_left_mean_deg', '{:.1f}')} / "
