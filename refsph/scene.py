@@ -102,8 +102,8 @@ class Scene:
                                     "cos theta + I); 0: off (Eq. 19 alone)", lo=0.0, hi=10.0)
     young_integral_window: float = _f(10.0, "deg", "D23 integrates only while |theta - theta_eq| is below this "
                                       "(no wind-up while the drop spreads)", lo=0.0, lo_open=True, hi=90.0)
-    young_integral_deadband: float = _f(1.0, "deg", "D23 holds I while |theta - theta_eq| is below this (no hunting "
-                                        "of a pinned line on the fit's noise)", lo=0.0, hi=10.0)
+    young_integral_deadband: float = _f(1.0, "deg", "D23 holds I while |theta - theta_eq| is below this (the fit's "
+                                        "sample noise near theta_eq is not integrated)", lo=0.0, hi=10.0)
     contact_detection: str = _f("first-layer", "-", "how l and g are found: 'first-layer' rule or 'dilts' "
                                 "(arc coverage, section 3.3)", choices=("first-layer", "dilts"))
     dilts_radius: float = _f(1.5, "h", "coverage radius of the Dilts test (paper: 3h)", lo=0.5, hi=3.0)

@@ -219,8 +219,8 @@ def young_integral_step(integral, theta_eq_deg: float, theta_deg, dt: float, tau
     so that a drop at rest has its measured angle at theta_eq even where the line's pinning (or any bias of
     the discretisation) holds a force: the integral grows until it carries that force.  I changes only while
     `deadband_deg` <= |theta - theta_eq| < `window_deg` (conditional integration: no wind-up while the drop
-    spreads, and no hunting of a pinned line driven by the fit's sample noise near theta_eq) and where theta is
-    finite; |I| <= 1 (a force of sigma at most).  Returns the new I (a new array)."""
+    spreads, and the fit's sample noise near theta_eq is not integrated) and where theta is finite; |I| <= 1
+    (a force of sigma at most).  Returns the new I (a new array)."""
     th = np.asarray(theta_deg, dtype=np.float64)
     out = np.array(integral, dtype=np.float64, copy=True)
     err = np.abs(th - theta_eq_deg)
