@@ -509,18 +509,18 @@ class Simulation:
         if self.a is None and s.integrator == "kdk":
             self.a = ev.acceleration
         old = self.contacts
-        if s.adjust_variant == "young" and s.young_integral_time > 0:                # deviation D23
+        integral_on = s.adjust_variant == "young" and s.young_integral_time > 0         # deviation D23
+        if integral_on:
             # the last step's integral update (at its measured angles and dt), here so that a checkpoint
             # between steps holds the integral its last evaluation used
-            from .contact.virtual_interface import young_integral_step
+            from .contact.virtual_interface import carry_young_integral, young_integral_step
             th = ev.extra.get("adjust_theta_measured")
             if old and th is not None and len(th) == len(self.young_integral) and self.last_dt is not None:
                 self.young_integral = young_integral_step(self.young_integral, s.theta_eq_deg, th, self.last_dt,
                                                           s.young_integral_time, s.young_integral_window,
                                                           s.young_integral_deadband)
         self.contacts = self.find_contact_points(ev)
-        if s.adjust_variant == "young" and s.young_integral_time > 0:
-            from .contact.virtual_interface import carry_young_integral
+        if integral_on:
             self.young_integral = carry_young_integral(old, self.young_integral, self.contacts, 3.0 * self.dx)
         theta_in = s.theta_eq_deg + s.delta_theta_deg                 # Eq. 27
         lines = self.contacts

@@ -189,9 +189,9 @@ def young_adjusting_force(positions, is_liquid, has_normal, grad_c_mag, volume, 
 
         f_i = F |gradC_i| / (sum_k |gradC_k| V_k) tau_w,   so that  sum_i f_i V_i = F tau_w.
 
-    F > 0 (theta > theta_eq) spreads the drop, F < 0 retracts it; F = 0 where theta is nan.  It needs no
-    correction angle: the force vanishes when the measured angle equals theta_eq.  `integral` (per contact
-    point, in units of sigma; deviation D23, `young_integral_step`) adds sigma I to F.  Returns (force per
+    F > 0 (theta > theta_eq) spreads the drop, F < 0 retracts it; the Eq. 19 part is 0 where theta is nan.  It
+    needs no correction angle: the force vanishes when the measured angle equals theta_eq.  `integral` (per
+    contact point, in units of sigma; deviation D23, `young_integral_step`) adds sigma I to F, nan theta or not.  Returns (force per
     volume (n, 2), member indices per contact point, F per contact point)."""
     f = np.zeros((len(positions), 2))
     members, forces = [], []
