@@ -173,21 +173,58 @@ def test_groove_contact_angle_from_local_tangent(theta, x0):
     assert abs(_angle_between((-1.0, -slope), (-t[0], -t[1])) - th) < 1e-3
 
 
+def _groove_area_by_shooting(x0, theta_deg, sigma, rho, g, b, L):
+    """The groove drop's area, computed here independently of `young_laplace`: the interface from the apex
+    in arc length s, with phi its descent angle and d its depth below the apex,
+        dx/ds = cos phi,  dd/ds = sin phi,  dphi/ds = k_a + (rho g / sigma) d,
+    the apex curvature k_a found by brentq so that phi = theta - alpha(x0) (alpha the wall's slope angle) where
+    x reaches x0; area = 2 [y_a x0 - int_0^x0 y_w dx - int_0^x0 d dx], y_a = y_w(x0) + d(x0)."""
+    from scipy.integrate import solve_ivp
+    from scipy.optimize import brentq
+    q = 2 * math.pi / L
+    c = rho * g / sigma
+    psi_c = math.radians(theta_deg) - math.atan(b * q * math.sin(q * x0))
+
+    def shoot(k_a):
+        def rhs(_s, u):                       # u = x, d, phi, int d dx
+            return [math.cos(u[2]), math.sin(u[2]), k_a + c * u[1], u[1] * math.cos(u[2])]
+        hit = lambda _s, u: u[0] - x0         # noqa: E731
+        hit.terminal, hit.direction = True, 1
+        sol = solve_ivp(rhs, (0.0, 10 * x0), [0.0, 0.0, 0.0, 0.0], events=hit, rtol=1e-12, atol=1e-15)
+        if len(sol.y_events[0]) == 0:         # turned back before x0: steeper than any contact angle
+            return [x0, 0.0, math.pi, 0.0]
+        return sol.y_events[0][0]
+
+    k_a = brentq(lambda k: shoot(k)[2] - psi_c, -0.5 / x0, 2.0 / x0, xtol=1e-14, rtol=1e-14)
+    _, d0, _, int_d = shoot(k_a)
+    y_a = b * (1 - math.cos(q * x0)) + d0
+    int_wall = b * (x0 - math.sin(q * x0) / q)
+    return 2.0 * (y_a * x0 - int_wall - int_d)
+
+
 def test_groove_area_and_reference_cases():
-    """Areas giving x0 = 1.8, 1.5, 0.9 mm (L = 3.63 mm, b = 1 mm, theta = 60, g = 9.81); groove_drop inverts."""
-    expected = {1.8e-3: 6.011874394e-6, 1.5e-3: 3.634093822e-6, 0.9e-3: 1.132174158e-6}
+    """Areas giving x0 = 1.8, 1.5, 0.9 mm (L = 3.63 mm, b = 1 mm, theta = 60, g = 9.81) against an independent
+    shooting of the same Young-Laplace problem (`_groove_area_by_shooting`) and the polygon area of the
+    returned profile; groove_drop inverts."""
     q = 2 * math.pi / L_GROOVE
-    for x0, area in expected.items():
+    areas = {}
+    for x0 in (1.8e-3, 1.5e-3, 0.9e-3):
         r = yl.groove_drop_for_x0(x0, 60.0, SIGMA, RHO, 9.81, B_GROOVE, L_GROOVE, n=4000)
-        assert r["area"] == pytest.approx(area, rel=1e-8)
+        areas[x0] = _groove_area_by_shooting(x0, 60.0, SIGMA, RHO, 9.81, B_GROOVE, L_GROOVE)
+        assert r["area"] == pytest.approx(areas[x0], rel=1e-8)
         # polygon: interface (left -> right) then the wall back from x0 to -x0
         xw = np.linspace(x0, -x0, 8001)[1:-1]
         xs = np.concatenate([r["x"], xw])
         ys = np.concatenate([r["y"], B_GROOVE * (1 - np.cos(q * xw))])
         assert shoelace(xs, ys) == pytest.approx(r["area"], rel=1e-6)
-    gd = yl.groove_drop(expected[1.5e-3], 60.0, SIGMA, RHO, 9.81, B_GROOVE, L_GROOVE)
+    # at x0 = 0.9 mm the wall's slope is 59.98 deg: the interface is almost flat at y_w(x0), so the area is
+    # close to the closed form 2 b (sin(q x0)/q - x0 cos(q x0))
+    x0 = 0.9e-3
+    flat = 2 * B_GROOVE * (math.sin(q * x0) / q - x0 * math.cos(q * x0))
+    assert areas[x0] == pytest.approx(flat, rel=1e-3)
+    gd = yl.groove_drop(areas[1.5e-3], 60.0, SIGMA, RHO, 9.81, B_GROOVE, L_GROOVE)
     assert gd["x0"] == pytest.approx(1.5e-3, rel=1e-7)
-    assert abs(gd["area_check"] / expected[1.5e-3] - 1.0) < 1e-8
+    assert abs(gd["area_check"] / areas[1.5e-3] - 1.0) < 1e-8
     with pytest.raises(ValueError):
         yl.groove_drop(1e-5, 60.0, SIGMA, RHO, 9.81, B_GROOVE, L_GROOVE)   # does not fit in one groove
 

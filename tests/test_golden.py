@@ -217,9 +217,34 @@ def test_capture_is_an_observer():
     assert np.array_equal(a.x[oa], b.x[ob]) and np.array_equal(a.u[oa], b.u[ob])
 
 
+def _called_names(source: str, skip_def: str | None = None) -> set[str]:
+    """Names called in `source` (`f(...)` and `obj.f(...)`), parsed with ast, outside a definition named
+    `skip_def` (a method's own body does not count as a call of it)."""
+    import ast
+    import textwrap
+    tree = ast.parse(textwrap.dedent(source))
+    out = set()
+
+    def visit(node):
+        if isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef)) and node.name == skip_def:
+            return
+        if isinstance(node, ast.Call):
+            f = node.func
+            if isinstance(f, ast.Name):
+                out.add(f.id)
+            elif isinstance(f, ast.Attribute):
+                out.add(f.attr)
+        for child in ast.iter_child_nodes(node):
+            visit(child)
+    visit(tree)
+    return out
+
+
 def test_stage_functions_exist_and_are_the_solvers():
     """Every function the stage table names exists, and the solver (or another function of the same stage)
-    calls it: the kit documents the solver's own functions, not a second implementation."""
+    calls it: the kit documents the solver's own functions, not a second implementation.  A call is an ast
+    Call node naming the function (a substring of the source would also match longer names, field names and
+    the method's own definition)."""
     src = inspect.getsource(simulation)
     for st in STEP:
         for fn in st.functions:
@@ -230,8 +255,17 @@ def test_stage_functions_exist_and_are_the_solvers():
                 mod = __import__("refsph." + ".".join(parts[:-1]), fromlist=[parts[-1]])
                 obj = getattr(mod, parts[-1])
             assert callable(obj) or inspect.isclass(obj), fn
-            others = "".join(inspect.getsource(_resolve(f)) for f in st.functions if f != fn)
-            assert parts[-1] in src or parts[-1] in others, f"{st.name}: {fn} is not called by the solver"
+            called = _called_names(src, skip_def=parts[-1])
+            for f in st.functions:
+                if f != fn:
+                    called |= _called_names(inspect.getsource(_resolve(f)))
+            assert parts[-1] in called, f"{st.name}: {fn} is not called by the solver"
+
+
+def test_called_names_sees_calls_not_substrings():
+    src = "def wall_pressure_by_phase(x):\n    return x.wall_pressure\n\ndef g():\n    return h(1) + o.k(2)\n"
+    assert _called_names(src) == {"h", "k"}
+    assert "g" not in _called_names("def g():\n    return g()\n", skip_def="g")
 
 
 def _resolve(fn):

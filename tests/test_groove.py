@@ -297,7 +297,9 @@ def test_cli_groove_run(tmp_path):
     assert rc == 0
     s = json.loads((out / "summary.json").read_text())
     assert s["status"] == "completed" and s["scene"]["kind"] == "groove"
-    assert s["contact_angle_left_deg"] is not None and len(s["contact_points"]) == 2
+    for side in ("left", "right"):
+        assert 0.0 < s[f"contact_angle_{side}_deg"] < 180.0        # finite: a failed fit gives nan (or None)
+    assert len(s["contact_points"]) == 2
     assert "local tangent" in s["contact_angle_method"]
 
 

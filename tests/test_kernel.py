@@ -44,14 +44,29 @@ def test_pair_values_match_scalar_functions():
 
 
 @settings(max_examples=50, deadline=None)
-@given(hs.floats(-3, 3), hs.floats(-3, 3))
-def test_gradient_antisymmetric(x, y):
+@given(hs.floats(-3, 3), hs.floats(-3, 3), hs.floats(-3, 3), hs.floats(-3, 3))
+def test_gradient_antisymmetric(xi, yi, xj, yj):
+    """grad_i W_ij = -grad_j W_ij, each taken by central differences of W(|r_i - r_j|) with respect to that
+    particle's own position, and the solver's form F(d) r_ij equals the first of them."""
     h = 1.0
-    rij = np.array([x, y])
-    d = np.hypot(x, y)
-    gi = kernel_gradient_factor(d, h) * rij          # grad_i W_ij
-    gj = kernel_gradient_factor(d, h) * (-rij)       # grad_j W_ji
-    assert np.allclose(gi, -gj, atol=0)
+    ri, rj = np.array([xi, yi]), np.array([xj, yj])
+    eps = 1e-6
+
+    def num_grad(move_i):
+        g = np.zeros(2)
+        for k in range(2):
+            e = np.zeros(2)
+            e[k] = eps
+            a, b = (ri + e, rj) if move_i else (ri, rj + e)
+            c, d = (ri - e, rj) if move_i else (ri, rj - e)
+            g[k] = (kernel(np.hypot(*(a - b)), h) - kernel(np.hypot(*(c - d)), h)) / (2 * eps)
+        return g
+
+    gi, gj = num_grad(True), num_grad(False)
+    assert np.allclose(gi, -gj, rtol=0, atol=1e-8)
+    rij = ri - rj
+    d = np.hypot(*rij)
+    assert np.allclose(kernel_gradient_factor(d, h) * rij, gi, rtol=0, atol=1e-7)
     # points from i towards j (W decreases with distance)
     if 1e-3 < d < 2.999 * h:
         assert np.dot(gi, rij) < 0

@@ -48,26 +48,26 @@ def test_lattice_at_rest_stays_at_rest_single_phase():
 
 def test_sessile_short_run_symmetric_and_inside():
     sim = Simulation(builtin_scene("sessile"))
-    liq = sim.fluid_props["phase"] == LIQUID
     for _ in range(150):
         sim.step()
     liq = sim.fluid_props["phase"] == LIQUID
     xc = sim.x[liq, 0].mean()
     assert abs(xc - 0.5 * sim.scene.box_x) < 0.05 * sim.dx
     x0, x1, y0, y1 = sim.walls.fluid_region
-    assert np.all((sim.x[:, 1] > y0) & (sim.x[:, 0] > x0) & (sim.x[:, 0] < x1))
+    assert np.all((sim.x[:, 1] > y0) & (sim.x[:, 1] < y1) & (sim.x[:, 0] > x0) & (sim.x[:, 0] < x1))
 
 
 def test_nan_stops_with_diagnosis():
     sim = Simulation(small_drop())
     sim.step()
     k = 17
+    pid = int(sim.fluid_props["ids"][k])
     sim.u[k, 0] = np.nan
     with pytest.raises(InstabilityError) as e:
         sim.step()
     msg = str(e.value)
-    assert "step" in msg and "non-finite" in msg
-    assert e.value.particles is not None and len(e.value.particles) >= 1
+    assert "non-finite" in msg and e.value.step == sim.step_count
+    assert list(e.value.particles) == [pid] and str(pid) in msg
 
 
 def test_wall_crossing_is_detected():
