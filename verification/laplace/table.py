@@ -1,11 +1,12 @@
 """Markdown tables of Laplace runs:  python verification/laplace/table.py [FILE.jsonl ...] [--balance]
-                                    [--balance-records verification/laplace/records/round16_balance.json]
+                                    [--balance-records verification/laplace/records/round16_balance.json ...]
 
 FILE defaults to logs/verification/laplace.jsonl.  With --balance, a second table joins each run that wrote a
 final checkpoint (`laplace.py --checkpoint X.npz`) with the force balance `balance.py X.npz --json
 X.balance.json` wrote: the surface-tension integral over the half interface (st_factor, 1 = exact) and the
 part of the error the pressure term carries (dP_eos / dP_force - 1).
 """
+import argparse
 import json
 import sys
 from pathlib import Path
@@ -18,6 +19,20 @@ def load(paths):
     return rows
 
 
+def parse(argv):
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("files", nargs="*", default=["logs/verification/laplace.jsonl"],
+                    help="run records written by laplace.py --out (default: %(default)s)")
+    ap.add_argument("--balance", action="store_true", help="add the force-balance table")
+    ap.add_argument("--balance-records", nargs="+", default=None, metavar="FILE",
+                    help="committed balance results by checkpoint stem (implies --balance)")
+    a = ap.parse_args(argv)
+    for f in a.files + (a.balance_records or []):
+        if not Path(f).is_file():
+            ap.error(f"no such file: {f}")
+    return a
+
+
 def curvature_label(r):
     if r["scheme"] == "renormalised" and r["correction"]:
         return "D7 + D8 (default)"
@@ -27,15 +42,14 @@ def curvature_label(r):
 
 
 def main(argv):
-    bal = "--balance" in argv
-    stored = None                      # --balance-records FILE: balance results by checkpoint stem (committed)
-    if "--balance-records" in argv:
-        k = argv.index("--balance-records")
-        stored = json.loads(Path(argv[k + 1]).read_text())
-        argv = argv[:k] + argv[k + 2:]
-        bal = True
-    paths = [a for a in argv if a != "--balance"] or ["logs/verification/laplace.jsonl"]
-    rows = sorted(load(paths), key=lambda r: (r["scheme"] != "renormalised", r.get("c_l", 10.0) != 10.0,
+    a = parse(argv)
+    bal = a.balance or a.balance_records is not None
+    stored = None                      # --balance-records: balance results by checkpoint stem (committed)
+    if a.balance_records is not None:
+        stored = {}
+        for f in a.balance_records:
+            stored.update(json.loads(Path(f).read_text()))
+    rows = sorted(load(a.files), key=lambda r: (r["scheme"] != "renormalised", r.get("c_l", 10.0) != 10.0,
                                               -r["ratio"], -r.get("background_pressure", 0.1), r["R_over_dx"]))
     print("| density ratio | R/dx | curvature | c_l (m/s) | mu_l (Pa s) | P_b (B_l) | sigma/R (Pa) | "
           "measured dP (Pa) | error | KE end/peak | steps | wall s |")
