@@ -1,5 +1,8 @@
-"""Plot a state.npz (particles by phase, dummies by colour type):  python verification/sessile/plot_state.py STATE OUT.png"""
+"""Plot a state.npz (particles by phase, dummies by colour type):
+    python verification/sessile/plot_state.py STATE OUT.png [--zoom X0 X1 Y0 Y1]   (zoom in mm)"""
+import argparse
 import sys
+from pathlib import Path
 
 import matplotlib
 matplotlib.use("Agg")
@@ -24,4 +27,11 @@ def main(path, out, zoom=None):
 
 
 if __name__ == "__main__":
-    main(sys.argv[1], sys.argv[2], [float(v) for v in sys.argv[3:7]] if len(sys.argv) > 6 else None)
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("state", help="a state.npz written by refsph run (or a verification script)")
+    ap.add_argument("out", help="the PNG to write")
+    ap.add_argument("--zoom", nargs=4, type=float, metavar=("X0", "X1", "Y0", "Y1"), help="axis limits in mm")
+    a = ap.parse_args()
+    if not Path(a.state).is_file():
+        ap.error(f"no such file: {a.state}")
+    sys.exit(main(a.state, a.out, a.zoom))
