@@ -125,12 +125,13 @@ def plot_history(path, rows):
     fig, ax = plt.subplots(1, 3, figsize=(13, 3.6))
     for r in rows:
         h = r["history"]
-        ax[0].semilogy(h[:, 0], h[:, 1], lw=0.8, label=f"{r['case']}, delta_theta {r['delta_theta_deg']:g}")
+        ax[0].semilogy(h[:, 0], h[:, 1], lw=0.8, label=run_key(r))        # the reference key: case and settings
         ax[1].plot(h[:, 0], h[:, 2], lw=0.8, label=f"{r['case']} L")
         ax[2].plot(h[:, 0], (h[:, 5] - h[:, 4]) * 5e2, lw=0.8, label=r["case"])
         ax[1].axhline(r["theta_eq_deg"], color="k", lw=0.5, ls=":")
     ax[0].set(xlabel="t (s)", ylabel="kinetic energy (J/m)")
-    ax[1].set(xlabel="t (s)", ylabel="local angle, left (deg)", ylim=(0, 180))
+    th = [r["theta_eq_deg"] for r in rows]
+    ax[1].set(xlabel="t (s)", ylabel="local angle, left (deg)", ylim=(max(0, min(th) - 25), min(180, max(th) + 25)))
     ax[2].set(xlabel="t (s)", ylabel="contact half-width (mm)")
     ax[0].legend(fontsize=6)
     fig.tight_layout()
