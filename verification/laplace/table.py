@@ -27,7 +27,22 @@ def parse(argv):
     ap.add_argument("--balance-records", nargs="+", default=None, metavar="FILE",
                     help="committed balance results by checkpoint stem (implies --balance)")
     a = ap.parse_args(argv)
-    for f in a.files + (a.balance_records or []):
+    for f in a.balance_records or []:
+        if not Path(f).is_file():
+            ap.error(f"no such file: {f}")
+    a.stored = None                    # balance results by checkpoint stem, merged over the record files
+    if a.balance_records is not None:
+        a.stored = {}
+        for f in a.balance_records:
+            try:
+                d = json.loads(Path(f).read_text())
+            except json.JSONDecodeError:
+                d = None
+            if not isinstance(d, dict):
+                ap.error(f"--balance-records {f}: not a balance-record file (one JSON object by checkpoint stem); "
+                         "give the run files (.jsonl) before --balance-records")
+            a.stored.update(d)
+    for f in a.files:
         if not Path(f).is_file():
             ap.error(f"no such file: {f}")
     return a
@@ -44,11 +59,7 @@ def curvature_label(r):
 def main(argv):
     a = parse(argv)
     bal = a.balance or a.balance_records is not None
-    stored = None                      # --balance-records: balance results by checkpoint stem (committed)
-    if a.balance_records is not None:
-        stored = {}
-        for f in a.balance_records:
-            stored.update(json.loads(Path(f).read_text()))
+    stored = a.stored                  # --balance-records: balance results by checkpoint stem (committed)
     rows = sorted(load(a.files), key=lambda r: (r["scheme"] != "renormalised", r.get("c_l", 10.0) != 10.0,
                                               -r["ratio"], -r.get("background_pressure", 0.1), r["R_over_dx"]))
     print("| density ratio | R/dx | curvature | c_l (m/s) | mu_l (Pa s) | P_b (B_l) | sigma/R (Pa) | "
