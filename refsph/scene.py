@@ -104,6 +104,9 @@ class Scene:
                                       "(no wind-up while the drop spreads)", lo=0.0, lo_open=True, hi=90.0)
     young_integral_deadband: float = _f(1.0, "deg", "D23 holds I while |theta - theta_eq| is below this (the fit's "
                                         "sample noise near theta_eq is not integrated)", lo=0.0, hi=10.0)
+    young_line_friction: float = _f(0.0, "Pa s", "contact-line friction zeta of the 'young' variant (D24): F "
+                                    "loses zeta U, U the adjusted particles' mean velocity along tau_w "
+                                    "(dissipative: the force's power is -zeta U^2); 0: off", lo=0.0, hi=100.0)
     contact_detection: str = _f("first-layer", "-", "how l and g are found: 'first-layer' rule or 'dilts' "
                                 "(arc coverage, section 3.3)", choices=("first-layer", "dilts"))
     dilts_radius: float = _f(1.5, "h", "coverage radius of the Dilts test (paper: 3h)", lo=0.5, hi=3.0)
@@ -183,6 +186,10 @@ class Scene:
             raise SceneError(f"young_integral_time = {self.young_integral_time!r} s: the integral action (D23) acts "
                              f"on the measured-angle force; it needs adjust_variant = 'young' (got "
                              f"{self.adjust_variant!r}), or young_integral_time = 0")
+        if self.young_line_friction > 0 and self.adjust_variant != "young":
+            raise SceneError(f"young_line_friction = {self.young_line_friction!r} Pa s: the contact-line friction "
+                             f"(D24) acts on the measured-angle force; it needs adjust_variant = 'young' (got "
+                             f"{self.adjust_variant!r}), or young_line_friction = 0")
         if self.young_integral_deadband >= self.young_integral_window:
             raise SceneError(f"young_integral_deadband = {self.young_integral_deadband!r} deg: must be below "
                              f"young_integral_window = {self.young_integral_window!r} deg")

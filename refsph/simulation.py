@@ -205,7 +205,9 @@ class Simulation:
                 v = self.scene.adjust_variant
                 st.append({"paper": "adjusting force (Eq. 21)", "kink": "adjusting force (Eq. 21, kink D16)",
                            "young": "adjusting force (Eq. 19 at the measured angle, D19"
-                                    + (" + integral D23)" if self.scene.young_integral_time > 0 else ")")}[v])
+                                    + (" + integral D23" if self.scene.young_integral_time > 0 else "")
+                                    + (" + line friction D24" if self.scene.young_line_friction > 0 else "")
+                                    + ")"}[v])
         st += ["pressure force (Eq. 7)"]
         if self.scene.mu_l > 0 or self.scene.mu_g > 0:
             st.append("viscous force (Eq. 8)")
@@ -484,8 +486,13 @@ class Simulation:
         else:
             th = contact_angles_at(pts, self.contacts, self.walls.fluid_region[2], self.dx, band=band)
         integral = self.young_integral if s.young_integral_time > 0 else None       # deviation D23
+        uall = None
+        if s.young_line_friction > 0:                                                # deviation D24
+            uall = np.zeros((self.n, 2))
+            uall[:nf] = ev.extra["u"]
         fa, members, forces = young_adjusting_force(xall, liq, has, np.sqrt(row_norm2(gradC)), ev.volume,
-                                                    self.contacts, r_v, s.sigma, s.theta_eq_deg, th, integral)
+                                                    self.contacts, r_v, s.sigma, s.theta_eq_deg, th, integral,
+                                                    uall, s.young_line_friction)
         ev.extra["adjust_theta_measured"] = np.array(th)
         ev.extra["adjust_young_force"] = np.array(forces)
         return fa, members, forces

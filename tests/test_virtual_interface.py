@@ -1,5 +1,7 @@
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from refsph import GAS, LIQUID
 from refsph.contact.virtual_interface import (ContactPoint, desired_line_direction, liquid_side_of_line,
@@ -205,6 +207,38 @@ def test_young_integral_adds_sigma_i_to_the_force_along_tau():
             want = young_force_eq19(sigma, 60.0, th) + sigma * ik
             assert Fk == pytest.approx(want, rel=1e-12)
             assert np.allclose((f[m] * V[m, None]).sum(0), want * c.tangent, rtol=1e-12, atol=1e-18)
+
+
+@settings(max_examples=40, deadline=None)
+@given(seed=st.integers(0, 2**31 - 1), zeta=st.floats(1e-3, 10.0), th=st.floats(30.0, 90.0))
+def test_young_line_friction_subtracts_zeta_u_and_only_dissipates(seed, zeta, th):
+    """D24: with friction zeta the force per contact point is sigma (cos theta_eq - cos theta) - zeta U, U the
+    members' |gradC| V-weighted mean velocity along tau_w; the friction part's power sum_i f_i . u_i V_i is
+    -zeta U^2 (never positive); without velocities or with zeta = 0 the force is the frictionless one."""
+    from refsph.contact.virtual_interface import young_adjusting_force
+    rng = np.random.default_rng(seed)
+    cs = floor_contacts(-20 * DX, 20 * DX)
+    x = np.concatenate([rng.uniform([-23 * DX, 0], [-17 * DX, 3 * DX], (30, 2)),
+                        rng.uniform([17 * DX, 0], [23 * DX, 3 * DX], (30, 2))])
+    liq, has = np.ones(len(x), bool), rng.uniform(size=len(x)) > 0.2
+    gmag, V = rng.uniform(1e3, 5e3, len(x)), rng.uniform(0.9, 1.1, len(x)) * DX * DX
+    u = rng.normal(0.0, 0.01, (len(x), 2))
+    sigma = 0.072
+    f0, m0, F0 = young_adjusting_force(x, liq, has, gmag, V, cs, 3 * DX, sigma, 60.0, [th, th])
+    f, members, F = young_adjusting_force(x, liq, has, gmag, V, cs, 3 * DX, sigma, 60.0, [th, th], None, u, zeta)
+    for c, m, Fk, F0k in zip(cs, members, F, F0):
+        w = gmag[m] * V[m]
+        U = float(np.sum(w * (u[m] @ c.tangent)) / np.sum(w))
+        assert Fk == pytest.approx(F0k - zeta * U, rel=1e-9, abs=1e-15)
+        assert np.allclose((f[m] * V[m, None]).sum(0), Fk * c.tangent, rtol=1e-9, atol=1e-18)
+    fr = f - f0                                      # the friction part alone
+    power = float(np.sum(np.einsum("ij,ij->i", fr, u) * V))
+    want = -zeta * sum(float(np.sum(gmag[m] * V[m] * (u[m] @ c.tangent)) / np.sum(gmag[m] * V[m])) ** 2
+                       for c, m in zip(cs, members))
+    assert power <= 1e-18 and power == pytest.approx(want, rel=1e-9, abs=1e-18)
+    for args in ((None, None, zeta), (None, u, 0.0)):
+        f2, _, F2 = young_adjusting_force(x, liq, has, gmag, V, cs, 3 * DX, sigma, 60.0, [th, th], *args)
+        assert np.array_equal(f2, f0) and F2 == F0
 
 
 def test_young_integral_step_integrates_clamps_and_holds_outside_its_window():

@@ -182,7 +182,8 @@ def contact_angles_at_curved(points, contacts: list[ContactPoint], curve, dx: fl
 
 
 def young_adjusting_force(positions, is_liquid, has_normal, grad_c_mag, volume, contacts: list[ContactPoint],
-                          r_v: float, sigma: float, theta_eq_deg: float, theta_deg, integral=None):
+                          r_v: float, sigma: float, theta_eq_deg: float, theta_deg, integral=None,
+                          velocities=None, friction: float = 0.0):
     """Variant 'young' (deviation D19): Eq. (19) made the force that acts.  Per contact point the unbalanced
     Young force F = sigma (cos theta_eq - cos theta) (N/m, theta the measured angle) is spread along tau_w over
     the liquid particles with normals within r_v of p', weighted by |gradC_i|:
@@ -191,8 +192,11 @@ def young_adjusting_force(positions, is_liquid, has_normal, grad_c_mag, volume, 
 
     F > 0 (theta > theta_eq) spreads the drop, F < 0 retracts it; the Eq. 19 part is 0 where theta is nan.  It
     needs no correction angle: the force vanishes when the measured angle equals theta_eq.  `integral` (per
-    contact point, in units of sigma; deviation D23, `young_integral_step`) adds sigma I to F, nan theta or not.  Returns (force per
-    volume (n, 2), member indices per contact point, F per contact point)."""
+    contact point, in units of sigma; deviation D23, `young_integral_step`) adds sigma I to F, nan theta or not.
+    `friction` zeta (Pa s, deviation D24) with `velocities` (n, 2) subtracts zeta U from F, U = sum_i w_i V_i
+    u_i . tau_w / sum_i w_i V_i the members' mean velocity along tau_w (contact-line friction, as in the linear
+    molecular-kinetic law zeta U = sigma (cos theta_eq - cos theta)); that part's power sum_i f_i . u_i V_i is
+    -zeta U^2 <= 0.  Returns (force per volume (n, 2), member indices per contact point, F per contact point)."""
     f = np.zeros((len(positions), 2))
     members, forces = [], []
     for k, (c, th) in enumerate(zip(contacts, theta_deg)):
@@ -203,6 +207,9 @@ def young_adjusting_force(positions, is_liquid, has_normal, grad_c_mag, volume, 
             F += sigma * float(integral[k])
         w = grad_c_mag[idx]
         norm = float(np.sum(w * volume[idx]))
+        if friction > 0 and velocities is not None and len(idx) and norm > 0:      # deviation D24
+            U = float(np.sum(w * volume[idx] * (velocities[idx] @ c.tangent))) / norm
+            F -= friction * U
         if len(idx) and norm > 0 and F != 0.0:
             f[idx] += (F * w / norm)[:, None] * c.tangent[None, :]
         members.append(idx)

@@ -95,8 +95,8 @@ class History:
     local angles L/R against the local tangent, contact-point x L/R, liquid max |u|, steps, wall s) and the
     state in out/state.npz (written to a temporary file, then renamed), so a stopped run leaves both."""
 
-    def __init__(self, out, scene, t_end, steps, samples, append=False):
-        self.out, self.scene = Path(out), scene
+    def __init__(self, out, scene, t_end, steps, samples, append=False, keep_states=False):
+        self.out, self.scene, self.keep_states = Path(out), scene, keep_states
         self.t_end = scene.t_end if t_end is None and steps is None else t_end
         self.steps, self.samples, self.next = steps, samples, 0.0
         self.t0 = None
@@ -109,6 +109,8 @@ class History:
             return
         (self.out / "history.csv").write_text("t_s,kinetic_energy_J_per_m,theta_left_deg,theta_right_deg,"
                                               "x_left_m,x_right_m,umax_liquid_m_per_s,steps,wall_s\n")
+        (self.out / "adjust.csv").write_text("t_s,side,x_wall_m,y_wall_m,theta_measured_deg,force_N_per_m,"
+                                             "integral\n")
 
     def __call__(self, sim):
         import time
@@ -125,12 +127,34 @@ class History:
                umax, sim.step_count, self.wall0 + time.perf_counter() - self.t0)
         with open(self.out / "history.csv", "a") as f:
             f.write(",".join(f"{v:.8g}" for v in row) + "\n")
+        self._adjust_rows(sim)
         pos = np.concatenate([sim.x, sim.wall_x])
         phase = np.concatenate([ph, np.full(len(sim.wall_x), WALL, ph.dtype)])
         colour = np.concatenate([np.full(len(sim.x), -1, np.int8), np.asarray(sim.wall_colour, np.int8)])
         tmp = self.out / "state.tmp.npz"
         np.savez(tmp, positions=pos, phase=phase, colour=colour, time=sim.time)
         tmp.replace(self.out / "state.npz")
+        if self.keep_states:                  # every sample's state kept as well (a diagnosis of slow drifts)
+            (self.out / "states").mkdir(exist_ok=True)
+            np.savez(self.out / "states" / f"state_{sim.time * 1e3:08.4f}ms.npz", positions=pos, phase=phase,
+                     colour=colour, time=sim.time)
+
+    def _adjust_rows(self, sim):
+        """One row per contact point to out/adjust.csv: p', the measured angle the measured-angle force used
+        (D19), that force F (N/m) and the integral I of D23 (nan where the variant does not use them)."""
+        ev = getattr(sim, "last_eval", None)
+        extra = ev.extra if ev is not None else {}
+        th = extra.get("adjust_theta_measured")
+        fo = extra.get("adjust_young_force")
+        integral = getattr(sim, "young_integral", None)
+        rows = []
+        for k, c in enumerate(sim.contacts or []):
+            pick = lambda a: float(a[k]) if a is not None and len(a) == len(sim.contacts) else float("nan")
+            rows.append(",".join(f"{v:.8g}" for v in (sim.time, c.side, c.p_wall[0], c.p_wall[1], pick(th),
+                                                       pick(fo), pick(integral))))
+        if rows and (self.out / "adjust.csv").exists():
+            with open(self.out / "adjust.csv", "a") as f:
+                f.write("\n".join(rows) + "\n")
 
 
 def plot(path, scene, positions, phase, prof, wall_positions, wall_colour, res):
@@ -192,6 +216,8 @@ def main(argv=None):
                     help="override a scene field (as refsph run --set; give the same with --state)")
     ap.add_argument("--samples", type=int, default=200,
                     help="history rows over the run: <out>/history.csv and a <out>/state.npz snapshot each")
+    ap.add_argument("--keep-states", action="store_true",
+                    help="also keep every sample's state as <out>/states/state_<t in ms>.npz")
     a = ap.parse_args(argv)
     if a.resume and (a.set or a.state):
         ap.error("--resume continues the checkpoint's own scene: give neither --set nor --state")
@@ -212,7 +238,7 @@ def main(argv=None):
         t, status = float(st["time"]), "from " + a.state
     else:
         from refsph.run import run
-        hist = History(out, scene, a.t_end, a.steps, a.samples, append=bool(a.resume))
+        hist = History(out, scene, a.t_end, a.steps, a.samples, append=bool(a.resume), keep_states=a.keep_states)
         res = run(scene, out, t_end=a.t_end, steps=a.steps, record=False, progress=True, observers=(hist,),
                   resume=a.resume)
         sim = res["simulation"]
