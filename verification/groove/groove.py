@@ -137,7 +137,7 @@ class History:
         if self.keep_states:                  # every sample's state kept as well (a diagnosis of slow drifts)
             (self.out / "states").mkdir(exist_ok=True)
             np.savez(self.out / "states" / f"state_{sim.time * 1e3:08.4f}ms.npz", positions=pos, phase=phase,
-                     colour=colour, time=sim.time)
+                     colour=colour, time=sim.time, velocities=sim.u, ids=sim.fluid_props["ids"])
 
     def _adjust_rows(self, sim):
         """One row per contact point to out/adjust.csv: p', the measured angle the measured-angle force used
@@ -217,7 +217,8 @@ def main(argv=None):
     ap.add_argument("--samples", type=int, default=200,
                     help="history rows over the run: <out>/history.csv and a <out>/state.npz snapshot each")
     ap.add_argument("--keep-states", action="store_true",
-                    help="also keep every sample's state as <out>/states/state_<t in ms>.npz")
+                    help="also keep every sample's state as <out>/states/state_<t in ms>.npz (with the fluid's "
+                         "velocities and ids)")
     a = ap.parse_args(argv)
     if a.resume and (a.set or a.state):
         ap.error("--resume continues the checkpoint's own scene: give neither --set nor --state")
