@@ -93,8 +93,9 @@ class Scene:
                              "angle, D19; on a curved floor against the local tangent)",
                              choices=("paper", "kink", "young"))
     virtual_line_anchor: str = _f("p", "-", "where the desired contact line of the dummy typing is anchored: 'p' "
-                                  "(through p, the l-g midpoint, deviation D17) or 'p_wall' (through p', as printed)",
-                                  choices=("p", "p_wall"))
+                                  "(through p, the l-g midpoint, deviation D17), 'p_wall' (through p', as printed) "
+                                  "or 'fit' (at the measured-angle fit's crossing with a curved floor, D25; needs "
+                                  "adjust_variant = 'young')", choices=("p", "p_wall", "fit"))
     young_band: float = _f(1.5, "dx", "lower edge above the wall of the 4.5 dx tall local-fit band that measures the "
                            "angle of the 'young' variant (D19)", lo=0.5, hi=20.0)
     young_integral_time: float = _f(0.0, "s", "integral time tau_I of the 'young' variant's integral action "
@@ -190,6 +191,10 @@ class Scene:
             raise SceneError(f"young_line_friction = {self.young_line_friction!r} Pa s: the contact-line friction "
                              f"(D24) acts on the measured-angle force; it needs adjust_variant = 'young' (got "
                              f"{self.adjust_variant!r}), or young_line_friction = 0")
+        if self.virtual_line_anchor == "fit" and (self.adjust_variant != "young" or self.kind != "groove"):
+            raise SceneError(f"virtual_line_anchor = 'fit': the anchor at the measured-angle fit's crossing (D25) "
+                             f"needs adjust_variant = 'young' (got {self.adjust_variant!r}) on a curved floor "
+                             f"(kind = 'groove', got {self.kind!r}); allowed otherwise: 'p', 'p_wall'")
         if self.young_integral_deadband >= self.young_integral_window:
             raise SceneError(f"young_integral_deadband = {self.young_integral_deadband!r} deg: must be below "
                              f"young_integral_window = {self.young_integral_window!r} deg")

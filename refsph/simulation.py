@@ -482,7 +482,9 @@ class Simulation:
         pts = interface_points(ev.extra["x"], self.fluid_props["phase"], pi.i[ff], pi.j[ff], self.dx)
         band = (s.young_band, s.young_band + 4.5)
         if self.walls.curve is not None:                  # against the local tangent (curved floor, Eq. 30)
-            th = contact_angles_at_curved(pts, self.contacts, self.walls.curve, self.dx, band=band)
+            th, cross = contact_angles_at_curved(pts, self.contacts, self.walls.curve, self.dx, band=band,
+                                                 crossings=True)
+            ev.extra["adjust_fit_crossing"] = cross                                 # for D25's anchor
         else:
             th = contact_angles_at(pts, self.contacts, self.walls.fluid_region[2], self.dx, band=band)
         integral = self.young_integral if s.young_integral_time > 0 else None       # deviation D23
@@ -531,7 +533,15 @@ class Simulation:
             self.young_integral = carry_young_integral(old, self.young_integral, self.contacts, 3.0 * self.dx)
         theta_in = s.theta_eq_deg + s.delta_theta_deg                 # Eq. 27
         lines = self.contacts
-        if s.virtual_line_anchor == "p":                              # deviation D17: the line passes through p
+        if s.virtual_line_anchor == "fit":                            # deviation D25: at the fit's crossing
+            from .contact.curved import anchor_at_fit_crossing, anchor_through_p_curved
+            cross = ev.extra.get("adjust_fit_crossing")
+            lines = []
+            for c in self.contacts:
+                at = _matching_crossing(c, old, cross, 3.0 * self.dx)
+                lines.append(anchor_at_fit_crossing(c, at, self.walls.curve) if at is not None
+                             else anchor_through_p_curved(c, theta_in, self.walls.curve))
+        elif s.virtual_line_anchor == "p":                            # deviation D17: the line passes through p
             if self.walls.curve is not None:
                 from .contact.curved import anchor_through_p_curved
                 lines = [anchor_through_p_curved(c, theta_in, self.walls.curve) for c in self.contacts]
@@ -750,3 +760,18 @@ class Simulation:
         if ev.curvature is not None:
             out["curvature"] = np.concatenate([ev.curvature[:nf][order], ev.curvature[nf:]])
         return out
+
+
+def _matching_crossing(c, old_contacts, crossings, reach):
+    """D25: the fit crossing (of the last evaluation, one per contact point of `old_contacts`) on the side of
+    contact point c whose contact point lies nearest to c's p', if nearer than `reach` and finite; else None."""
+    if crossings is None or not old_contacts or len(crossings) != len(old_contacts):
+        return None
+    best, d_best = None, reach
+    for o, x in zip(old_contacts, crossings):
+        if o.side != c.side or not np.all(np.isfinite(x)):
+            continue
+        d = float(np.hypot(*(np.asarray(o.p_wall) - np.asarray(c.p_wall))))
+        if d < d_best:
+            best, d_best = x, d
+    return best

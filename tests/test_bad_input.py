@@ -39,6 +39,8 @@ CASES = [
      ["young_line_friction = 0.3", "adjust_variant = 'young'"]),
     ("line friction negative", SET + ["young_line_friction=-1", "--set", "adjust_variant=young"],
      ["young_line_friction = -1.0", "[0.0, 100.0] Pa s"]),
+    ("fit anchor without a curved floor", SET + ["virtual_line_anchor=fit", "--set", "adjust_variant=young"],
+     ["virtual_line_anchor = 'fit'", "kind = 'groove'", "'p', 'p_wall'"]),
     ("integral time negative", SET + ["young_integral_time=-1", "--set", "adjust_variant=young"],
      ["young_integral_time = -1.0", "[0.0, 10.0] s"]),
     ("gravity inf", SET + ["gravity=inf"], ["gravity = inf", "must be finite", "[0.0, inf]"]),

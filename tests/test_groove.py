@@ -367,6 +367,70 @@ def test_young_angles_on_a_groove_against_the_local_tangent(theta):
     assert np.allclose(th, theta, atol=1.5)
 
 
+@pytest.mark.parametrize("theta", [40.0, 90.0, 140.0])
+def test_young_fit_crossings_lie_on_the_wall_at_the_arcs_contact_points(theta):
+    """D25 reads the fits' crossings with the wall: on arcs leaving a groove's flanks at known points they lie
+    on the curve, within 0.1 dx of those points; the angles are the ones returned without crossings."""
+    from refsph.contact.virtual_interface import contact_angles_at_curved
+    f, w = groove_walls()
+    xl, xr = 1.0e-3, 3.0e-3
+    sides, Ps = [], []
+    for x0, side in ((xl, -1), (xr, 1)):
+        pts, P, _ = arc_meeting_wall(w, f, x0, theta, side)
+        sides.append(pts[np.linalg.norm(pts - P, axis=1) < 8 * DX])
+        Ps.append(P)
+    cs = _contacts_on(w, xl, xr)
+    th, cross = contact_angles_at_curved(np.concatenate(sides), cs, w.curve, DX, crossings=True)
+    assert th == contact_angles_at_curved(np.concatenate(sides), cs, w.curve, DX)
+    assert cross.shape == (2, 2)
+    assert np.allclose(project_on_curve(cross, w.curve)["distance"], 0.0, atol=1e-3 * DX)
+    assert np.all(np.linalg.norm(cross - np.array(Ps), axis=1) < 0.1 * DX)
+
+
+def test_anchor_at_fit_crossing_moves_the_line_to_the_crossing_with_the_local_frame():
+    """D25: the desired line starts at the crossing (on the curve) with tau_w there (liquid -> gas) and the
+    normal there; a nan crossing leaves the contact point as it was."""
+    from refsph.contact.curved import anchor_at_fit_crossing
+    f, w = groove_walls()
+    cs = _contacts_on(w, 1.0e-3, 3.0e-3)
+    for c, x in zip(cs, (0.97e-3, 3.04e-3)):
+        at = np.array([x, f(x)])
+        a = anchor_at_fit_crossing(c, at, w.curve)
+        pr = project_on_curve(at[None], w.curve)
+        assert np.allclose(a.p_wall, pr["foot"][0]) and np.allclose(a.normal, pr["normal"][0])
+        assert np.allclose(a.tangent, c.side * pr["tangent"][0]) and np.dot(a.tangent, c.tangent) > 0.9
+        assert a.side == c.side and np.array_equal(a.p, c.p)
+        assert anchor_at_fit_crossing(c, [np.nan, np.nan], w.curve) is c
+
+
+def test_matching_crossing_takes_the_same_side_and_the_nearest_contact():
+    from refsph.simulation import _matching_crossing
+    f, w = groove_walls()
+    old = _contacts_on(w, 1.0e-3, 3.0e-3)
+    cross = np.array([[0.98e-3, 0.0], [3.02e-3, 0.0]])
+    new = _contacts_on(w, 1.05e-3, 2.95e-3)
+    assert np.array_equal(_matching_crossing(new[0], old, cross, 3 * DX), cross[0])
+    assert np.array_equal(_matching_crossing(new[1], old, cross, 3 * DX), cross[1])
+    far = _contacts_on(w, 1.5e-3, 3e-3)[0]
+    d = np.linalg.norm(far.p_wall - old[0].p_wall)
+    assert _matching_crossing(far, old, cross, 0.9 * d) is None                          # beyond reach
+    assert np.array_equal(_matching_crossing(far, old, cross, 1.1 * d), cross[0])
+    assert _matching_crossing(new[0], old, np.full((2, 2), np.nan), 3 * DX) is None
+    assert _matching_crossing(new[0], old, None, 3 * DX) is None
+
+
+def test_groove_run_with_the_fit_anchor_types_the_dummies_from_the_crossing():
+    """D25 in a short groove run: every desired line starts on the wall, within 1.5 dx of its fit crossing."""
+    sim = Simulation(small_groove(adjust_variant="young", theta_eq_deg=60.0, virtual_line_anchor="fit"))
+    for _ in range(20):
+        sim.step()
+        cross = sim.last_eval.extra["adjust_fit_crossing"]
+    assert len(sim.contact_lines) == 2
+    for c in sim.contact_lines:
+        assert project_on_curve(c.p_wall[None], sim.walls.curve)["distance"][0] == pytest.approx(0.0, abs=1e-3 * DX)
+        assert np.min(np.linalg.norm(cross - c.p_wall, axis=1)) < 1.5 * DX
+
+
 def test_young_curved_angles_on_a_flat_curve_equal_the_flat_ones():
     from refsph.contact.virtual_interface import contact_angles_at, contact_angles_at_curved
     f = lambda x: 0.0 * x

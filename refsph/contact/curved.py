@@ -135,6 +135,18 @@ def anchor_through_p_curved(c: ContactPoint, theta_input_deg: float, curve: Curv
     return replace(c, p_wall=pr["foot"][0], tangent=c.side * pr["tangent"][0], normal=pr["normal"][0])
 
 
+def anchor_at_fit_crossing(c: ContactPoint, crossing, curve: CurvedSurface) -> ContactPoint:
+    """Deviation D25 (option `virtual_line_anchor = 'fit'`, curved floor, variant 'young'): the desired line
+    starts at the crossing of the measured-angle fit (D19) with the wall, with the local tau_w (liquid -> gas)
+    and n there, instead of at p' (as printed) or through p (D17); c unchanged where the crossing is nan."""
+    from dataclasses import replace
+    crossing = np.asarray(crossing, dtype=np.float64)
+    if not np.all(np.isfinite(crossing)):
+        return c
+    pr = project_on_curve(crossing[None], curve)
+    return replace(c, p_wall=pr["foot"][0], tangent=c.side * pr["tangent"][0], normal=pr["normal"][0])
+
+
 def unrolled_positions(foot_s, depth, p_wall, s_wall, curve_tangent, normal):
     """Curve dummies (foot arc length s_f, depth d) placed in the flat wall-tangent frame of a contact point:
     u = p' + (s_f - s_p') t_c - d n (t_c: curve tangent at p', left -> right; n: normal into the fluid)."""

@@ -155,30 +155,34 @@ def contact_angles_at(points, contacts: list[ContactPoint], y_wall: float, dx: f
 
 
 def contact_angles_at_curved(points, contacts: list[ContactPoint], curve, dx: float, margin: float = 12.0,
-                             band=(1.5, 6.0)):
+                             band=(1.5, 6.0), crossings: bool = False):
     """Variant 'young' (D19) on a curved floor (`refsph.walls.CurvedSurface`): the current contact angle at
     each contact point against the LOCAL wall tangent, by `contact.measure.contact_angle_local_fit_curved`
     (quadratic in the points' own frame, signed wall distance in `band` dx, followed down to its crossing
     with the wall), using the interface points of that contact point's drop (arc position within `margin`
     dx of its wetted arc) on its side of the wetted arc's middle.  On a flat floor it is `contact_angles_at`.
-    nan where the drop has one contact point or too few points."""
+    nan where the drop has one contact point or too few points.  With `crossings`, returns (angles, (K, 2) the
+    fits' crossings with the wall, nan rows where there is none)."""
     from ..walls import project_on_curve
     from .measure import contact_angle_local_fit_curved
     pts = np.asarray(points, dtype=np.float64)
-    out = {}
+    out, at = {}, {}
     s_pts = project_on_curve(pts, curve)["s"] if len(pts) else np.zeros(0)
     for cs in contacts_by_drop(contacts):
         if len(cs) != 2:
             for c in cs:
-                out[id(c)] = np.nan
+                out[id(c)], at[id(c)] = np.nan, np.full(2, np.nan)
             continue
         ss = sorted(float(v) for v in project_on_curve(np.array([c.p_wall for c in cs]), curve)["s"])
         mid = 0.5 * (ss[0] + ss[1])
         own = pts[(s_pts > ss[0] - margin * dx) & (s_pts < ss[1] + margin * dx)]
         for c in cs:
-            out[id(c)] = contact_angle_local_fit_curved(own, c.side, curve, mid, dx, band[0] * dx,
-                                                        band[1] * dx)[0]
-    return [float(out[id(c)]) for c in contacts]
+            out[id(c)], at[id(c)] = contact_angle_local_fit_curved(own, c.side, curve, mid, dx, band[0] * dx,
+                                                                   band[1] * dx)
+    angles = [float(out[id(c)]) for c in contacts]
+    if crossings:
+        return angles, np.array([at[id(c)] for c in contacts], dtype=np.float64).reshape(len(contacts), 2)
+    return angles
 
 
 def young_adjusting_force(positions, is_liquid, has_normal, grad_c_mag, volume, contacts: list[ContactPoint],
