@@ -64,7 +64,10 @@ def run_key(r) -> str:
     tau = r.get("young_integral_time", 0.0)
     return (f"{r['case']} delta {r['delta_theta_deg']:g} t {r['time']:.3f}" + ("" if v == "paper" else f" {v}")
             + ("" if mu == 0.1 else f" mu_l {mu:g}")
-            + ("" if not tau else f" D23 {tau:g} s / {r.get('young_integral_deadband', 0.0):g} deg"))
+            + ("" if not tau else f" D23 {tau:g} s / {r.get('young_integral_deadband', 0.0):g} deg")
+            + ("" if not r.get("young_line_friction") else f" D24 {r['young_line_friction']:g} Pa s")
+            + ("" if r.get("virtual_line_anchor", "p") == "p" else f" anchor {r['virtual_line_anchor']}")
+            + ("" if r.get("nx", 73) in (73, 120) else f" nx {r['nx']}"))
 
 
 def analyse(folder: Path) -> dict:
@@ -82,6 +85,7 @@ def analyse(folder: Path) -> dict:
              umax_liquid_end=float(last[-1, 6]), delta_theta_deg=scene.delta_theta_deg, h_factor=scene.h_factor,
              adjust_variant=scene.adjust_variant, young_integral_time=scene.young_integral_time,
              young_integral_deadband=scene.young_integral_deadband,
+             young_line_friction=scene.young_line_friction, virtual_line_anchor=scene.virtual_line_anchor,
              mu_l=scene.mu_l, nx=scene.nx, box_x=scene.box_x, history=h)
     if "x0_mm" in r:
         ok = (max(r["contact_err_left_dx"], r["contact_err_right_dx"]) <= TARGET_CONTACT_DX
@@ -108,6 +112,9 @@ def row(r):
     dt = f"{r['delta_theta_deg']:g}"
     if r.get("adjust_variant") == "young":
         dt = "D19 + D23 (none)" if r.get("young_integral_time", 0.0) > 0 else "D19 (none)"
+        anchor = r.get("virtual_line_anchor", "p")
+        dt = (dt.replace(" (none)", "") + (" + D24" if r.get("young_line_friction") else "")
+              + {"p": "", "fit": " + D25", "p_wall": ", line at p'"}[anchor] + " (none)")
     return (f"| {r['case']} | {dt} | {r['time']:.4f} | {fmt(r, 't_eq', '{:.4f}')} | "
             f"{fmt(r, 'area_mm2', '{:.3f}')} | {fmt(r, 'x0_mm', '{:.3f}')} | {fmt(r, 'contact_err_left_dx')} / "
             f"{fmt(r, 'contact_err_right_dx')} | {fmt(r, 'theta_left_mean_deg', '{:.1f}')} / "
