@@ -207,6 +207,7 @@ class Simulation:
                            "young": "adjusting force (Eq. 19 at the measured angle, D19"
                                     + (" + integral D23" if self.scene.young_integral_time > 0 else "")
                                     + (" + line friction D24" if self.scene.young_line_friction > 0 else "")
+                                    + (f", gain {self.scene.young_gain:g} D26" if self.scene.young_gain != 1 else "")
                                     + ")"}[v])
         st += ["pressure force (Eq. 7)"]
         if self.scene.mu_l > 0 or self.scene.mu_g > 0:
@@ -494,7 +495,7 @@ class Simulation:
             uall[:nf] = ev.extra["u"]
         fa, members, forces = young_adjusting_force(xall, liq, has, np.sqrt(row_norm2(gradC)), ev.volume,
                                                     self.contacts, r_v, s.sigma, s.theta_eq_deg, th, integral,
-                                                    uall, s.young_line_friction)
+                                                    uall, s.young_line_friction, s.young_gain)
         ev.extra["adjust_theta_measured"] = np.array(th)
         ev.extra["adjust_young_force"] = np.array(forces)
         return fa, members, forces

@@ -241,6 +241,25 @@ def test_young_line_friction_subtracts_zeta_u_and_only_dissipates(seed, zeta, th
         assert np.array_equal(f2, f0) and F2 == F0
 
 
+def test_young_gain_scales_the_eq19_part_only():
+    """D26: F = sigma (k (cos theta_eq - cos theta) + I); k = 0 leaves the integral alone, k = 1 is D19 + D23."""
+    from refsph.contact.virtual_interface import young_adjusting_force
+    rng = np.random.default_rng(8)
+    cs = floor_contacts(-20 * DX, 20 * DX)
+    x = np.concatenate([rng.uniform([-23 * DX, 0], [-17 * DX, 3 * DX], (30, 2)),
+                        rng.uniform([17 * DX, 0], [23 * DX, 3 * DX], (30, 2))])
+    liq, has = np.ones(len(x), bool), np.ones(len(x), bool)
+    gmag, V = rng.uniform(1e3, 5e3, len(x)), np.full(len(x), DX * DX)
+    sigma, integral = 0.072, np.array([0.02, -0.01])
+    for k in (0.0, 0.25, 1.0):
+        f, members, F = young_adjusting_force(x, liq, has, gmag, V, cs, 3 * DX, sigma, 60.0, [75.0, 45.0], integral,
+                                              gain=k)
+        for c, m, Fk, ik, th in zip(cs, members, F, integral, (75.0, 45.0)):
+            want = k * young_force_eq19(sigma, 60.0, th) + sigma * ik
+            assert Fk == pytest.approx(want, rel=1e-12, abs=1e-18)
+            assert np.allclose((f[m] * V[m, None]).sum(0), want * c.tangent, rtol=1e-12, atol=1e-18)
+
+
 def test_young_integral_step_integrates_clamps_and_holds_outside_its_window():
     """D23: I_new = I + (cos theta_eq - cos theta) dt / tau_I inside the window, clamped to [-1, 1]; unchanged
     outside the window and where theta is nan."""

@@ -187,7 +187,7 @@ def contact_angles_at_curved(points, contacts: list[ContactPoint], curve, dx: fl
 
 def young_adjusting_force(positions, is_liquid, has_normal, grad_c_mag, volume, contacts: list[ContactPoint],
                           r_v: float, sigma: float, theta_eq_deg: float, theta_deg, integral=None,
-                          velocities=None, friction: float = 0.0):
+                          velocities=None, friction: float = 0.0, gain: float = 1.0):
     """Variant 'young' (deviation D19): Eq. (19) made the force that acts.  Per contact point the unbalanced
     Young force F = sigma (cos theta_eq - cos theta) (N/m, theta the measured angle) is spread along tau_w over
     the liquid particles with normals within r_v of p', weighted by |gradC_i|:
@@ -200,13 +200,14 @@ def young_adjusting_force(positions, is_liquid, has_normal, grad_c_mag, volume, 
     `friction` zeta (Pa s, deviation D24) with `velocities` (n, 2) subtracts zeta U from F, U = sum_i w_i V_i
     u_i . tau_w / sum_i w_i V_i the members' mean velocity along tau_w (contact-line friction, as in the linear
     molecular-kinetic law zeta U = sigma (cos theta_eq - cos theta)); that part's power sum_i f_i . u_i V_i is
-    -zeta U^2 <= 0.  Returns (force per volume (n, 2), member indices per contact point, F per contact point)."""
+    -zeta U^2 <= 0.  `gain` k (deviation D26) scales the Eq. 19 part: F = sigma (k (cos theta_eq - cos theta) +
+    I) - zeta U.  Returns (force per volume (n, 2), member indices per contact point, F per contact point)."""
     f = np.zeros((len(positions), 2))
     members, forces = [], []
     for k, (c, th) in enumerate(zip(contacts, theta_deg)):
         near = is_liquid & has_normal & (row_norm2(positions - c.p_wall) < r_v * r_v)
         idx = np.nonzero(near)[0]
-        F = young_force_eq19(sigma, theta_eq_deg, th) if np.isfinite(th) else 0.0
+        F = gain * young_force_eq19(sigma, theta_eq_deg, th) if np.isfinite(th) else 0.0      # D26: gain
         if integral is not None:
             F += sigma * float(integral[k])
         w = grad_c_mag[idx]
