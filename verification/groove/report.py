@@ -66,8 +66,10 @@ def run_key(r) -> str:
             + ("" if mu == 0.1 else f" mu_l {mu:g}")
             + ("" if not tau else f" D23 {tau:g} s / {r.get('young_integral_deadband', 0.0):g} deg")
             + ("" if not r.get("young_line_friction") else f" D24 {r['young_line_friction']:g} Pa s")
+            + ("" if r.get("young_gain", 1.0) == 1.0 else f" gain {r['young_gain']:g}")
             + ("" if r.get("virtual_line_anchor", "p") == "p" else f" anchor {r['virtual_line_anchor']}")
-            + ("" if r.get("nx", 73) in (73, 120) else f" nx {r['nx']}"))
+            + ("" if r.get("nx", 73) in (73, 120) else f" nx {r['nx']}")
+            + (" no adjusting force" if v == "paper" and r.get("adjust_delta", 1.0) == 0 else ""))
 
 
 def analyse(folder: Path) -> dict:
@@ -86,6 +88,7 @@ def analyse(folder: Path) -> dict:
              adjust_variant=scene.adjust_variant, young_integral_time=scene.young_integral_time,
              young_integral_deadband=scene.young_integral_deadband,
              young_line_friction=scene.young_line_friction, virtual_line_anchor=scene.virtual_line_anchor,
+             adjust_delta=scene.adjust_delta, young_gain=scene.young_gain,
              mu_l=scene.mu_l, nx=scene.nx, box_x=scene.box_x, history=h)
     if "x0_mm" in r:
         ok = (max(r["contact_err_left_dx"], r["contact_err_right_dx"]) <= TARGET_CONTACT_DX
@@ -110,10 +113,13 @@ HEADER = ("| case | delta_theta | t (s) | t_eq (s) | area mm^2 | analytic x0 mm 
 def row(r):
     te = r["theta_eq_deg"]
     dt = f"{r['delta_theta_deg']:g}"
+    if r.get("adjust_variant", "paper") == "paper" and r.get("adjust_delta", 1.0) == 0:
+        dt += ", typing only"
     if r.get("adjust_variant") == "young":
         dt = "D19 + D23 (none)" if r.get("young_integral_time", 0.0) > 0 else "D19 (none)"
         anchor = r.get("virtual_line_anchor", "p")
         dt = (dt.replace(" (none)", "") + (" + D24" if r.get("young_line_friction") else "")
+              + (f", gain {r['young_gain']:g} (D26)" if r.get("young_gain", 1.0) != 1.0 else "")
               + {"p": "", "fit": " + D25", "p_wall": ", line at p'"}[anchor] + " (none)")
     return (f"| {r['case']} | {dt} | {r['time']:.4f} | {fmt(r, 't_eq', '{:.4f}')} | "
             f"{fmt(r, 'area_mm2', '{:.3f}')} | {fmt(r, 'x0_mm', '{:.3f}')} | {fmt(r, 'contact_err_left_dx')} / "
