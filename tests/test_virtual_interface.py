@@ -189,16 +189,22 @@ def test_young_force_sums_to_eq19_along_tau_and_vanishes_at_theta_eq():
     assert np.allclose(F, 0.0) and not f.any()
 
 
+def _two_line_cloud(seed, n=40):
+    """Particles around the two contact points of a floor drop (x = -+20 dx), all liquid with normals, random
+    |gradC| and volume dx^2: the inputs of `young_adjusting_force`."""
+    rng = np.random.default_rng(seed)
+    cs = floor_contacts(-20 * DX, 20 * DX)
+    x = np.concatenate([rng.uniform([-23 * DX, 0], [-17 * DX, 3 * DX], (n, 2)),
+                        rng.uniform([17 * DX, 0], [23 * DX, 3 * DX], (n, 2))])
+    liq, has = np.ones(len(x), bool), np.ones(len(x), bool)
+    return cs, x, liq, has, rng.uniform(1e3, 5e3, len(x)), np.full(len(x), DX * DX)
+
+
 def test_young_integral_adds_sigma_i_to_the_force_along_tau():
     """D23: with an integral I per contact point the spread force sums to sigma (cos theta_eq - cos theta + I)
     tau_w, and at theta = theta_eq it is sigma I alone."""
     from refsph.contact.virtual_interface import young_adjusting_force
-    rng = np.random.default_rng(4)
-    cs = floor_contacts(-20 * DX, 20 * DX)
-    x = np.concatenate([rng.uniform([-23 * DX, 0], [-17 * DX, 3 * DX], (40, 2)),
-                        rng.uniform([17 * DX, 0], [23 * DX, 3 * DX], (40, 2))])
-    liq, has = np.ones(len(x), bool), np.ones(len(x), bool)
-    gmag, V = rng.uniform(1e3, 5e3, len(x)), np.full(len(x), DX * DX)
+    cs, x, liq, has, gmag, V = _two_line_cloud(4)
     sigma = 0.072
     integral = np.array([0.03, -0.05])
     for th in (60.0, 50.0):
@@ -244,12 +250,7 @@ def test_young_line_friction_subtracts_zeta_u_and_only_dissipates(seed, zeta, th
 def test_young_gain_scales_the_eq19_part_only():
     """D26: F = sigma (k (cos theta_eq - cos theta) + I); k = 0 leaves the integral alone, k = 1 is D19 + D23."""
     from refsph.contact.virtual_interface import young_adjusting_force
-    rng = np.random.default_rng(8)
-    cs = floor_contacts(-20 * DX, 20 * DX)
-    x = np.concatenate([rng.uniform([-23 * DX, 0], [-17 * DX, 3 * DX], (30, 2)),
-                        rng.uniform([17 * DX, 0], [23 * DX, 3 * DX], (30, 2))])
-    liq, has = np.ones(len(x), bool), np.ones(len(x), bool)
-    gmag, V = rng.uniform(1e3, 5e3, len(x)), np.full(len(x), DX * DX)
+    cs, x, liq, has, gmag, V = _two_line_cloud(8, 30)
     sigma, integral = 0.072, np.array([0.02, -0.01])
     for k in (0.0, 0.25, 1.0):
         f, members, F = young_adjusting_force(x, liq, has, gmag, V, cs, 3 * DX, sigma, 60.0, [75.0, 45.0], integral,
