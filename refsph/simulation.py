@@ -766,13 +766,8 @@ class Simulation:
 def _matching_crossing(c, old_contacts, crossings, reach):
     """D25: the fit crossing (of the last evaluation, one per contact point of `old_contacts`) on the side of
     contact point c whose contact point lies nearest to c's p', if nearer than `reach` and finite; else None."""
+    from .contact.virtual_interface import nearest_same_side
     if crossings is None or not old_contacts or len(crossings) != len(old_contacts):
         return None
-    best, d_best = None, reach
-    for o, x in zip(old_contacts, crossings):
-        if o.side != c.side or not np.all(np.isfinite(x)):
-            continue
-        d = float(np.hypot(*(np.asarray(o.p_wall) - np.asarray(c.p_wall))))
-        if d < d_best:
-            best, d_best = x, d
-    return best
+    m = nearest_same_side(c, old_contacts, reach, np.all(np.isfinite(crossings), axis=1))
+    return None if m is None else crossings[m]

@@ -249,13 +249,20 @@ def carry_young_integral(old_contacts: list[ContactPoint], old_integral, new_con
     integral)."""
     out = np.zeros(len(new_contacts))
     for k, c in enumerate(new_contacts):
-        best, d_best = None, reach
-        for m, o in enumerate(old_contacts):
-            if o.side != c.side:
-                continue
-            d = float(np.hypot(*(np.asarray(o.p_wall) - np.asarray(c.p_wall))))
-            if d < d_best:
-                best, d_best = m, d
+        best = nearest_same_side(c, old_contacts, reach)
         if best is not None:
             out[k] = old_integral[best]
     return out
+
+
+def nearest_same_side(c: ContactPoint, candidates: list[ContactPoint], reach: float, usable=None):
+    """Index of the contact point in `candidates` on c's side whose p' is nearest to c's, if nearer than
+    `reach` (m) and `usable[m]` (all usable by default); else None (D23's carried integral, D25's crossing)."""
+    best, d_best = None, reach
+    for m, o in enumerate(candidates):
+        if o.side != c.side or (usable is not None and not usable[m]):
+            continue
+        d = float(np.hypot(*(np.asarray(o.p_wall) - np.asarray(c.p_wall))))
+        if d < d_best:
+            best, d_best = m, d
+    return best
