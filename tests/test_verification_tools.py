@@ -142,3 +142,44 @@ def test_long_run_block_drift_separates_a_drift_from_sample_jitter():
     assert abs(blocks - 0.27) < 0.01 and abs(change - 0.27) < 0.01      # block means 0.05 ... 0.95 s apart
     v[100:200] = np.nan                                                  # a block without a fit is skipped
     assert abs(block_drift(t, v, 0.1)[1] - 0.27) < 0.01
+
+
+def test_creep_reports_a_known_displacement_and_apex_rise(tmp_path, capsys):
+    """creep.py on two kept states, the liquid moved by (+0.01, +0.02) dx and shuffled (matched by id), the gas
+    still: it prints those means for both halves, the apex rise of 0.02 dx and p' against the fit's crossing."""
+    import json
+
+    from refsph import GAS, LIQUID, WALL
+    from refsph.scenes import builtin_scene
+    from verification.groove import creep
+    scene = builtin_scene("groove")
+    dx, xc = scene.dx, 0.5 * scene.box_x
+    (tmp_path / "scene.json").write_text(json.dumps(scene.to_dict()))
+    (tmp_path / "states").mkdir()
+    rng = np.random.default_rng(3)
+    pos = np.concatenate([rng.uniform([xc - 30 * dx, 10 * dx], [xc + 30 * dx, 30 * dx], (200, 2)),
+                          rng.uniform([xc - 40 * dx, 31 * dx], [xc + 40 * dx, 45 * dx], (100, 2)),
+                          rng.uniform([xc - 40 * dx, 0], [xc + 40 * dx, 5 * dx], (50, 2))])
+    phase = np.array([LIQUID] * 200 + [GAS] * 100 + [WALL] * 50, np.int8)
+    ids = np.arange(300)
+    colour = np.full(350, -1, np.int8)
+    np.savez(tmp_path / "states" / "state_001.0000ms.npz", positions=pos, phase=phase, colour=colour, time=1e-3,
+             ids=ids)
+    moved = pos.copy()
+    moved[:200] += np.array([0.01, 0.02]) * dx
+    perm = rng.permutation(300)                           # a spatial re-sort between the two states
+    fluid = np.concatenate([moved[:300][perm], moved[300:]])
+    np.savez(tmp_path / "states" / "state_002.0000ms.npz", positions=fluid, phase=np.concatenate([phase[:300][perm],
+             phase[300:]]), colour=colour, time=2e-3, ids=ids[perm])
+    hist = "t_s,kinetic_energy_J_per_m,theta_left_deg,theta_right_deg,x_left_m,x_right_m,umax,steps,wall_s\n"
+    (tmp_path / "history.csv").write_text(hist + f"0.001,0,60,60,{xc - 20 * dx},{xc + 20 * dx},0,1,0\n"
+                                          f"0.002,0,60,60,{xc - 20 * dx},{xc + 20.5 * dx},0,2,0\n")
+    (tmp_path / "adjust.csv").write_text("t_s,side,x_wall_m,y_wall_m,theta_measured_deg,force_N_per_m,integral\n"
+                                         f"0.001,1,{xc + 19 * dx},0,60,0,0\n0.002,1,{xc + 18.75 * dx},0,60,0,0\n")
+    assert creep.main([str(tmp_path), "--from", "0.001", "--to", "0.002"]) == 0
+    out = capsys.readouterr().out
+    assert out.count("mean displacement (+0.010, +0.020) dx") == 2
+    assert "(+0.020 dx)" in out
+    assert "right contact: p' moved -0.250 dx, the fit's crossing +0.500 dx" in out
+    with pytest.raises(SystemExit):
+        creep.main([str(tmp_path), "--from", "0.002", "--to", "0.001"])
