@@ -12,6 +12,8 @@ groove_drop for the SPH drop's liquid area (buoyant density rho_l - rho_g, angle
   centre          midpoint of the measured contact points minus the groove centre, in dx (Fig. 22)
 
 Targets (issue): contact points within 1.5 dx, local angle within 3 deg, off-centre lump centred within 1 dx.
+A run also writes <out>/adjust.csv (per contact point: p', the measured angle, F and I of D19/D23) and, with
+--keep-states, every sample's state under <out>/states/ (compared by verification/groove/creep.py).
 Writes <out>/groove_compare.json and <out>/groove_compare.png (particles, dummies by colour type, analytic
 profile, wall) and prints a markdown table row.
 
@@ -92,8 +94,10 @@ def compare(scene, positions, phase, wall_positions=None, wall_colour=None):
 
 class History:
     """Observer for refsph.run.run: every 1/samples of the run a row of out/history.csv (t, kinetic energy,
-    local angles L/R against the local tangent, contact-point x L/R, liquid max |u|, steps, wall s) and the
-    state in out/state.npz (written to a temporary file, then renamed), so a stopped run leaves both."""
+    local angles L/R against the local tangent, contact-point x L/R, liquid max |u|, steps, wall s), one row
+    per contact point of out/adjust.csv (`_adjust_rows`) and the state in out/state.npz (written to a
+    temporary file, then renamed), so a stopped run leaves all three; with keep_states also
+    out/states/state_<t in ms>.npz (with the fluid's velocities and ids, for `creep.py`)."""
 
     def __init__(self, out, scene, t_end, steps, samples, append=False, keep_states=False):
         self.out, self.scene, self.keep_states = Path(out), scene, keep_states
