@@ -183,3 +183,27 @@ def test_creep_reports_a_known_displacement_and_apex_rise(tmp_path, capsys):
     assert "right contact: p' moved -0.250 dx, the fit's crossing +0.500 dx" in out
     with pytest.raises(SystemExit):
         creep.main([str(tmp_path), "--from", "0.002", "--to", "0.001"])
+
+
+def test_groove_hold_block_means_follow_a_falling_angle_and_the_line_shifts():
+    """hold.py block_means / verdict: a right angle falling 60 -> 56.4 deg linearly over 0.02-0.08 s gives 10 ms
+    block means on that line (the last, 56.7 deg, 3.3 off: not held); the left angle jitters +-1 deg about 60 and
+    its block means are 60. Line shifts are outwards in dx; the sample on the run's end joins the last block."""
+    from verification.groove.hold import block_means, verdict
+    dx = 1e-4
+    t = np.linspace(0.02, 0.08, 601)
+    h = np.zeros((len(t), 6))
+    h[:, 0], h[:, 1] = t, 1e-10
+    h[:, 2] = 60.0 + np.where(np.arange(len(t)) % 2 == 0, 1.0, -1.0)
+    h[:, 3] = 60.0 - 60.0 * (t - 0.02)
+    h[:, 4] = 1e-3 - 0.5 * dx * (t - 0.02) / 0.06          # left line moves outwards by 0.5 dx
+    h[:, 5] = 2e-3 - 0.2 * dx * (t - 0.02) / 0.06          # right line moves inwards by 0.2 dx
+    rows = block_means(h, 0.02, 0.01, dx)
+    assert len(rows) == 6 and np.allclose(rows[:, 0], np.arange(0.02, 0.075, 0.01))
+    assert np.allclose(rows[:, 3], 60.0 - 60.0 * (rows[:, 0] + 0.005 - 0.02), atol=0.01)
+    assert abs(rows[:, 2] - 60.0).max() < 0.01
+    assert abs(rows[-1, 4] - 0.5 * 5 / 6) < 0.01 and abs(rows[-1, 5] + 0.2 * 5 / 6) < 0.01
+    v = verdict(rows, 60.0)
+    assert not v["held"] and abs(v["worst"] - 3.3) < 0.01 and abs(v["change"][1] + 3.0) < 0.01
+    h[:, 3] = 60.5
+    assert verdict(block_means(h, 0.02, 0.01, dx), 60.0)["held"]
