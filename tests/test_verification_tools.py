@@ -207,3 +207,44 @@ def test_groove_hold_block_means_follow_a_falling_angle_and_the_line_shifts():
     assert not v["held"] and abs(v["worst"] - 3.3) < 0.01 and abs(v["change"][1] + 3.0) < 0.01
     h[:, 3] = 60.5
     assert verdict(block_means(h, 0.02, 0.01, dx), 60.0)["held"]
+
+
+@pytest.mark.parametrize("x0", [1.5e-3, 1.8e-3])
+def test_groove_profile_relative_angle_reads_a_known_rotation_and_offset(x0):
+    """angle_spread.py profile_relative: points on the analytic Fig. 21 drop (dx/4 apart), rotated about the
+    right contact point by 2 deg towards a larger angle and shifted 0.2 dx outwards along the interface normal
+    there, read d = +2 deg and a = +0.2 dx on the right, and 0 / 0 on the untouched left; a theta model of
+    theta_eq + d - kappa_w a / sin(theta_eq) uses the wall's convex curvature (on the crest about 17 deg/dx)."""
+    from refsph.scenes import groove_walls
+    from verification.analytic.young_laplace import groove_drop_for_x0
+    from verification.groove.angle_spread import convex_curvature, profile_relative
+    from refsph.scenes import builtin_scene
+    dx = 1e-4
+    scene = builtin_scene("groove").replace(groove_amplitude=1e-3, groove_wavelength=3.63e-3, theta_eq_deg=60.0,
+                                            box_x=7.3e-3, box_y=4.5e-3, nx=73)
+    curve = groove_walls(scene).curve
+    xc = 0.5 * scene.box_x
+    ana = groove_drop_for_x0(x0, 60.0, scene.sigma, scene.rho_l - scene.rho_g, scene.gravity, 1e-3, 3.63e-3)
+    prof = np.stack([ana["x"] + xc, ana["y"]], 1)
+    seg = np.linalg.norm(np.diff(prof, axis=0), axis=1)
+    arc = np.concatenate([[0.0], np.cumsum(seg)])
+    u = np.arange(0.0, arc[-1], 0.25 * dx)
+    pts = np.stack([np.interp(u, arc, prof[:, 0]), np.interp(u, arc, prof[:, 1])], 1)
+    P = prof[-1]
+    right = pts[:, 0] > xc
+    t = prof[-2] - prof[-1]
+    t /= np.linalg.norm(t)                                   # up the interface from the right contact point
+    n_out = np.array([t[1], -t[0]])                          # its outward normal (the liquid on the left)
+    a = np.radians(-2.0)                                     # clockwise: the right angle grows
+    R = np.array([[np.cos(a), -np.sin(a)], [np.sin(a), np.cos(a)]])
+    moved = pts.copy()
+    moved[right] = P + (pts[right] - P) @ R.T + 0.2 * dx * n_out
+    (dl, al, nl), (dr, ar, nr) = profile_relative(moved, prof, dx, curve)
+    assert nl >= 10 and nr >= 10
+    assert abs(dl) < 0.05 and abs(al) < 0.01
+    assert abs(dr - 2.0) < 0.15 and abs(ar - 0.2) < 0.03
+    kap = convex_curvature(scene, xc + x0)
+    if x0 == 1.8e-3:
+        assert 16.0 < np.degrees(kap * dx) < 18.0             # the crest: radius 3.3 dx
+    else:
+        assert 4.0 < np.degrees(kap * dx) < 8.0
