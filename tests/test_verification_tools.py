@@ -211,13 +211,13 @@ def test_groove_hold_block_means_follow_a_falling_angle_and_the_line_shifts():
 
 @pytest.mark.parametrize("x0", [1.5e-3, 1.8e-3])
 def test_groove_profile_relative_angle_reads_a_known_rotation_and_offset(x0):
-    """angle_spread.py profile_relative: points on the analytic Fig. 21 drop (dx/4 apart), rotated about the
+    """groove.py profile_relative (near line): points on the analytic Fig. 21 drop (dx/4 apart), rotated about the
     right contact point by 2 deg towards a larger angle and shifted 0.2 dx outwards along the interface normal
     there, read d = +2 deg and a = +0.2 dx on the right, and 0 / 0 on the untouched left; a theta model of
     theta_eq + d - kappa_w a / sin(theta_eq) uses the wall's convex curvature (on the crest about 17 deg/dx)."""
     from refsph.scenes import groove_walls
     from verification.analytic.young_laplace import groove_drop_for_x0
-    from verification.groove.angle_spread import convex_curvature, profile_relative
+    from verification.groove.groove import convex_curvature, profile_relative
     from refsph.scenes import builtin_scene
     dx = 1e-4
     scene = builtin_scene("groove").replace(groove_amplitude=1e-3, groove_wavelength=3.63e-3, theta_eq_deg=60.0,

@@ -34,50 +34,14 @@ ROOT = Path(__file__).resolve().parents[2]
 sys.path.insert(0, str(ROOT))
 
 from refsph import LIQUID, WALL  # noqa: E402
-from refsph.contact.measure import (LEFT, RIGHT, contact_angle_local_fit_curved, distance_to_polyline,  # noqa: E402
-                                    interface_points, points_in_polygon)
+from refsph.contact.measure import LEFT, RIGHT, contact_angle_local_fit_curved, interface_points  # noqa: E402
 from refsph.neighbours import find_pairs  # noqa: E402
 from refsph.scenes import groove_walls  # noqa: E402
 from refsph.walls import project_on_curve  # noqa: E402
-from verification.groove.groove import compare  # noqa: E402
+from verification.groove.groove import compare, convex_curvature, profile_relative  # noqa: E402
 from verification.groove.report import load_scene  # noqa: E402
 
 RADII = (1.5, 1.7, 2.0)
-
-
-def profile_relative(points, prof, dx, curve, band=(1.5, 6.0), s_max=10.0):
-    """Per side (left, right) of the analytic profile `prof` (polyline from the left to the right contact
-    point, liquid below it): (d_deg, a_dx, n) of `points` (interface points) whose wall distance lies in
-    `band` dx and whose nearest profile point lies within s_max dx (arc) of that side's contact point, fitted as
-    the profile displaced along its normal by a + s tan(d) (signed offset: + outside the profile's polygon).
-    (nan, nan, n) with fewer than 3 points."""
-    from scipy.spatial import cKDTree
-    p = np.asarray(points, dtype=np.float64)
-    seg = np.linalg.norm(np.diff(prof, axis=0), axis=1)
-    arc = np.concatenate([[0.0], np.cumsum(seg)])
-    u = np.linspace(0.0, arc[-1], max(2000, int(arc[-1] / (0.02 * dx))))
-    dense = np.stack([np.interp(u, arc, prof[:, 0]), np.interp(u, arc, prof[:, 1])], 1)
-    k = cKDTree(dense).query(p)[1]
-    off = distance_to_polyline(p, prof) * np.where(points_in_polygon(p, np.concatenate([prof, prof[:1]])), -1, 1)
-    dw = project_on_curve(p, curve)["distance"]
-    out = []
-    for s in (u[k], arc[-1] - u[k]):                     # arc length from the left / the right contact point
-        m = (dw >= band[0] * dx) & (dw <= band[1] * dx) & (s < s_max * dx)
-        if m.sum() < 3:
-            out.append((float("nan"), float("nan"), int(m.sum())))
-            continue
-        slope, a = np.linalg.lstsq(np.vander(s[m], 2), off[m], rcond=None)[0]
-        out.append((float(np.degrees(np.arctan(slope))), float(a / dx), int(m.sum())))
-    return out
-
-
-def convex_curvature(scene, x):
-    """Convex curvature (1/m, > 0 where the floor bends down, e.g. on a crest) of the groove floor at x."""
-    q = 2.0 * np.pi / scene.groove_wavelength
-    xc = 0.5 * scene.box_x
-    y1 = scene.groove_amplitude * q * np.sin(q * (x - xc))
-    y2 = scene.groove_amplitude * q * q * np.cos(q * (x - xc))
-    return float(-y2 / (1.0 + y1 * y1) ** 1.5)
 
 
 def fits_by_radius(positions, phase, curve, dx, radii=RADII):

@@ -10,6 +10,15 @@ groove_drop for the SPH drop's liquid area (buoyant density rho_l - rho_g, angle
   profile         RMS distance of the interface points (farther than 1.5 dx from the wall) to the analytic
                   profile, in dx
   centre          midpoint of the measured contact points minus the groove centre, in dx (Fig. 22)
+  near line       the interface points (pairs within 1.5 h, as the profile's) 1.5-6 dx from the wall and
+                  within 10 dx of each analytic contact point
+                  fitted as the analytic profile displaced along its normal by a + s tan(d) (`profile_relative`):
+                  the interface's rotation d (deg) and its offset a at the line (dx, + outwards), and the local
+                  angle of that displaced profile at its own wall crossing, theta_eq + d - kappa_w a / sin(theta)
+                  (kappa_w the wall's convex curvature there; `wall_turn_deg_per_dx` = kappa_w dx in deg). The
+                  local angle above extrapolates a free quadratic 1.5 dx down to the wall, and that reading moves
+                  by several degrees with the pair radius of the interface points (`angle_spread.py`); this
+                  one takes the curvature from the analytic profile and fits only a line (RESULTS, round 21)
 
 Targets (issue): contact points within 1.5 dx, local angle within 3 deg, off-centre lump centred within 1 dx.
 A run also writes <out>/adjust.csv (per contact point: p', the measured angle, F and I of D19/D23) and, with
@@ -33,7 +42,8 @@ ROOT = Path(__file__).resolve().parents[2]
 sys.path.insert(0, str(ROOT))
 
 from refsph import GAS, LIQUID, WALL  # noqa: E402
-from refsph.contact.measure import distance_to_polyline, interface_points, measure_contact_angles_curved  # noqa: E402
+from refsph.contact.measure import (distance_to_polyline, interface_points, measure_contact_angles_curved,  # noqa: E402
+                                    points_in_polygon)
 from refsph.neighbours import find_pairs  # noqa: E402
 from refsph.scene import apply_overrides, load_toml  # noqa: E402
 from refsph.scenes import builtin_scene, groove_walls  # noqa: E402
@@ -45,6 +55,41 @@ TARGET_CONTACT_DX, TARGET_ANGLE_DEG, TARGET_CENTRE_DX = 1.5, 3.0, 1.0
 
 def load_scene(arg):
     return load_toml(arg) if arg.endswith(".toml") else builtin_scene(arg)
+
+
+def profile_relative(points, prof, dx, curve, band=(1.5, 6.0), s_max=10.0):
+    """Per side (left, right) of the analytic profile `prof` (polyline from the left to the right contact
+    point, liquid below it): (d_deg, a_dx, n) of `points` (interface points) whose wall distance lies in
+    `band` dx and whose nearest profile point lies within s_max dx (arc) of that side's contact point, fitted as
+    the profile displaced along its normal by a + s tan(d) (signed offset: + outside the profile's polygon).
+    (nan, nan, n) with fewer than 3 points."""
+    from scipy.spatial import cKDTree
+    p = np.asarray(points, dtype=np.float64)
+    seg = np.linalg.norm(np.diff(prof, axis=0), axis=1)
+    arc = np.concatenate([[0.0], np.cumsum(seg)])
+    u = np.linspace(0.0, arc[-1], max(2000, int(arc[-1] / (0.02 * dx))))
+    dense = np.stack([np.interp(u, arc, prof[:, 0]), np.interp(u, arc, prof[:, 1])], 1)
+    k = cKDTree(dense).query(p)[1]
+    off = distance_to_polyline(p, prof) * np.where(points_in_polygon(p, np.concatenate([prof, prof[:1]])), -1, 1)
+    dw = project_on_curve(p, curve)["distance"]
+    out = []
+    for s in (u[k], arc[-1] - u[k]):                     # arc length from the left / the right contact point
+        m = (dw >= band[0] * dx) & (dw <= band[1] * dx) & (s < s_max * dx)
+        if m.sum() < 3:
+            out.append((float("nan"), float("nan"), int(m.sum())))
+            continue
+        slope, a = np.linalg.lstsq(np.vander(s[m], 2), off[m], rcond=None)[0]
+        out.append((float(np.degrees(np.arctan(slope))), float(a / dx), int(m.sum())))
+    return out
+
+
+def convex_curvature(scene, x):
+    """Convex curvature (1/m, > 0 where the floor bends down, e.g. on a crest) of the groove floor at x."""
+    q = 2.0 * np.pi / scene.groove_wavelength
+    xc = 0.5 * scene.box_x
+    y1 = scene.groove_amplitude * q * np.sin(q * (x - xc))
+    y2 = scene.groove_amplitude * q * q * np.cos(q * (x - xc))
+    return float(-y2 / (1.0 + y1 * y1) ** 1.5)
 
 
 def compare(scene, positions, phase, wall_positions=None, wall_colour=None):
@@ -89,6 +134,15 @@ def compare(scene, positions, phase, wall_positions=None, wall_colour=None):
     if scene.lump_offset_x != 0:
         ok = ok and abs(out["centre_offset_dx"]) <= TARGET_CENTRE_DX
     out["targets_met"] = bool(ok)
+    # the near-line interface against the analytic profile (module docstring, "near line")
+    (dl, al, _), (dr, ar, _) = profile_relative(pts, prof, dx, curve)
+    kap = [convex_curvature(scene, xc + s * x0) for s in (-1, 1)]
+    th = np.radians(scene.theta_eq_deg)
+    model = [scene.theta_eq_deg + d - np.degrees(k * a * dx / np.sin(th)) for d, a, k in ((dl, al, kap[0]),
+                                                                                        (dr, ar, kap[1]))]
+    out.update(rotation_left_deg=dl, rotation_right_deg=dr, line_offset_left_dx=al, line_offset_right_dx=ar,
+               theta_model_left_deg=float(model[0]), theta_model_right_deg=float(model[1]),
+               wall_turn_deg_per_dx=float(np.degrees(max(kap, key=abs) * dx)))
     return out, prof, pts
 
 

@@ -131,6 +131,23 @@ def row(r):
             f"{'yes' if r.get('targets_met') else 'no'} |")
 
 
+NEAR_HEADER = ("| case | setting | t (s) | rotation d L / R (deg) | offset a L / R (dx) | wall turn (deg/dx) | "
+               "theta model L / R (deg) | model err L / R | fit err L / R (final state) | model within 3 deg |")
+
+
+def near_row(r):
+    te = r["theta_eq_deg"]
+    if "rotation_left_deg" not in r:
+        return f"| {r['case']} | - | {r['time']:.4f} | - | - | - | - | - | - | - |"
+    ml, mr = r["theta_model_left_deg"] - te, r["theta_model_right_deg"] - te
+    setting = row(r).split(" | ")[1]
+    return (f"| {r['case']} | {setting} | {r['time']:.4f} | {r['rotation_left_deg']:+.1f} / "
+            f"{r['rotation_right_deg']:+.1f} | {r['line_offset_left_dx']:+.2f} / {r['line_offset_right_dx']:+.2f} | "
+            f"{r['wall_turn_deg_per_dx']:.1f} | {r['theta_model_left_deg']:.1f} / {r['theta_model_right_deg']:.1f} | "
+            f"{ml:+.1f} / {mr:+.1f} | {r['theta_left_deg'] - te:+.1f} / {r['theta_right_deg'] - te:+.1f} | "
+            f"{'yes' if max(abs(ml), abs(mr)) <= TARGET_ANGLE_DEG else 'no'} |")
+
+
 def plot_history(path, rows):
     import matplotlib
     matplotlib.use("Agg")
@@ -166,6 +183,12 @@ def main(argv=None):
     print("|" + "---|" * HEADER.count(" | ") + "---|")
     for r in rows:
         print(row(r))
+    print("\nNear the line, against the analytic profile (groove.py `near line`; the fit is the table above's):\n")
+    print(NEAR_HEADER)
+    print("|" + "---|" * NEAR_HEADER.count(" | ") + "---|")
+    for r in rows:
+        print(near_row(r))
+    print()
     for r in rows:
         key = run_key(r)
         if key in ref:
