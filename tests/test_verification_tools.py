@@ -248,3 +248,44 @@ def test_groove_profile_relative_angle_reads_a_known_rotation_and_offset(x0):
         assert 16.0 < np.degrees(kap * dx) < 18.0             # the crest: radius 3.3 dx
     else:
         assert 4.0 < np.degrees(kap * dx) < 8.0
+
+
+def test_groove_theta_model_wall_turn_matches_the_fit_of_a_displaced_exact_profile():
+    """The near-line theta model's wall term, -kappa_w a / sin(theta): the analytic crest drop (x0 = 1.8 mm,
+    wall turn 17 deg/dx) displaced along its normal by a = -0.3 / +0.3 dx (extended straight into the wall)
+    and read by the local fit changes its angle by +5.1 / -5.3 deg against the undisplaced one; the model gives
+    +5.9 / -5.9 (linear in a; the crossing moves by 0.32 / 0.40 dx, not 0.35). Within 25% and of the same sign."""
+    from refsph.contact.measure import contact_angle_local_fit_curved
+    from refsph.scenes import builtin_scene, groove_walls
+    from refsph.walls import project_on_curve
+    from verification.analytic.young_laplace import groove_drop_for_x0
+    from verification.groove.groove import convex_curvature
+    dx, x0 = 1e-4, 1.8e-3
+    scene = builtin_scene("groove").replace(groove_amplitude=1e-3, groove_wavelength=3.63e-3, theta_eq_deg=60.0,
+                                            box_x=7.3e-3, box_y=4.5e-3, nx=73)
+    curve = groove_walls(scene).curve
+    xc = 0.5 * scene.box_x
+    ana = groove_drop_for_x0(x0, 60.0, scene.sigma, scene.rho_l - scene.rho_g, scene.gravity, 1e-3, 3.63e-3)
+    prof = np.stack([ana["x"] + xc, ana["y"]], 1)
+    arc = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(prof, axis=0), axis=1))])
+    u = np.arange(0.0, arc[-1], 0.05 * dx)
+    pts = np.stack([np.interp(u, arc, prof[:, 0]), np.interp(u, arc, prof[:, 1])], 1)
+    t = np.gradient(pts, axis=0)
+    t /= np.linalg.norm(t, axis=1)[:, None]
+    n_out = np.stack([t[:, 1], -t[:, 0]], 1)
+    n_out *= np.sign(n_out[len(n_out) // 2, 1])                      # outwards: up at the apex
+    te = (prof[-1] - prof[-2]) / np.linalg.norm(prof[-1] - prof[-2])
+    ext = prof[-1] + np.outer(np.arange(0.05, 3.0, 0.05) * dx, te)
+    allp = np.concatenate([pts, ext])
+    alln = np.concatenate([n_out, np.repeat(n_out[-1:], len(ext), 0)])
+    s_mid = float(project_on_curve(np.array([[xc, 0.0]]), curve)["s"][0])
+
+    def fit(a):
+        q = allp + a * dx * alln
+        return contact_angle_local_fit_curved(q[project_on_curve(q, curve)["distance"] > 0], 1, curve, s_mid, dx)[0]
+    kap = convex_curvature(scene, xc + x0)
+    base = fit(0.0)
+    for a in (-0.3, 0.3):
+        model = -np.degrees(kap * a * dx / np.sin(np.radians(60.0)))
+        change = fit(a) - base
+        assert np.sign(change) == np.sign(model) and abs(change - model) < 0.25 * abs(model)
