@@ -115,6 +115,8 @@ def row(r):
     dt = f"{r['delta_theta_deg']:g}"
     if r.get("adjust_variant", "paper") == "paper" and r.get("adjust_delta", 1.0) == 0:
         dt += ", typing only"
+    if r.get("adjust_variant") != "young" and r.get("virtual_line_anchor", "p") == "p_wall":
+        dt += ", line at p'"
     if r.get("adjust_variant") == "young":
         dt = "D19 + D23 (none)" if r.get("young_integral_time", 0.0) > 0 else "D19 (none)"
         anchor = r.get("virtual_line_anchor", "p")
@@ -140,7 +142,7 @@ def near_row(r):
     if "rotation_left_deg" not in r:
         return f"| {r['case']} | - | {r['time']:.4f} | - | - | - | - | - | - | - |"
     ml, mr = r["theta_model_left_deg"] - te, r["theta_model_right_deg"] - te
-    setting = row(r).split(" | ")[1]
+    setting = row(r).split(" | ")[1].replace(" (none)", "")
     return (f"| {r['case']} | {setting} | {r['time']:.4f} | {r['rotation_left_deg']:+.1f} / "
             f"{r['rotation_right_deg']:+.1f} | {r['line_offset_left_dx']:+.2f} / {r['line_offset_right_dx']:+.2f} | "
             f"{r['wall_turn_deg_per_dx']:.1f} | {r['theta_model_left_deg']:.1f} / {r['theta_model_right_deg']:.1f} | "
