@@ -209,27 +209,31 @@ def test_groove_hold_block_means_follow_a_falling_angle_and_the_line_shifts():
     assert verdict(block_means(h, 0.02, 0.01, dx), 60.0)["held"]
 
 
+def _fig21_analytic_profile(x0, step):
+    """(scene, curve, groove centre x, analytic Fig. 21 profile (M, 2), its points every `step` m of arc) for the
+    60 deg drop with contact half-width x0 in the 7.3 mm groove box."""
+    from refsph.scenes import builtin_scene, groove_walls
+    from verification.analytic.young_laplace import groove_drop_for_x0
+    scene = builtin_scene("groove").replace(groove_amplitude=1e-3, groove_wavelength=3.63e-3, theta_eq_deg=60.0,
+                                            box_x=7.3e-3, box_y=4.5e-3, nx=73)
+    xc = 0.5 * scene.box_x
+    ana = groove_drop_for_x0(x0, 60.0, scene.sigma, scene.rho_l - scene.rho_g, scene.gravity, 1e-3, 3.63e-3)
+    prof = np.stack([ana["x"] + xc, ana["y"]], 1)
+    arc = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(prof, axis=0), axis=1))])
+    u = np.arange(0.0, arc[-1], step)
+    pts = np.stack([np.interp(u, arc, prof[:, 0]), np.interp(u, arc, prof[:, 1])], 1)
+    return scene, groove_walls(scene).curve, xc, prof, pts
+
+
 @pytest.mark.parametrize("x0", [1.5e-3, 1.8e-3])
 def test_groove_profile_relative_angle_reads_a_known_rotation_and_offset(x0):
     """groove.py profile_relative (near line): points on the analytic Fig. 21 drop (dx/4 apart), rotated about the
     right contact point by 2 deg towards a larger angle and shifted 0.2 dx outwards along the interface normal
     there, read d = +2 deg and a = +0.2 dx on the right, and 0 / 0 on the untouched left; a theta model of
     theta_eq + d - kappa_w a / sin(theta_eq) uses the wall's convex curvature (on the crest about 17 deg/dx)."""
-    from refsph.scenes import groove_walls
-    from verification.analytic.young_laplace import groove_drop_for_x0
     from verification.groove.groove import convex_curvature, profile_relative
-    from refsph.scenes import builtin_scene
     dx = 1e-4
-    scene = builtin_scene("groove").replace(groove_amplitude=1e-3, groove_wavelength=3.63e-3, theta_eq_deg=60.0,
-                                            box_x=7.3e-3, box_y=4.5e-3, nx=73)
-    curve = groove_walls(scene).curve
-    xc = 0.5 * scene.box_x
-    ana = groove_drop_for_x0(x0, 60.0, scene.sigma, scene.rho_l - scene.rho_g, scene.gravity, 1e-3, 3.63e-3)
-    prof = np.stack([ana["x"] + xc, ana["y"]], 1)
-    seg = np.linalg.norm(np.diff(prof, axis=0), axis=1)
-    arc = np.concatenate([[0.0], np.cumsum(seg)])
-    u = np.arange(0.0, arc[-1], 0.25 * dx)
-    pts = np.stack([np.interp(u, arc, prof[:, 0]), np.interp(u, arc, prof[:, 1])], 1)
+    scene, curve, xc, prof, pts = _fig21_analytic_profile(x0, 0.25 * dx)
     P = prof[-1]
     right = pts[:, 0] > xc
     t = prof[-2] - prof[-1]
@@ -256,20 +260,10 @@ def test_groove_theta_model_wall_turn_matches_the_fit_of_a_displaced_exact_profi
     and read by the local fit changes its angle by +5.1 / -5.3 deg against the undisplaced one; the model gives
     +5.9 / -5.9 (linear in a; the crossing moves by 0.32 / 0.40 dx, not 0.35). Within 25% and of the same sign."""
     from refsph.contact.measure import contact_angle_local_fit_curved
-    from refsph.scenes import builtin_scene, groove_walls
     from refsph.walls import project_on_curve
-    from verification.analytic.young_laplace import groove_drop_for_x0
     from verification.groove.groove import convex_curvature
     dx, x0 = 1e-4, 1.8e-3
-    scene = builtin_scene("groove").replace(groove_amplitude=1e-3, groove_wavelength=3.63e-3, theta_eq_deg=60.0,
-                                            box_x=7.3e-3, box_y=4.5e-3, nx=73)
-    curve = groove_walls(scene).curve
-    xc = 0.5 * scene.box_x
-    ana = groove_drop_for_x0(x0, 60.0, scene.sigma, scene.rho_l - scene.rho_g, scene.gravity, 1e-3, 3.63e-3)
-    prof = np.stack([ana["x"] + xc, ana["y"]], 1)
-    arc = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(prof, axis=0), axis=1))])
-    u = np.arange(0.0, arc[-1], 0.05 * dx)
-    pts = np.stack([np.interp(u, arc, prof[:, 0]), np.interp(u, arc, prof[:, 1])], 1)
+    scene, curve, xc, prof, pts = _fig21_analytic_profile(x0, 0.05 * dx)
     t = np.gradient(pts, axis=0)
     t /= np.linalg.norm(t, axis=1)[:, None]
     n_out = np.stack([t[:, 1], -t[:, 0]], 1)
