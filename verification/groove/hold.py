@@ -32,7 +32,7 @@ def block_means(h, t_from, block, dx):
     h = h[h[:, 0] >= t_from]
     if len(h) == 0:
         return np.zeros((0, 7))
-    n = max(1, int(np.ceil((h[-1, 0] - t_from) / block - 0.25)))      # a last block under block / 4 joins the one before
+    n = max(1, int(np.ceil((h[-1, 0] - t_from) / block - 0.25)))    # a last block under block / 4 joins the one before
     k = np.minimum(np.floor((h[:, 0] - t_from) / block + 1e-9).astype(int), n - 1)
     rows = []
     for b in np.unique(k):
