@@ -44,11 +44,11 @@ from verification.groove.report import load_scene  # noqa: E402
 RADII = (1.5, 1.7, 2.0)
 
 
-def fits_by_radius(positions, phase, curve, dx, radii=RADII):
+def fits_by_radius(positions, phase, curve, dx, radii=RADII, pairs=None):
     """The local fit (band 1.5-6 dx) left / right for each pair radius (dx); sides split as
     measure_contact_angles_curved does. Returns {r: (left, right)}."""
     x = np.asarray(positions, dtype=np.float64)
-    pl = find_pairs(x, max(radii) * dx)
+    pl = find_pairs(x, max(radii) * dx) if pairs is None else pairs     # pairs: a list out to max(radii) dx
     pr = project_on_curve(x, curve)
     near = (phase == LIQUID) & (pr["distance"] < 1.5 * dx)
     s_mid = 0.5 * (pr["s"][near].min() + pr["s"][near].max())
@@ -65,8 +65,8 @@ def analyse_state(scene, positions, phase):
     dx = scene.dx
     curve = groove_walls(scene).curve
     r, prof, _ = compare(scene, x, ph)
-    fits = fits_by_radius(x, ph, curve, dx)
-    pl = find_pairs(x, 2.0 * dx)
+    pl = find_pairs(x, max(RADII) * dx)                # one pair list for the fits and the near-line model
+    fits = fits_by_radius(x, ph, curve, dx, pairs=pl)
     rel = {rad: profile_relative(interface_points(x, ph, pl.i, pl.j, dx, radius=rad), prof, dx, curve)
            for rad in (1.5, 2.0)}
     kap = convex_curvature(scene, 0.5 * scene.box_x + r["x0_mm"] * 1e-3)
