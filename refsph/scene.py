@@ -98,6 +98,11 @@ class Scene:
                                   "adjust_variant = 'young')", choices=("p", "p_wall", "fit"))
     young_band: float = _f(1.5, "dx", "lower edge above the wall of the 4.5 dx tall local-fit band that measures the "
                            "angle of the 'young' variant (D19)", lo=0.5, hi=20.0)
+    young_sensor: str = _f("fit", "-", "how the 'young' variant reads its angle: 'fit' (the free quadratic of the "
+                           "4.5 dx band, D19) or 'arc' (the same band with the quadratic's curvature fixed to that "
+                           "of the side's interface up to young_curvature_band dx, D27)", choices=("fit", "arc"))
+    young_curvature_band: float = _f(12.0, "dx", "upper edge above the wall of the band whose quadratic gives the "
+                                     "interface curvature of young_sensor = 'arc' (D27)", lo=6.0, hi=40.0)
     young_integral_time: float = _f(0.0, "s", "integral time tau_I of the 'young' variant's integral action "
                                     "(D23): dI/dt = (cos theta_eq - cos theta)/tau_I, F = sigma (cos theta_eq - "
                                     "cos theta + I); 0: off (Eq. 19 alone)", lo=0.0, hi=10.0)
@@ -202,6 +207,13 @@ class Scene:
             raise SceneError(f"virtual_line_anchor = 'fit': the anchor at the measured-angle fit's crossing (D25) "
                              f"needs adjust_variant = 'young' (got {self.adjust_variant!r}) on a curved floor "
                              f"(kind = 'groove', got {self.kind!r}); allowed otherwise: 'p', 'p_wall'")
+        if self.young_sensor != "fit" and self.adjust_variant != "young":
+            raise SceneError(f"young_sensor = {self.young_sensor!r}: the angle reading of the measured-angle force "
+                             f"(D27) needs adjust_variant = 'young' (got {self.adjust_variant!r}), or young_sensor "
+                             f"= 'fit'")
+        if self.young_sensor == "arc" and self.young_curvature_band <= self.young_band + 4.5:
+            raise SceneError(f"young_curvature_band = {self.young_curvature_band!r} dx: must lie above the angle "
+                             f"band's upper edge young_band + 4.5 = {self.young_band + 4.5!r} dx")
         if self.young_integral_deadband >= self.young_integral_window:
             raise SceneError(f"young_integral_deadband = {self.young_integral_deadband!r} deg: must be below "
                              f"young_integral_window = {self.young_integral_window!r} deg")

@@ -482,12 +482,14 @@ class Simulation:
         ff = (pi.i < nf) & (pi.j < nf) & (pg.r2 < (1.5 * self.dx) ** 2)
         pts = interface_points(ev.extra["x"], self.fluid_props["phase"], pi.i[ff], pi.j[ff], self.dx)
         band = (s.young_band, s.young_band + 4.5)
+        kband = s.young_curvature_band if s.young_sensor == "arc" else None         # deviation D27
         if self.walls.curve is not None:                  # against the local tangent (curved floor, Eq. 30)
             th, cross = contact_angles_at_curved(pts, self.contacts, self.walls.curve, self.dx, band=band,
-                                                 crossings=True)
+                                                 crossings=True, curvature_band=kband)
             ev.extra["adjust_fit_crossing"] = cross                                 # for D25's anchor
         else:
-            th = contact_angles_at(pts, self.contacts, self.walls.fluid_region[2], self.dx, band=band)
+            th = contact_angles_at(pts, self.contacts, self.walls.fluid_region[2], self.dx, band=band,
+                                   curvature_band=kband)
         integral = self.young_integral if s.young_integral_time > 0 else None       # deviation D23
         uall = None
         if s.young_line_friction > 0:                                                # deviation D24

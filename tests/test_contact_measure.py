@@ -23,8 +23,8 @@ from hypothesis import given, settings, strategies as st
 from refsph import GAS, LIQUID, WALL
 from refsph.neighbours import find_pairs
 from refsph.contact.measure import (
-    LEFT, RIGHT, angle_from_slope, contact_angle_circle_fit, contact_angle_local_fit, interface_points,
-    kasa_circle, measure_contact_angles, side_band,
+    LEFT, RIGHT, angle_from_slope, contact_angle_circle_fit, contact_angle_local_fit, interface_curvature_local,
+    interface_points, kasa_circle, measure_contact_angles, side_band,
 )
 
 DX = 1e-4
@@ -135,6 +135,52 @@ def test_local_fit_on_exact_circle_points(theta):
     if theta >= 90.0:
         assert np.isclose(contact_angle_local_fit(p, RIGHT, 0.0, xr, DX)[0],
                           contact_angle_local_fit(p, RIGHT, 0.0, xr, DX, x_split=xc)[0])
+
+
+def _circle_cap_points(theta, spacing=0.5):
+    """Points every `spacing` dx on the cap circle of angle theta (cap_radius) above the floor y = 0."""
+    R = cap_radius(theta)
+    yc = -R * np.cos(np.radians(theta))
+    a = np.linspace(0, 2 * np.pi, int(2 * np.pi * R / (spacing * DX)), endpoint=False)
+    p = np.stack([R * np.cos(a), yc + R * np.sin(a)], 1)
+    return p[p[:, 1] > 0], R
+
+
+@pytest.mark.parametrize("theta", [30.0, 60.0, 90.0, 120.0, 150.0])
+def test_fixed_curvature_fit_d27_on_exact_circle_points(theta):
+    """D27: the side's curvature from the 1.5-12 dx band is 1/R within 4% (convex: > 0) on both sides; the
+    angle band's quadratic with its curvature fixed to 1/R reads theta within 0.5 deg, and with a curvature
+    of 0 it is off by more than 5 deg (the curvature is used, and it matters over the 1.5 dx extrapolation)."""
+    p, R = _circle_cap_points(theta)
+    xr = R * np.sin(np.radians(theta))
+    for side in (LEFT, RIGHT):
+        k = interface_curvature_local(p, side, 0.0, 0.0, DX, 1.5 * DX, 12 * DX)
+        assert abs(k * R - 1.0) < 0.04
+        t = contact_angle_local_fit(p, side, 0.0, side * xr, DX, x_split=0.0, curvature=1.0 / R)[0]
+        assert abs(t - theta) < 0.5
+        t0 = contact_angle_local_fit(p, side, 0.0, side * xr, DX, x_split=0.0, curvature=0.0)[0]
+        assert abs(t0 - theta) > 5.0
+    straight = np.stack([np.full(40, 3 * DX), np.linspace(0.2, 14, 40) * DX], 1)       # a 90 deg line
+    assert abs(interface_curvature_local(straight, RIGHT, 0.0, 0.0, DX, 1.5 * DX, 12 * DX)) < 1e-6 / DX
+    assert np.isnan(interface_curvature_local(straight[:3], RIGHT, 0.0, 0.0, DX, 1.5 * DX, 12 * DX))
+
+
+@pytest.mark.parametrize("theta", [30.0, 60.0, 90.0, 120.0, 150.0])
+def test_fixed_curvature_reading_d27_scatters_less_than_the_free_fit(theta):
+    """D27 against D19's free quadratic on the cap circle with 0.05 dx Gaussian noise on its points (60 draws,
+    seeded): the fixed-curvature reading (curvature from the 1.5-12 dx band) scatters by less than 0.4x the
+    free fit's standard deviation (measured: 0.14-0.26x), and its mean stays within 0.5 deg of theta."""
+    p, R = _circle_cap_points(theta)
+    xr = R * np.sin(np.radians(theta))
+    rng = np.random.default_rng(1)
+    free, fixed = [], []
+    for _ in range(60):
+        q = p + rng.normal(0.0, 0.05 * DX, p.shape)
+        free.append(contact_angle_local_fit(q, RIGHT, 0.0, xr, DX, x_split=0.0)[0])
+        k = interface_curvature_local(q, RIGHT, 0.0, 0.0, DX, 1.5 * DX, 12 * DX)
+        fixed.append(contact_angle_local_fit(q, RIGHT, 0.0, xr, DX, x_split=0.0, curvature=k)[0])
+    assert np.std(fixed) < 0.4 * np.std(free)
+    assert abs(np.mean(fixed) - theta) < 0.5
 
 
 def test_side_band_and_too_few_points():

@@ -368,6 +368,32 @@ def test_young_angles_on_a_groove_against_the_local_tangent(theta):
 
 
 @pytest.mark.parametrize("theta", [40.0, 90.0, 140.0])
+def test_young_arc_sensor_d27_on_a_groove_against_the_local_tangent(theta):
+    """D27 (young_sensor = 'arc'): on circle arcs (R = 20 dx) leaving both flanks, the curvature of the side's
+    points up to 12 dx from the wall fixes the angle band's quadratic; the reading is theta within 1 deg, and
+    the free fit's reading within 1.5 deg (the same points, no noise)."""
+    from refsph.contact.measure import interface_curvature_local_curved
+    from refsph.contact.virtual_interface import contact_angles_at_curved
+    f, w = groove_walls()
+    xl, xr = 1.0e-3, 3.0e-3
+    sides = []
+    for x0, side in ((xl, -1), (xr, 1)):
+        pts, P, _ = arc_meeting_wall(w, f, x0, theta, side)
+        sides.append(pts[np.linalg.norm(pts - P, axis=1) < 10 * DX])        # not past the groove's middle
+    pts = np.concatenate(sides)
+    s_mid = float(project_on_curve(np.array([[2.0e-3, 0.0]]), w.curve)["s"][0])
+    for side in (-1, 1):
+        k = interface_curvature_local_curved(pts, side, w.curve, s_mid, DX, 1.5 * DX, 12 * DX)
+        assert abs(k * 20 * DX - 1.0) < 1e-6                # exact points: Pratt's circle is exact
+    cs = _contacts_on(w, xl, xr)
+    th = contact_angles_at_curved(pts, cs, w.curve, DX, curvature_band=12.0)
+    assert np.allclose(th, theta, atol=1.0)
+    assert np.allclose(contact_angles_at_curved(pts, cs, w.curve, DX), theta, atol=1.5)
+    # too few points for the curvature: nan, as the free fit with too few points
+    assert np.all(np.isnan(contact_angles_at_curved(pts[:3], cs, w.curve, DX, curvature_band=12.0)))
+
+
+@pytest.mark.parametrize("theta", [40.0, 90.0, 140.0])
 def test_young_fit_crossings_lie_on_the_wall_at_the_arcs_contact_points(theta):
     """D25 reads the fits' crossings with the wall: on arcs leaving a groove's flanks at known points they lie
     on the curve, within 0.1 dx of those points; the angles are the ones returned without crossings."""
@@ -446,8 +472,9 @@ def test_young_curved_angles_on_a_flat_curve_equal_the_flat_ones():
     assert np.allclose(a, b, atol=1e-6) and np.allclose(a, 70.0, atol=1.5)
 
 
-def test_short_groove_run_with_the_measured_angle_force():
-    sim = Simulation(small_groove(adjust_variant="young", theta_eq_deg=60.0))
+@pytest.mark.parametrize("sensor", ["fit", "arc"])
+def test_short_groove_run_with_the_measured_angle_force(sensor):
+    sim = Simulation(small_groove(adjust_variant="young", theta_eq_deg=60.0, young_sensor=sensor))
     for _ in range(30):
         sim.step()
     th = sim.last_eval.extra["adjust_theta_measured"]

@@ -75,17 +75,37 @@ def _polyfit(u, v, degree):
     return np.linalg.lstsq(np.vander(u, degree + 1, increasing=True), v, rcond=None)[0]
 
 
-def _wall_crossing_rotated(p, y_wall, degree):
+def fixed_curvature_coefficient(curvature, side, dx):
+    """Deviation D27: the quadratic coefficient c2 (dx units) of the interface w(s) = c0 + c1 s + c2 s^2 in its
+    own frame (t along the interface away from the wall, n = t rotated +90 deg) for a given interface
+    curvature (1/m, > 0 where the liquid is convex, the sign of Eq. 13's liquid kappa): c2 = side kappa dx / 2.
+    On the left side (side -1) n points out of the liquid and a convex interface bends away from it."""
+    return 0.5 * side * float(curvature) * dx
+
+
+def _quadratic_in_frame(s, w, degree, c2=None):
+    """(c0, c1, c2) of w(s): the least-squares polynomial of `degree`, or with c2 given (D27) the line of
+    w - c2 s^2 (two parameters, nothing curved left free)."""
+    c = np.zeros(3)
+    if c2 is None:
+        c[:degree + 1] = _polyfit(s, w, degree)
+    else:
+        c[:2] = _polyfit(s, w - c2 * s * s, 1)
+        c[2] = c2
+    return c
+
+
+def _wall_crossing_rotated(p, y_wall, degree, c2=None):
     """Quadratic in the interface's own frame: principal axis t of the points (oriented upwards), normal n,
-    w(s) = c0 + c1 s + c2 s^2 with s = (p - pbar) . t, w = (p - pbar) . n; the curve pbar + s t + w(s) n
-    is intersected with y = y_wall (root nearest the linear extrapolation).  Returns (tangent, point)."""
+    w(s) = c0 + c1 s + c2 s^2 with s = (p - pbar) . t, w = (p - pbar) . n (c2 fixed if given, D27); the curve
+    pbar + s t + w(s) n is intersected with y = y_wall (root nearest the linear extrapolation).  Returns
+    (tangent, point)."""
     m = p.mean(axis=0)
     q = p - m
     t = np.linalg.eigh(q.T @ q)[1][:, 1]
     t = t if t[1] >= 0 else -t
     n = np.array([-t[1], t[0]])
-    c = np.zeros(3)
-    c[:degree + 1] = _polyfit(q @ t, q @ n, degree)
+    c = _quadratic_in_frame(q @ t, q @ n, degree, c2)
     A, B, C = c[2] * n[1], t[1] + c[1] * n[1], m[1] - y_wall + c[0] * n[1]   # y(s) = y_wall
     s0 = -C / B if B != 0 else 0.0
     disc = B * B - 4.0 * A * C
@@ -97,7 +117,7 @@ def _wall_crossing_rotated(p, y_wall, degree):
 
 
 def contact_angle_local_fit(points, side, y_wall, x_contact_guess, dx, ymin=None, ymax=None, x_split=None,
-                            window=None, degree=2, frame="rotated"):
+                            window=None, degree=2, frame="rotated", curvature=None):
     """Contact angle of one side by a local quadratic fit of the interface points between ymin and ymax
     above the wall (defaults 1.5 dx and 6 dx), extrapolated to the wall (module docstring).
 
@@ -105,6 +125,9 @@ def contact_angle_local_fit(points, side, y_wall, x_contact_guess, dx, ymin=None
     the points' principal axis, so it is a graph for any angle (non-graph y(x) above 90 degrees included).
     frame="xy": the literal quadratic x(y); on exact circles (R = 25 dx) it is biased by up to 5 degrees
     near 30 and 150 degrees, where x(y) curves strongly, so it is kept for comparison only.
+    `curvature` (1/m, deviation D27; frame "rotated" only): the quadratic's curvature is fixed to it (the
+    drop's own over a longer band, `interface_curvature_local`) and only its offset and slope are fitted, so
+    that the point noise is not extrapolated through a free curvature.
     Points used: heights in [ymin, ymax] and on the `side` of `x_split` if given (one drop: its middle;
     preferred), else within `window` (default 3 ymax, enough for theta >= 18 degrees) of `x_contact_guess`
     along x, which can catch the other side of a small or flat drop.  Returns (theta_deg, x_contact);
@@ -127,9 +150,61 @@ def contact_angle_local_fit(points, side, y_wall, x_contact_guess, dx, ymin=None
         return float(angle_from_slope(c[1], side)), float(x_contact_guess + c[0] * dx)
     if frame != "rotated":
         raise ValueError(f"unknown frame {frame!r}")
-    tangent, at_wall = _wall_crossing_rotated(q, 0.0, degree)
+    c2 = None if curvature is None else fixed_curvature_coefficient(curvature, side, dx)
+    tangent, at_wall = _wall_crossing_rotated(q, 0.0, degree, c2)
     theta = np.degrees(np.arctan2(tangent[1], -side * tangent[0]))
     return float(theta), float(x_contact_guess + at_wall[0] * dx)
+
+
+def pratt_circle_curvature(q):
+    """Pratt's (1987) algebraic circle fit of points q (M, 2), centred and of order 1: the coefficients a of
+    A (x^2 + y^2) + D x + E y + F = 0 minimising sum (a . z_k)^2 under D^2 + E^2 - 4 A F = 1, the eigenvector
+    of the smallest non-negative generalised eigenvalue.  Unlike Kasa's fit it stays unbiased on short arcs
+    and reaches a straight line continuously (A -> 0).  Returns (|kappa| = 2 |A|, centre (2,) or nan)."""
+    from scipy.linalg import eig
+    z = np.column_stack([(q * q).sum(axis=1), q[:, 0], q[:, 1], np.ones(len(q))])
+    M = z.T @ z / len(q)
+    B = np.array([[0.0, 0, 0, -2.0], [0, 1.0, 0, 0], [0, 0, 1.0, 0], [-2.0, 0, 0, 0]])
+    w, v = eig(M, B)
+    w = np.real(w)
+    ok = np.isfinite(w) & (w >= -1e-12 * max(1.0, np.abs(M).max()))
+    if not ok.any():
+        return float("nan"), np.full(2, np.nan)
+    a = np.real(v[:, np.flatnonzero(ok)[np.argmin(w[ok])]])
+    norm = a[1] ** 2 + a[2] ** 2 - 4.0 * a[0] * a[3]
+    if not norm > 0:
+        return float("nan"), np.full(2, np.nan)
+    a = a / np.sqrt(norm)
+    if abs(a[0]) < 1e-12:
+        return 0.0, np.full(2, np.nan)
+    return float(2.0 * abs(a[0])), np.array([-a[1], -a[2]]) / (2.0 * a[0])
+
+
+def _side_curvature(q, side, up):
+    """Signed curvature (1/length of q) of one side's points q (centred): Pratt's circle (the magnitude), > 0
+    where the circle's centre lies on the liquid's side of the points (a convex liquid); in the points' frame
+    (t along `up`, n = t rotated +90 deg) the liquid lies on the side -side n... n points into the liquid on the
+    right side (side +1) and out of it on the left, so convex <=> side (C . n) > 0."""
+    k, centre = pratt_circle_curvature(q)
+    if not np.isfinite(k) or k == 0.0:
+        return k
+    t = np.linalg.eigh(q.T @ q)[1][:, 1]
+    t = t if t @ up >= 0 else -t
+    n = np.array([-t[1], t[0]])
+    return float(k if side * (centre @ n) > 0 else -k)
+
+
+def interface_curvature_local(points, side, y_wall, x_split, dx, ymin, ymax, min_points=5):
+    """Deviation D27: the interface curvature (1/m, > 0 where the liquid is convex) of one side of a drop on a
+    flat floor, from the side's points between ymin and ymax above the wall: Pratt's circle fit
+    (`pratt_circle_curvature`; a quadratic in the points' frame over 1.5-12 dx overestimates the curvature
+    of an arc that turns by 40 deg by a quarter).  Over a band of 1.5-12 dx the curvature is far better
+    conditioned than that of the 4.5 dx angle band (its error falls as the band's length squared).  nan with
+    fewer than `min_points` points."""
+    p = side_band(points, side, y_wall, x_split, ymin, ymax)
+    if len(p) < min_points:
+        return float("nan")
+    return _side_curvature((p - p.mean(axis=0)) / dx, side, np.array([0.0, 1.0])) / dx
 
 
 def kasa_circle(points):
@@ -257,20 +332,19 @@ def profile_distance(points, profile_x, profile_y, dx, y_wall=0.0, wall_gap=1.5)
 # ------------------------------------------------------------------------------------------------------------
 # curved floors (paper section 4.3): angles against the local wall tangent
 
-def _fit_rotated(q, degree, up):
+def _fit_rotated(q, degree, up, c2=None):
     """Quadratic of the points in their own frame: principal axis t (oriented along `up`), normal n,
-    w(s) = c0 + c1 s + c2 s^2.  Returns (mean, t, n, c)."""
+    w(s) = c0 + c1 s + c2 s^2 (c2 fixed if given, D27).  Returns (mean, t, n, c)."""
     m = q.mean(axis=0)
     d = q - m
     t = np.linalg.eigh(d.T @ d)[1][:, 1]
     t = t if t @ up >= 0 else -t
     n = np.array([-t[1], t[0]])
-    c = np.zeros(3)
-    c[:degree + 1] = _polyfit(d @ t, d @ n, degree)
-    return m, t, n, c
+    return m, t, n, _quadratic_in_frame(d @ t, d @ n, degree, c2)
 
 
-def contact_angle_local_fit_curved(points, side, curve, s_split, dx, dmin=None, dmax=None, degree=2):
+def contact_angle_local_fit_curved(points, side, curve, s_split, dx, dmin=None, dmax=None, degree=2,
+                                   curvature=None):
     """Contact angle of one side of a drop on a curved floor (refsph.walls.CurvedSurface), measured inside the
     liquid against the LOCAL wall tangent at the contact point.
 
@@ -280,6 +354,7 @@ def contact_angle_local_fit_curved(points, side, curve, s_split, dx, dmin=None, 
     the sign change of the signed distance nearest the band, refined linearly), and with t the fitted
     tangent there (pointing away from the wall) and (t_w, n_w) the wall's tangent (left -> right) and normal
     at the crossing, theta = atan2(t . n_w, -side t . t_w).  On a flat floor this is contact_angle_local_fit.
+    `curvature` (1/m, D27): the quadratic's curvature fixed to it, as in `contact_angle_local_fit`.
     Returns (theta_deg, crossing point (2,)); (nan, nan-point) with fewer than degree + 2 points or no
     crossing."""
     from ..walls import project_on_curve
@@ -297,7 +372,8 @@ def contact_angle_local_fit_curved(points, side, curve, s_split, dx, dmin=None, 
     origin = p.mean(axis=0)
     up = pr["normal"][sel].mean(axis=0)
     q = (p - origin) / dx
-    m, t, n, c = _fit_rotated(q, degree, up)
+    c2 = None if curvature is None else fixed_curvature_coefficient(curvature, side, dx)
+    m, t, n, c = _fit_rotated(q, degree, up, c2)
     proj = (q - m) @ t
     ss = np.linspace(proj.min() - 3.0 * dmax / dx, proj.max(), 4000)
     w = c[0] + c[1] * ss + c[2] * ss * ss
@@ -317,6 +393,20 @@ def contact_angle_local_fit_curved(points, side, curve, s_split, dx, dmin=None, 
         tangent = -tangent
     theta = np.degrees(np.arctan2(tangent @ nw, -side * (tangent @ tw)))
     return float(theta), wf["foot"][0]
+
+
+def interface_curvature_local_curved(points, side, curve, s_split, dx, dmin, dmax, min_points=5):
+    """Deviation D27 on a curved floor: as `interface_curvature_local`, the side's points (arc position on
+    the `side` of `s_split`) with signed wall distance in [dmin, dmax] (m)."""
+    from ..walls import project_on_curve
+    p = np.asarray(points, dtype=np.float64)
+    if len(p) < min_points:
+        return float("nan")
+    pr = project_on_curve(p, curve)
+    sel = (pr["distance"] >= dmin) & (pr["distance"] <= dmax) & (side * (pr["s"] - s_split) > 0)
+    if sel.sum() < min_points:
+        return float("nan")
+    return _side_curvature((p[sel] - p[sel].mean(axis=0)) / dx, side, pr["normal"][sel].mean(axis=0)) / dx
 
 
 def measure_contact_angles_curved(positions, phase, curve, h, dx, dmin=None, dmax=None, layer=1.5):
