@@ -409,12 +409,14 @@ def interface_curvature_local_curved(points, side, curve, s_split, dx, dmin, dma
     return _side_curvature((p[sel] - p[sel].mean(axis=0)) / dx, side, pr["normal"][sel].mean(axis=0)) / dx
 
 
-def measure_contact_angles_curved(positions, phase, curve, h, dx, dmin=None, dmax=None, layer=1.5):
+def measure_contact_angles_curved(positions, phase, curve, h, dx, dmin=None, dmax=None, layer=1.5,
+                                  curvature_band=None):
     """Left and right contact angles (degrees, inside the liquid, against the local wall tangent) of a single
     drop on a curved floor: interface points as `measure_contact_angles`, sides split at the middle (in arc
     length) of the wetted first layer (liquid within `layer` dx of the wall), `contact_angle_local_fit_curved`
-    per side.  Returns dict(left_deg, right_deg, p_left, p_right (contact points on the wall), x_left,
-    x_right, method)."""
+    per side; with `curvature_band` (dx, D27) its curvature fixed to that of the side's points between dmin and
+    curvature_band dx from the wall (`interface_curvature_local_curved`).  Returns dict(left_deg, right_deg,
+    p_left, p_right (contact points on the wall), x_left, x_right, method)."""
     from ..walls import project_on_curve
     x = np.asarray(positions, dtype=np.float64)
     phase = np.asarray(phase)
@@ -428,7 +430,17 @@ def measure_contact_angles_curved(positions, phase, curve, h, dx, dmin=None, dma
         return dict(left_deg=nan, right_deg=nan, p_left=[nan, nan], p_right=[nan, nan], x_left=nan, x_right=nan,
                     method="local-curved")
     s_mid = 0.5 * (pr["s"][near].min() + pr["s"][near].max())
-    tl, pl_ = contact_angle_local_fit_curved(pts, LEFT, curve, s_mid, dx, dmin, dmax)
-    tr, pr_ = contact_angle_local_fit_curved(pts, RIGHT, curve, s_mid, dx, dmin, dmax)
+    kap = {LEFT: None, RIGHT: None}
+    if curvature_band is not None:                                                  # deviation D27
+        lo = 1.5 * dx if dmin is None else dmin
+        kap = {sd: interface_curvature_local_curved(pts, sd, curve, s_mid, dx, lo, curvature_band * dx)
+               for sd in (LEFT, RIGHT)}
+    res = {}
+    for sd in (LEFT, RIGHT):
+        if kap[sd] is not None and not np.isfinite(kap[sd]):
+            res[sd] = (nan, np.full(2, np.nan))
+        else:
+            res[sd] = contact_angle_local_fit_curved(pts, sd, curve, s_mid, dx, dmin, dmax, curvature=kap[sd])
+    (tl, pl_), (tr, pr_) = res[LEFT], res[RIGHT]
     return dict(left_deg=tl, right_deg=tr, p_left=pl_.tolist(), p_right=pr_.tolist(), x_left=float(pl_[0]),
-                x_right=float(pr_[0]), method="local-curved")
+                x_right=float(pr_[0]), method="local-curved" if curvature_band is None else "arc-curved")

@@ -143,6 +143,9 @@ def compare(scene, positions, phase, wall_positions=None, wall_colour=None):
     out.update(rotation_left_deg=dl, rotation_right_deg=dr, line_offset_left_dx=al, line_offset_right_dx=ar,
                theta_model_left_deg=float(model[0]), theta_model_right_deg=float(model[1]),
                wall_turn_deg_per_dx=float(np.degrees(max(kap, key=abs) * dx)))
+    # the fixed-curvature reading of D27 (the drop's own curvature, no analytic profile)
+    arc = measure_contact_angles_curved(positions, phase, curve, h, dx, curvature_band=12.0)
+    out.update(theta_arc_left_deg=arc["left_deg"], theta_arc_right_deg=arc["right_deg"])
     return out, prof, pts
 
 

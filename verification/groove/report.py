@@ -88,7 +88,7 @@ def analyse(folder: Path) -> dict:
              adjust_variant=scene.adjust_variant, young_integral_time=scene.young_integral_time,
              young_integral_deadband=scene.young_integral_deadband,
              young_line_friction=scene.young_line_friction, virtual_line_anchor=scene.virtual_line_anchor,
-             adjust_delta=scene.adjust_delta, young_gain=scene.young_gain,
+             adjust_delta=scene.adjust_delta, young_gain=scene.young_gain, young_sensor=scene.young_sensor,
              mu_l=scene.mu_l, nx=scene.nx, box_x=scene.box_x, history=h)
     if "x0_mm" in r:
         ok = (max(r["contact_err_left_dx"], r["contact_err_right_dx"]) <= TARGET_CONTACT_DX
@@ -122,6 +122,7 @@ def row(r):
         anchor = r.get("virtual_line_anchor", "p")
         dt = (dt.replace(" (none)", "") + (" + D24" if r.get("young_line_friction") else "")
               + (f", gain {r['young_gain']:g} (D26)" if r.get("young_gain", 1.0) != 1.0 else "")
+              + (", arc sensor (D27)" if r.get("young_sensor", "fit") == "arc" else "")
               + {"p": "", "fit": " + D25", "p_wall": ", line at p'"}[anchor] + " (none)")
     return (f"| {r['case']} | {dt} | {r['time']:.4f} | {fmt(r, 't_eq', '{:.4f}')} | "
             f"{fmt(r, 'area_mm2', '{:.3f}')} | {fmt(r, 'x0_mm', '{:.3f}')} | {fmt(r, 'contact_err_left_dx')} / "
@@ -134,20 +135,23 @@ def row(r):
 
 
 NEAR_HEADER = ("| case | setting | t (s) | rotation d L / R (deg) | offset a L / R (dx) | wall turn (deg/dx) | "
-               "theta model L / R (deg) | model err L / R | fit err L / R (final state) | model within 3 deg |")
+               "theta model L / R (deg) | model err L / R | fit err L / R (final state) | model within 3 deg | "
+               "arc reading (D27) err L / R | arc within 3 deg |")
 
 
 def near_row(r):
     te = r["theta_eq_deg"]
     if "rotation_left_deg" not in r:
-        return f"| {r['case']} | - | {r['time']:.4f} | - | - | - | - | - | - | - |"
+        return f"| {r['case']} | - | {r['time']:.4f} | - | - | - | - | - | - | - | - | - |"
     ml, mr = r["theta_model_left_deg"] - te, r["theta_model_right_deg"] - te
+    al, ar = r.get("theta_arc_left_deg", np.nan) - te, r.get("theta_arc_right_deg", np.nan) - te
     setting = row(r).split(" | ")[1].replace(" (none)", "")
     return (f"| {r['case']} | {setting} | {r['time']:.4f} | {r['rotation_left_deg']:+.1f} / "
             f"{r['rotation_right_deg']:+.1f} | {r['line_offset_left_dx']:+.2f} / {r['line_offset_right_dx']:+.2f} | "
             f"{r['wall_turn_deg_per_dx']:.1f} | {r['theta_model_left_deg']:.1f} / {r['theta_model_right_deg']:.1f} | "
             f"{ml:+.1f} / {mr:+.1f} | {r['theta_left_deg'] - te:+.1f} / {r['theta_right_deg'] - te:+.1f} | "
-            f"{'yes' if max(abs(ml), abs(mr)) <= TARGET_ANGLE_DEG else 'no'} |")
+            f"{'yes' if max(abs(ml), abs(mr)) <= TARGET_ANGLE_DEG else 'no'} | {al:+.1f} / {ar:+.1f} | "
+            f"{'yes' if max(abs(al), abs(ar)) <= TARGET_ANGLE_DEG else 'no'} |")
 
 
 def plot_history(path, rows):
