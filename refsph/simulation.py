@@ -208,6 +208,7 @@ class Simulation:
                                     + (" + integral D23" if self.scene.young_integral_time > 0 else "")
                                     + (" + line friction D24" if self.scene.young_line_friction > 0 else "")
                                     + (f", gain {self.scene.young_gain:g} D26" if self.scene.young_gain != 1 else "")
+                                    + (", fixed-curvature angle D27" if self.scene.young_sensor == "arc" else "")
                                     + ")"}[v])
         st += ["pressure force (Eq. 7)"]
         if self.scene.mu_l > 0 or self.scene.mu_g > 0:
