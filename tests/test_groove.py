@@ -8,10 +8,11 @@ from scipy.spatial import cKDTree
 
 from refsph import GAS, LIQUID
 from refsph.contact.curved import contact_points_curved, type_dummies_curved
-from refsph.contact.measure import contact_angle_local_fit_curved, measure_contact_angles_curved
+from refsph.contact.measure import contact_angle_local_fit_curved, interface_points, measure_contact_angles_curved
 from refsph.contact.virtual_interface import ContactPoint
 from refsph.scene import SceneError
 from refsph.scenes import build, builtin_scene
+from refsph.neighbours import find_pairs
 from refsph.simulation import InstabilityError, Simulation
 from refsph.walls import box_walls, curved_floor_walls, project_on_curve, sample_curve, sinusoid
 
@@ -472,9 +473,8 @@ def test_young_curved_angles_on_a_flat_curve_equal_the_flat_ones():
     assert np.allclose(a, b, atol=1e-6) and np.allclose(a, 70.0, atol=1.5)
 
 
-@pytest.mark.parametrize("sensor", ["fit", "arc"])
-def test_short_groove_run_with_the_measured_angle_force(sensor):
-    sim = Simulation(small_groove(adjust_variant="young", theta_eq_deg=60.0, young_sensor=sensor))
+def test_short_groove_run_with_the_measured_angle_force():
+    sim = Simulation(small_groove(adjust_variant="young", theta_eq_deg=60.0))
     for _ in range(30):
         sim.step()
     th = sim.last_eval.extra["adjust_theta_measured"]
@@ -482,3 +482,23 @@ def test_short_groove_run_with_the_measured_angle_force(sensor):
     assert len(th) == 2 and np.all(np.isfinite(th))
     # Eq. 19 at the measured angle: F > 0 spreads where the angle is above theta_eq
     assert np.allclose(F, 0.072 * (np.cos(np.radians(60.0)) - np.cos(np.radians(th))))
+
+
+def test_short_groove_run_with_the_arc_sensor_d27_reads_nan_on_a_cornered_lump():
+    """D27 in a run: the square lump's sides reach over its top corners within 12 dx of the wall, so the side's
+    circle (curvature above 0.1 /dx, radius under 10 dx) bends away before it meets the wall: the reading is
+    nan and the Eq. 19 part exactly 0 (no integral: D23 off), where the free fit reads its 126 deg."""
+    from refsph.contact.measure import interface_curvature_local_curved
+    sim = Simulation(small_groove(adjust_variant="young", theta_eq_deg=60.0, young_sensor="arc"))
+    for _ in range(30):
+        sim.step()
+    th = sim.last_eval.extra["adjust_theta_measured"]
+    assert len(th) == 2 and np.all(np.isnan(th))
+    assert np.array_equal(sim.last_eval.extra["adjust_young_force"], [0.0, 0.0])
+    x, ph = sim.x[:sim.nf], sim.fluid_props["phase"]
+    pl = find_pairs(x, 1.5 * DX)
+    pts = interface_points(x, ph, pl.i, pl.j, DX)
+    s = sorted(project_on_curve(np.array([c.p_wall for c in sim.contacts]), sim.walls.curve)["s"])
+    for side in (-1, 1):
+        k = interface_curvature_local_curved(pts, side, sim.walls.curve, 0.5 * (s[0] + s[1]), DX, 1.5 * DX, 12 * DX)
+        assert k * DX > 0.1

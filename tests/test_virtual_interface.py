@@ -166,6 +166,17 @@ def test_contact_angles_at_measures_a_cap(theta):
     assert np.allclose(th, theta, atol=1.5)       # the local quadratic fit: -1.1 deg at 40 deg, R = 25 dx
 
 
+@pytest.mark.parametrize("theta", [40.0, 60.0, 90.0, 120.0, 140.0])
+def test_contact_angles_at_with_the_arc_sensor_d27_measures_a_cap(theta):
+    """D27 on a flat floor: the angle band's quadratic with the curvature of the side's points up to 12 dx
+    (Pratt's circle: exact on the cap) reads the cap's angle within 0.3 deg, closer than the free fit's 1.5."""
+    from refsph.contact.virtual_interface import contact_angles_at
+    pts, half = _cap_points(theta)
+    cs = floor_contacts(-half, half)
+    th = contact_angles_at(pts, cs, 0.0, DX, curvature_band=12.0)
+    assert np.allclose(th, theta, atol=0.3)
+
+
 def test_young_force_sums_to_eq19_along_tau_and_vanishes_at_theta_eq():
     from refsph.contact.virtual_interface import young_adjusting_force
     rng = np.random.default_rng(3)

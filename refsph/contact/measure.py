@@ -76,29 +76,51 @@ def _polyfit(u, v, degree):
 
 
 def fixed_curvature_coefficient(curvature, side, dx):
-    """Deviation D27: the quadratic coefficient c2 (dx units) of the interface w(s) = c0 + c1 s + c2 s^2 in its
-    own frame (t along the interface away from the wall, n = t rotated +90 deg) for a given interface
-    curvature (1/m, > 0 where the liquid is convex, the sign of Eq. 13's liquid kappa): c2 = side kappa dx / 2.
-    On the left side (side -1) n points out of the liquid and a convex interface bends away from it."""
+    """Deviation D27: the coefficient c2 = k/2 (dx units) of the interface w(s) = c0 + c1 s + g(s) in its own
+    frame (t along the interface away from the wall, n = t rotated +90 deg), k the signed curvature in that
+    frame for a given interface curvature (1/m, > 0 where the liquid is convex, the sign of Eq. 13's liquid
+    kappa): k = side kappa dx.  On the left side (side -1) n points out of the liquid and a convex interface
+    bends away from it."""
     return 0.5 * side * float(curvature) * dx
+
+
+def _circle_term(s, c2):
+    """g(s) of D27: the circle of curvature k = 2 c2 through the frame's origin with its tangent along t,
+    (1 - sqrt(1 - k^2 s^2)) / k (= c2 s^2 + O(s^4); nan where |k s| >= 1), and its slope g'(s)."""
+    k = 2.0 * c2
+    s = np.asarray(s, dtype=np.float64)
+    if k == 0.0:
+        return np.zeros_like(s), np.zeros_like(s)
+    with np.errstate(invalid="ignore"):
+        r = np.sqrt(1.0 - (k * s) ** 2)
+    return (1.0 - r) / k, k * s / r
 
 
 def _quadratic_in_frame(s, w, degree, c2=None):
     """(c0, c1, c2) of w(s): the least-squares polynomial of `degree`, or with c2 given (D27) the line of
-    w - c2 s^2 (two parameters, nothing curved left free)."""
+    w - g(s), g the circle of curvature 2 c2 (`_circle_term`; two parameters, nothing curved left free)."""
     c = np.zeros(3)
     if c2 is None:
         c[:degree + 1] = _polyfit(s, w, degree)
     else:
-        c[:2] = _polyfit(s, w - c2 * s * s, 1)
+        c[:2] = _polyfit(s, w - _circle_term(s, c2)[0], 1)
         c[2] = c2
     return c
 
 
+def _frame_curve(c, s, circle):
+    """w(s) and w'(s) of the fitted curve: c0 + c1 s + c2 s^2, or with `circle` (D27) c0 + c1 s + g(s)."""
+    if not circle:
+        return c[0] + c[1] * s + c[2] * s * s, c[1] + 2.0 * c[2] * s
+    g, dg = _circle_term(s, c[2])
+    return c[0] + c[1] * s + g, c[1] + dg
+
+
 def _wall_crossing_rotated(p, y_wall, degree, c2=None):
     """Quadratic in the interface's own frame: principal axis t of the points (oriented upwards), normal n,
-    w(s) = c0 + c1 s + c2 s^2 with s = (p - pbar) . t, w = (p - pbar) . n (c2 fixed if given, D27); the curve
-    pbar + s t + w(s) n is intersected with y = y_wall (root nearest the linear extrapolation).  Returns
+    w(s) = c0 + c1 s + c2 s^2 with s = (p - pbar) . t, w = (p - pbar) . n; the curve pbar + s t + w(s) n
+    is intersected with y = y_wall (root nearest the linear extrapolation).  With c2 given (D27) the curve is
+    c0 + c1 s + g(s), g the circle of curvature 2 c2, and the crossing is found on samples of it.  Returns
     (tangent, point)."""
     m = p.mean(axis=0)
     q = p - m
@@ -108,6 +130,17 @@ def _wall_crossing_rotated(p, y_wall, degree, c2=None):
     c = _quadratic_in_frame(q @ t, q @ n, degree, c2)
     A, B, C = c[2] * n[1], t[1] + c[1] * n[1], m[1] - y_wall + c[0] * n[1]   # y(s) = y_wall
     s0 = -C / B if B != 0 else 0.0
+    if c2 is not None:                                                          # D27: the circle's crossing
+        proj = q @ t
+        ss = np.linspace(proj.min() - 3.0 * (proj.max() - proj.min()) - 3.0, proj.max(), 4000)
+        w, _ = _frame_curve(c, ss, True)
+        y = m[1] - y_wall + ss * t[1] + w * n[1]
+        k = np.flatnonzero(np.isfinite(y[:-1]) & np.isfinite(y[1:]) & (np.sign(y[:-1]) != np.sign(y[1:])))
+        if len(k):
+            k = k[np.argmin(np.abs(ss[k] - s0))]
+            s0 = ss[k] + y[k] / (y[k] - y[k + 1]) * (ss[k + 1] - ss[k])
+        w0, dw0 = _frame_curve(c, s0, True)
+        return t + dw0 * n, m + s0 * t + w0 * n
     disc = B * B - 4.0 * A * C
     if A != 0 and disc >= 0:
         roots = (-B + np.array([1.0, -1.0]) * np.sqrt(disc)) / (2.0 * A)
@@ -376,17 +409,21 @@ def contact_angle_local_fit_curved(points, side, curve, s_split, dx, dmin=None, 
     m, t, n, c = _fit_rotated(q, degree, up, c2)
     proj = (q - m) @ t
     ss = np.linspace(proj.min() - 3.0 * dmax / dx, proj.max(), 4000)
-    w = c[0] + c[1] * ss + c[2] * ss * ss
+    circle = c2 is not None                         # D27: c0 + c1 s + the circle of the given curvature
+    w, _ = _frame_curve(c, ss, circle)
+    ok = np.isfinite(w)
+    ss, w = ss[ok], w[ok]
     curve_pts = origin + dx * (m[None] + ss[:, None] * t[None] + w[:, None] * n[None])
-    sd = project_on_curve(curve_pts, curve)["distance"]
+    sd = project_on_curve(curve_pts, curve)["distance"] if len(ss) else np.zeros(0)
     cross = np.nonzero((sd[:-1] < 0) & (sd[1:] >= 0))[0]
     if len(cross) == 0:
         return nan
     k = cross[-1]                                   # the crossing nearest the band
     f = sd[k] / (sd[k] - sd[k + 1])
     s0 = ss[k] + f * (ss[k + 1] - ss[k])
-    at = origin + dx * (m + s0 * t + (c[0] + c[1] * s0 + c[2] * s0 * s0) * n)
-    tangent = t + (c[1] + 2.0 * c[2] * s0) * n
+    w0, dw0 = _frame_curve(c, s0, circle)
+    at = origin + dx * (m + s0 * t + w0 * n)
+    tangent = t + dw0 * n
     wf = project_on_curve(at[None], curve)
     tw, nw = wf["tangent"][0], wf["normal"][0]
     if tangent @ nw < 0:

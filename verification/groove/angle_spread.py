@@ -19,6 +19,8 @@ points 1.5-6 dx from the wall, followed down to its crossing with the wall. The 
                     point turns its tangent by kappa_w per unit of arc; the crossing moves by a / sin theta)
   sens              kappa_w in deg per dx of contact-point motion: on the crest of the paper's tightest groove
                     (radius 3.3 dx) about 17, so that 3 deg there is 0.17 dx of contact point
+  arc (D27)         the fit with its curvature fixed to that of Pratt's circle through the side's points
+                    1.5-12 dx from the wall (pairs < 1.5 dx; young_sensor = 'arc'): needs no analytic profile
 
     python verification/groove/angle_spread.py logs/verification/groove/RUN [more run folders] [--times T ...]
 """
@@ -34,7 +36,8 @@ ROOT = Path(__file__).resolve().parents[2]
 sys.path.insert(0, str(ROOT))
 
 from refsph import LIQUID, WALL  # noqa: E402
-from refsph.contact.measure import LEFT, RIGHT, contact_angle_local_fit_curved, interface_points  # noqa: E402
+from refsph.contact.measure import (LEFT, RIGHT, contact_angle_local_fit_curved, interface_points,  # noqa: E402
+                                    measure_contact_angles_curved)
 from refsph.neighbours import find_pairs  # noqa: E402
 from refsph.scenes import groove_walls  # noqa: E402
 from refsph.walls import project_on_curve  # noqa: E402
@@ -72,7 +75,9 @@ def analyse_state(scene, positions, phase):
     kap = convex_curvature(scene, 0.5 * scene.box_x + r["x0_mm"] * 1e-3)
     th = np.radians(scene.theta_eq_deg)
     model = [scene.theta_eq_deg + d - np.degrees(kap * a * dx / np.sin(th)) for d, a, _ in rel[1.5]]
-    return dict(fits=fits, rel=rel, model=model, sens=float(np.degrees(kap * dx)), theta_eq=scene.theta_eq_deg)
+    arc = measure_contact_angles_curved(x, ph, curve, scene.h, dx, curvature_band=12.0)
+    return dict(fits=fits, rel=rel, model=model, sens=float(np.degrees(kap * dx)), theta_eq=scene.theta_eq_deg,
+                arc=(arc["left_deg"], arc["right_deg"]))
 
 
 def row(name, t, a):
@@ -81,11 +86,12 @@ def row(name, t, a):
     fit = " | ".join(f"{f[r][0]:.1f} / {f[r][1]:.1f}" for r in RADII)
     rr = " | ".join(f"{rel[k][0][0]:+.1f} / {rel[k][1][0]:+.1f}" for k in (1.5, 2.0))
     return (f"| {name} | {t:.4f} | {fit} | {rr} | {rel[1.5][0][1]:+.2f} / {rel[1.5][1][1]:+.2f} | "
-            f"{a['model'][0]:.1f} / {a['model'][1]:.1f} | {a['sens']:.1f} |")
+            f"{a['model'][0]:.1f} / {a['model'][1]:.1f} | {a['sens']:.1f} | {a['arc'][0]:.1f} / {a['arc'][1]:.1f} |")
 
 
 HEADER = ("| run | t (s) | fit, pairs < 1.5 dx: L / R (deg) | < 1.7 dx | < 2.0 dx | rotation d, pairs < 1.5 dx "
-          "(deg) | < 2.0 dx | offset a at the line (dx) | theta model L / R (deg) | sens (deg/dx) |")
+          "(deg) | < 2.0 dx | offset a at the line (dx) | theta model L / R (deg) | sens (deg/dx) | "
+          "arc (D27) L / R (deg) |")
 
 
 def main(argv=None):
