@@ -12,6 +12,15 @@ scene), compares each final state with the analytic groove drop (`groove.compare
   contact err     distance of the final contact points from the analytic ones, in dx
 
 Targets (issue): contact points within 1.5 dx, local angle within 3 deg, off-centre lump centred within 1 dx.
+The first table judges the angle by the free local fit ("targets (fit)"); round 21 showed that reading's noise
+(+-4.8 deg on the exact crest profile with 0.05 dx of noise) exceeds the 3 deg it should decide. The second table
+("Near the line") judges it by the two well-conditioned readings, which must both be within 3 deg:
+
+  theta model     the near-line model of the final state (the interface against the analytic profile rotated
+                  by d and shifted by a, `groove.profile_relative`)
+  arc (D27)       the fixed-curvature reading (young_sensor = 'arc'; the drop's own curvature, no analytic
+                  profile), averaged over the kept states of the last 20% (groove.py --keep-states), else the
+                  final state's
 
     python verification/groove/report.py logs/verification/groove/x0_1p5 ... [--png FILE]
         [--reference verification/groove/reference.json] [--save-reference]
@@ -37,7 +46,8 @@ from verification.rest import equilibrium_time as rest_time  # noqa: E402
 from verification.groove.groove import TARGET_ANGLE_DEG, TARGET_CENTRE_DX, TARGET_CONTACT_DX, compare  # noqa: E402
 
 DRIFT_KEYS = ("contact_err_left_dx", "contact_err_right_dx", "theta_left_mean_deg", "theta_right_mean_deg",
-              "profile_rms_dx", "centre_offset_dx")
+              "profile_rms_dx", "centre_offset_dx", "theta_model_left_deg", "theta_model_right_deg",
+              "theta_arc_left_mean_deg", "theta_arc_right_mean_deg")
 
 
 def load_scene(folder: Path) -> Scene:
@@ -67,6 +77,7 @@ def run_key(r) -> str:
             + ("" if not tau else f" D23 {tau:g} s / {r.get('young_integral_deadband', 0.0):g} deg")
             + ("" if not r.get("young_line_friction") else f" D24 {r['young_line_friction']:g} Pa s")
             + ("" if r.get("young_gain", 1.0) == 1.0 else f" gain {r['young_gain']:g}")
+            + ("" if r.get("young_sensor", "fit") == "fit" else f" sensor {r['young_sensor']}")
             + ("" if r.get("virtual_line_anchor", "p") == "p" else f" anchor {r['virtual_line_anchor']}")
             + ("" if r.get("nx", 73) in (73, 120) else f" nx {r['nx']}")
             + (" no adjusting force" if v == "paper" and r.get("adjust_delta", 1.0) == 0 else ""))
@@ -90,6 +101,7 @@ def analyse(folder: Path) -> dict:
              young_line_friction=scene.young_line_friction, virtual_line_anchor=scene.virtual_line_anchor,
              adjust_delta=scene.adjust_delta, young_gain=scene.young_gain, young_sensor=scene.young_sensor,
              mu_l=scene.mu_l, nx=scene.nx, box_x=scene.box_x, history=h)
+    arc_readings(folder, scene, r, float(h[-1, 0]))
     if "x0_mm" in r:
         ok = (max(r["contact_err_left_dx"], r["contact_err_right_dx"]) <= TARGET_CONTACT_DX
               and max(abs(r["theta_left_mean_deg"] - scene.theta_eq_deg),
@@ -100,6 +112,43 @@ def analyse(folder: Path) -> dict:
     return r
 
 
+def arc_readings(folder: Path, scene, r, t_end):
+    """The D27 reading (left, right) over the kept states of the last 20% of the run (or the final state): its
+    mean, min and max into r (theta_arc_{left,right}_mean_deg, theta_arc_min/max_deg, arc_states), and the
+    targets by the well-conditioned readings (targets_near_met)."""
+    from refsph.contact.measure import measure_contact_angles_curved
+    from refsph.scenes import groove_walls
+    files = sorted((folder / "states").glob("state_*ms.npz")) if (folder / "states").is_dir() else []
+    files = [f for f in files if float(f.name[6:-6]) * 1e-3 >= 0.8 * t_end]
+    curve = groove_walls(scene).curve
+    vals = []
+    if files:
+        for f in files:
+            st = np.load(f)
+            fl = st["phase"] != WALL
+            m = measure_contact_angles_curved(st["positions"][fl], st["phase"][fl], curve, scene.h, scene.dx,
+                                              curvature_band=12.0)
+            vals.append((m["left_deg"], m["right_deg"]))
+    elif "theta_arc_left_deg" in r:
+        vals.append((r["theta_arc_left_deg"], r["theta_arc_right_deg"]))
+    v = np.array(vals, dtype=np.float64).reshape(-1, 2)
+    fin = np.isfinite(v)
+    r.update(arc_states=len(v),
+             theta_arc_left_mean_deg=float(np.mean(v[fin[:, 0], 0])) if fin[:, 0].any() else float("nan"),
+             theta_arc_right_mean_deg=float(np.mean(v[fin[:, 1], 1])) if fin[:, 1].any() else float("nan"),
+             theta_arc_min_deg=float(np.min(v[fin])) if fin.any() else float("nan"),
+             theta_arc_max_deg=float(np.max(v[fin])) if fin.any() else float("nan"))
+    if "x0_mm" in r and "theta_model_left_deg" in r:
+        te = scene.theta_eq_deg
+        errs = [r[k] - te for k in ("theta_model_left_deg", "theta_model_right_deg", "theta_arc_left_mean_deg",
+                                    "theta_arc_right_mean_deg")]
+        ok = (max(r["contact_err_left_dx"], r["contact_err_right_dx"]) <= TARGET_CONTACT_DX
+              and all(np.isfinite(e) and abs(e) <= TARGET_ANGLE_DEG for e in errs))
+        if scene.lump_offset_x != 0:
+            ok = ok and abs(r["centre_offset_dx"]) <= TARGET_CENTRE_DX
+        r["targets_near_met"] = bool(ok)
+
+
 def fmt(r, k, f="{:.2f}"):
     v = r.get(k)
     return f.format(v) if v is not None and np.isfinite(v) else "-"
@@ -107,7 +156,7 @@ def fmt(r, k, f="{:.2f}"):
 
 HEADER = ("| case | delta_theta | t (s) | t_eq (s) | area mm^2 | analytic x0 mm | contact err L / R (dx) | "
           "theta L / R, last 20% mean (deg) | min-max L and R (deg) | angle err L / R | apex err (dx) | profile RMS (dx) | centre (dx) | "
-          "KE end (J/m) | steps | wall s | targets |")
+          "KE end (J/m) | steps | wall s | targets (fit) |")
 
 
 def row(r):
@@ -135,23 +184,24 @@ def row(r):
 
 
 NEAR_HEADER = ("| case | setting | t (s) | rotation d L / R (deg) | offset a L / R (dx) | wall turn (deg/dx) | "
-               "theta model L / R (deg) | model err L / R | fit err L / R (final state) | model within 3 deg | "
-               "arc reading (D27) err L / R | arc within 3 deg |")
+               "theta model L / R (deg) | model err L / R | fit err L / R (final state) | arc (D27) L / R, last 20% "
+               "mean (deg) | min-max | arc err L / R | targets (model and arc) |")
 
 
 def near_row(r):
     te = r["theta_eq_deg"]
     if "rotation_left_deg" not in r:
-        return f"| {r['case']} | - | {r['time']:.4f} | - | - | - | - | - | - | - | - | - |"
+        return f"| {r['case']} | - | {r['time']:.4f} | - | - | - | - | - | - | - | - | - | - |"
     ml, mr = r["theta_model_left_deg"] - te, r["theta_model_right_deg"] - te
-    al, ar = r.get("theta_arc_left_deg", np.nan) - te, r.get("theta_arc_right_deg", np.nan) - te
+    al, ar = r.get("theta_arc_left_mean_deg", np.nan) - te, r.get("theta_arc_right_mean_deg", np.nan) - te
     setting = row(r).split(" | ")[1].replace(" (none)", "")
     return (f"| {r['case']} | {setting} | {r['time']:.4f} | {r['rotation_left_deg']:+.1f} / "
             f"{r['rotation_right_deg']:+.1f} | {r['line_offset_left_dx']:+.2f} / {r['line_offset_right_dx']:+.2f} | "
             f"{r['wall_turn_deg_per_dx']:.1f} | {r['theta_model_left_deg']:.1f} / {r['theta_model_right_deg']:.1f} | "
             f"{ml:+.1f} / {mr:+.1f} | {r['theta_left_deg'] - te:+.1f} / {r['theta_right_deg'] - te:+.1f} | "
-            f"{'yes' if max(abs(ml), abs(mr)) <= TARGET_ANGLE_DEG else 'no'} | {al:+.1f} / {ar:+.1f} | "
-            f"{'yes' if max(abs(al), abs(ar)) <= TARGET_ANGLE_DEG else 'no'} |")
+            f"{al + te:.1f} / {ar + te:.1f} | {r.get('theta_arc_min_deg', np.nan):.0f}-"
+            f"{r.get('theta_arc_max_deg', np.nan):.0f} | {al:+.1f} / {ar:+.1f} | "
+            f"{'yes' if r.get('targets_near_met') else 'no'} |")
 
 
 def plot_history(path, rows):
