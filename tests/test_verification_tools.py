@@ -283,3 +283,51 @@ def test_groove_theta_model_wall_turn_matches_the_fit_of_a_displaced_exact_profi
         model = -np.degrees(kap * a * dx / np.sin(np.radians(60.0)))
         change = fit(a) - base
         assert np.sign(change) == np.sign(model) and abs(change - model) < 0.25 * abs(model)
+
+
+def _layered_particles(prof_pts, curve, dx):
+    """Particles on layers parallel to a drop profile (points every 0.01 dx), at offsets (m + 1/2) dx (liquid
+    inside, gas outside), each layer sampled every dx along its arc, kept more than 0.5 dx from the wall: an
+    interface that lies exactly on the profile, as a relaxed SPH interface lies between two particle layers."""
+    from refsph import GAS, LIQUID
+    from refsph.walls import project_on_curve
+    t = np.gradient(prof_pts, axis=0)
+    t /= np.linalg.norm(t, axis=1)[:, None]
+    n_out = np.stack([t[:, 1], -t[:, 0]], 1)
+    n_out *= np.sign(n_out[len(n_out) // 2, 1])
+    x, ph = [], []
+    for m in range(-12, 8):
+        lay = prof_pts + (m + 0.5) * dx * n_out
+        arc = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(lay, axis=0), axis=1))])
+        u = np.arange(0.5 * dx, arc[-1], dx)
+        x.append(np.stack([np.interp(u, arc, lay[:, 0]), np.interp(u, arc, lay[:, 1])], 1))
+        ph.append(np.full(len(u), LIQUID if m < 0 else GAS, np.int8))
+    x, ph = np.concatenate(x), np.concatenate(ph)
+    keep = project_on_curve(x, curve)["distance"] > 0.5 * dx
+    return x[keep], ph[keep]
+
+
+@pytest.mark.parametrize("x0", [1.8e-3, 1.5e-3, 0.9e-3])
+def test_groove_readings_on_particle_layers_that_follow_the_analytic_profile(x0):
+    """Which interface points the near-line model should use, and the D27 reading's own bias: on particle layers
+    that follow the analytic Fig. 21 drop, the model on the pairs < 1.5 dx (the lattice's axis and diagonal
+    neighbours, contact.measure's points) reads theta_eq within 0.3 deg; on the pairs < 2.25 dx (1.5 h at
+    h = 1.5 dx) it is biased, by about -4 deg at the crest (measured 56.0) and -1.8 / -2.9 on the 1.5 mm flank. The
+    D27 reading is within 2.5 deg (measured: -1.8 crest, -0.9 flank, 0.0 at 0.9 mm)."""
+    from refsph.contact.measure import interface_points, measure_contact_angles_curved
+    from refsph.neighbours import find_pairs
+    from verification.groove.groove import convex_curvature, profile_relative
+    dx = 1e-4
+    scene, curve, xc, prof, pts = _fig21_analytic_profile(x0, 0.01 * dx)
+    x, ph = _layered_particles(pts, curve, dx)
+    kap = [convex_curvature(scene, xc + s * x0) for s in (-1, 1)]
+    models = {}
+    for r in (1.5, 2.25):
+        pl = find_pairs(x, r * dx)
+        rel = profile_relative(interface_points(x, ph, pl.i, pl.j, dx, radius=r), prof, dx, curve)
+        models[r] = [60.0 + d - np.degrees(k * a * dx / np.sin(np.radians(60.0))) for (d, a, _), k in zip(rel, kap)]
+    assert np.allclose(models[1.5], 60.0, atol=0.3)
+    if x0 == 1.8e-3:
+        assert all(m < 57.0 for m in models[2.25])
+    m = measure_contact_angles_curved(x, ph, curve, dx, dx, curvature_band=12.0)
+    assert abs(m["left_deg"] - 60.0) < 2.5 and abs(m["right_deg"] - 60.0) < 2.5

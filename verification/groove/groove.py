@@ -143,9 +143,22 @@ def compare(scene, positions, phase, wall_positions=None, wall_colour=None):
     out.update(rotation_left_deg=dl, rotation_right_deg=dr, line_offset_left_dx=al, line_offset_right_dx=ar,
                theta_model_left_deg=float(model[0]), theta_model_right_deg=float(model[1]),
                wall_turn_deg_per_dx=float(np.degrees(max(kap, key=abs) * dx)))
-    # the fixed-curvature reading of D27 (the drop's own curvature, no analytic profile)
+    # the same model on the interface points of contact.measure (pairs < 1.5 dx, the lattice's axis and diagonal
+    # neighbours whatever h is): at the crest the two point sets differ by up to 0.2 dx in offset, 3-4 deg there
+    pq = find_pairs(positions[fl], 1.5 * dx)
+    pts_dx = interface_points(positions[fl], phase[fl], pq.i, pq.j, dx)
+    (dl2, al2, _), (dr2, ar2, _) = profile_relative(pts_dx, prof, dx, curve)
+    model2 = [scene.theta_eq_deg + d - np.degrees(k * a * dx / np.sin(th)) for d, a, k in ((dl2, al2, kap[0]),
+                                                                                         (dr2, ar2, kap[1]))]
+    out.update(theta_model_dx_left_deg=float(model2[0]), theta_model_dx_right_deg=float(model2[1]),
+               line_offset_dx_left_dx=al2, line_offset_dx_right_dx=ar2)
+    # the fixed-curvature reading of D27 (the drop's own curvature, no analytic profile) and its wall crossings
     arc = measure_contact_angles_curved(positions, phase, curve, h, dx, curvature_band=12.0)
-    out.update(theta_arc_left_deg=arc["left_deg"], theta_arc_right_deg=arc["right_deg"])
+    ql, qr = np.array(arc["p_left"]), np.array(arc["p_right"])
+    out.update(theta_arc_left_deg=arc["left_deg"], theta_arc_right_deg=arc["right_deg"],
+               contact_err_arc_left_dx=float(np.linalg.norm(ql - np.array([xc - x0, yc])) / dx),
+               contact_err_arc_right_dx=float(np.linalg.norm(qr - np.array([xc + x0, yc])) / dx),
+               centre_offset_arc_dx=float((0.5 * (ql[0] + qr[0]) - xc) / dx))
     return out, prof, pts
 
 

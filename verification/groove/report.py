@@ -17,10 +17,11 @@ The first table judges the angle by the free local fit ("targets (fit)"); round 
 ("Near the line") judges it by the two well-conditioned readings, which must both be within 3 deg:
 
   theta model     the near-line model of the final state (the interface against the analytic profile rotated
-                  by d and shifted by a, `groove.profile_relative`)
+                  by d and shifted by a, `groove.profile_relative`), on the profile's interface points (pairs
+                  < 1.5 h) and on those of contact.measure (pairs < 1.5 dx); the second is judged
   arc (D27)       the fixed-curvature reading (young_sensor = 'arc'; the drop's own curvature, no analytic
                   profile), averaged over the kept states of the last 20% (groove.py --keep-states), else the
-                  final state's
+                  final state's; its wall crossings give the contact errors and the centre judged there
 
     python verification/groove/report.py logs/verification/groove/x0_1p5 ... [--png FILE]
         [--reference verification/groove/reference.json] [--save-reference]
@@ -47,7 +48,8 @@ from verification.groove.groove import TARGET_ANGLE_DEG, TARGET_CENTRE_DX, TARGE
 
 DRIFT_KEYS = ("contact_err_left_dx", "contact_err_right_dx", "theta_left_mean_deg", "theta_right_mean_deg",
               "profile_rms_dx", "centre_offset_dx", "theta_model_left_deg", "theta_model_right_deg",
-              "theta_arc_left_mean_deg", "theta_arc_right_mean_deg")
+              "theta_arc_left_mean_deg", "theta_arc_right_mean_deg", "theta_model_dx_left_deg",
+              "theta_model_dx_right_deg", "contact_err_arc_left_dx", "contact_err_arc_right_dx", "centre_offset_arc_dx")
 
 
 def load_scene(folder: Path) -> Scene:
@@ -138,14 +140,14 @@ def arc_readings(folder: Path, scene, r, t_end):
              theta_arc_right_mean_deg=float(np.mean(v[fin[:, 1], 1])) if fin[:, 1].any() else float("nan"),
              theta_arc_min_deg=float(np.min(v[fin])) if fin.any() else float("nan"),
              theta_arc_max_deg=float(np.max(v[fin])) if fin.any() else float("nan"))
-    if "x0_mm" in r and "theta_model_left_deg" in r:
+    if "x0_mm" in r and "theta_model_dx_left_deg" in r:
         te = scene.theta_eq_deg
-        errs = [r[k] - te for k in ("theta_model_left_deg", "theta_model_right_deg", "theta_arc_left_mean_deg",
+        errs = [r[k] - te for k in ("theta_model_dx_left_deg", "theta_model_dx_right_deg", "theta_arc_left_mean_deg",
                                     "theta_arc_right_mean_deg")]
-        ok = (max(r["contact_err_left_dx"], r["contact_err_right_dx"]) <= TARGET_CONTACT_DX
+        ok = (max(r["contact_err_arc_left_dx"], r["contact_err_arc_right_dx"]) <= TARGET_CONTACT_DX
               and all(np.isfinite(e) and abs(e) <= TARGET_ANGLE_DEG for e in errs))
         if scene.lump_offset_x != 0:
-            ok = ok and abs(r["centre_offset_dx"]) <= TARGET_CENTRE_DX
+            ok = ok and abs(r["centre_offset_arc_dx"]) <= TARGET_CENTRE_DX
         r["targets_near_met"] = bool(ok)
 
 
@@ -184,14 +186,15 @@ def row(r):
 
 
 NEAR_HEADER = ("| case | setting | t (s) | rotation d L / R (deg) | offset a L / R (dx) | wall turn (deg/dx) | "
-               "theta model L / R (deg) | model err L / R | fit err L / R (final state) | arc (D27) L / R, last 20% "
-               "mean (deg) | min-max | arc err L / R | targets (model and arc) |")
+               "theta model L / R (deg) | model err L / R | fit err L / R (final state) | model err, pairs < 1.5 dx | "
+               "arc (D27) L / R, last 20% mean (deg) | min-max | arc err L / R | arc contact err L / R (dx) | "
+               "arc centre (dx) | targets (arc and model < 1.5 dx) |")
 
 
 def near_row(r):
     te = r["theta_eq_deg"]
     if "rotation_left_deg" not in r:
-        return f"| {r['case']} | - | {r['time']:.4f} | - | - | - | - | - | - | - | - | - | - |"
+        return f"| {r['case']} | - | {r['time']:.4f} |" + " - |" * 14
     ml, mr = r["theta_model_left_deg"] - te, r["theta_model_right_deg"] - te
     al, ar = r.get("theta_arc_left_mean_deg", np.nan) - te, r.get("theta_arc_right_mean_deg", np.nan) - te
     setting = row(r).split(" | ")[1].replace(" (none)", "")
@@ -199,8 +202,11 @@ def near_row(r):
             f"{r['rotation_right_deg']:+.1f} | {r['line_offset_left_dx']:+.2f} / {r['line_offset_right_dx']:+.2f} | "
             f"{r['wall_turn_deg_per_dx']:.1f} | {r['theta_model_left_deg']:.1f} / {r['theta_model_right_deg']:.1f} | "
             f"{ml:+.1f} / {mr:+.1f} | {r['theta_left_deg'] - te:+.1f} / {r['theta_right_deg'] - te:+.1f} | "
+            f"{r.get('theta_model_dx_left_deg', np.nan) - te:+.1f} / "
+            f"{r.get('theta_model_dx_right_deg', np.nan) - te:+.1f} | "
             f"{al + te:.1f} / {ar + te:.1f} | {r.get('theta_arc_min_deg', np.nan):.0f}-"
-            f"{r.get('theta_arc_max_deg', np.nan):.0f} | {al:+.1f} / {ar:+.1f} | "
+            f"{r.get('theta_arc_max_deg', np.nan):.0f} | {al:+.1f} / {ar:+.1f} | {fmt(r, 'contact_err_arc_left_dx')} / "
+            f"{fmt(r, 'contact_err_arc_right_dx')} | {fmt(r, 'centre_offset_arc_dx')} | "
             f"{'yes' if r.get('targets_near_met') else 'no'} |")
 
 
