@@ -209,6 +209,20 @@ def test_groove_hold_block_means_follow_a_falling_angle_and_the_line_shifts():
     assert verdict(block_means(h, 0.02, 0.01, dx), 60.0)["held"]
 
 
+def test_groove_hold_force_angles_take_each_sides_reading_of_the_same_sample():
+    """hold.py --angles force: the history's angle columns become adjust.csv's readings of the sample at the
+    same time, left (side -1) and right (+1); a sample without a row for a side is nan there."""
+    from verification.groove.hold import force_angles
+    h = np.array([[0.001, 1e-9, 50.0, 50.0, 1e-3, 2e-3], [0.002, 1e-9, 51.0, 51.0, 1e-3, 2e-3],
+                  [0.003, 1e-9, 52.0, 52.0, 1e-3, 2e-3]])
+    adj = np.array([[0.001, -1, 1e-3, 0, 61.0, 0, 0], [0.001, 1, 2e-3, 0, 62.0, 0, 0],
+                    [0.002, 1, 2e-3, 0, 63.0, 0, 0], [0.003, -1, 1e-3, 0, 64.0, 0, 0], [0.003, 1, 2e-3, 0, 65.0, 0, 0]])
+    out = force_angles(h, adj)
+    assert np.array_equal(out[:, [0, 1, 4, 5]], h[:, [0, 1, 4, 5]])
+    assert np.allclose(out[[0, 2], 2], [61.0, 64.0]) and np.isnan(out[1, 2])
+    assert np.allclose(out[:, 3], [62.0, 63.0, 65.0])
+
+
 def _fig21_analytic_profile(x0, step):
     """(scene, curve, groove centre x, analytic Fig. 21 profile (M, 2), its points every `step` m of arc) for the
     60 deg drop with contact half-width x0 in the 7.3 mm groove box."""

@@ -7,6 +7,10 @@ the largest kinetic energy; then per run: the range and the last - first change 
 largest block-mean error against theta_eq, and "held" when every block mean is within the 3 deg target.
 
     python verification/groove/hold.py logs/verification/groove/RUN [more run folders] [--block 0.01] [--from T]
+        [--angles fit|force]
+
+--angles force takes the angles the adjusting force read in the run (adjust.csv, `theta_measured_deg`: the free
+fit with young_sensor = 'fit', the fixed-curvature reading of D27 with 'arc') instead of the history's free fit.
 """
 from __future__ import annotations
 
@@ -46,6 +50,26 @@ def block_means(h, t_from, block, dx):
     return rows
 
 
+def force_angles(h, adjust):
+    """The history h (t, KE, theta L, theta R, ...) with its angle columns replaced by the adjusting force's
+    readings: adjust rows (t, side, x, y, theta, ...) of the sample at the same time (nearest within 1e-9 s),
+    left side -1, right +1; nan where a sample has no reading of that side."""
+    out = np.array(h, dtype=np.float64, copy=True)
+    out[:, 2:4] = np.nan
+    if len(adjust) == 0:
+        return out
+    ts = np.unique(adjust[:, 0])
+    for col, side in ((2, -1), (3, 1)):
+        a = adjust[adjust[:, 1] == side]
+        if len(a) == 0:
+            continue
+        k = np.clip(np.searchsorted(a[:, 0], out[:, 0]), 0, len(a) - 1)
+        k = np.where((k > 0) & (np.abs(a[k - 1, 0] - out[:, 0]) < np.abs(a[k, 0] - out[:, 0])), k - 1, k)
+        ok = np.abs(a[k, 0] - out[:, 0]) < 1e-9 * max(1.0, float(ts[-1]))
+        out[ok, col] = a[k[ok], 4]
+    return out
+
+
 def verdict(rows, theta_eq, target=TARGET_ANGLE_DEG):
     """dict(range L / R, change L / R (last - first block mean), worst |block mean - theta_eq|, held)."""
     th = rows[:, 2:4]
@@ -61,6 +85,8 @@ def main(argv=None):
     ap.add_argument("--block", type=float, default=0.01, help="block length (s), > 0; default 0.01")
     ap.add_argument("--from", dest="t_from", type=float, default=None,
                     help="first block's start (s), >= 0; default half the run")
+    ap.add_argument("--angles", choices=("fit", "force"), default="fit",
+                    help="the history's free fit (default) or the adjusting force's own reading (adjust.csv)")
     a = ap.parse_args(argv)
     if not a.block > 0:
         ap.error(f"--block must be > 0 s (got {a.block:g})")
@@ -71,11 +97,16 @@ def main(argv=None):
             ap.error(f"{f}: no history.csv (a groove.py --out folder)")
         scene = load_scene(f)
         h = np.loadtxt(f / "history.csv", delimiter=",", skiprows=1, ndmin=2)
+        if a.angles == "force":
+            if not (f / "adjust.csv").exists():
+                ap.error(f"{f}: no adjust.csv (a run without an adjusting force has no force angles)")
+            h = force_angles(h, np.loadtxt(f / "adjust.csv", delimiter=",", skiprows=1, ndmin=2))
         t0 = 0.5 * h[-1, 0] if a.t_from is None else a.t_from
         rows = block_means(h, t0, a.block, scene.dx)
         if len(rows) == 0:
             ap.error(f"{f}: no sample after --from {t0:g} s (the run ends at {h[-1, 0]:g} s)")
-        print(f"\n{f.name} ({scene.name}, theta_eq {scene.theta_eq_deg:g} deg), blocks of {a.block * 1e3:g} ms:\n")
+        print(f"\n{f.name} ({scene.name}, theta_eq {scene.theta_eq_deg:g} deg), blocks of {a.block * 1e3:g} ms, "
+              f"angles: {'the force reading' if a.angles == 'force' else 'the free fit'}:\n")
         print("| block (s) | theta L / R (deg) | line shift L / R (dx, outwards) | max KE (J/m) |")
         print("|---|---|---|---|")
         for r in rows:
