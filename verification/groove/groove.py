@@ -260,8 +260,10 @@ def plot(path, scene, positions, phase, prof, wall_positions, wall_colour, res):
     ax.set_aspect("equal")
     ax.set_xlabel("x (mm)")
     ax.set_ylabel("y (mm)")
-    ax.set_title(f"{res['case']}: theta_L {res['theta_left_deg']:.1f}, theta_R {res['theta_right_deg']:.1f} deg "
-                 f"(target {scene.theta_eq_deg:g})", fontsize=9)
+    arc = (f"; D27 reading {res['theta_arc_left_deg']:.1f} / {res['theta_arc_right_deg']:.1f}"
+           if "theta_arc_left_deg" in res else "")
+    ax.set_title(f"{res['case']}, t = {res.get('time', float('nan')):.3f} s: free fit {res['theta_left_deg']:.1f} / "
+                 f"{res['theta_right_deg']:.1f}{arc} deg (target {scene.theta_eq_deg:g})", fontsize=8)
     ax.legend(fontsize=7, loc="upper right")
     fig.tight_layout()
     fig.savefig(path, dpi=130)
