@@ -163,6 +163,9 @@ def test_fixed_curvature_fit_d27_on_exact_circle_points(theta):
     straight = np.stack([np.full(40, 3 * DX), np.linspace(0.2, 14, 40) * DX], 1)       # a 90 deg line
     assert abs(interface_curvature_local(straight, RIGHT, 0.0, 0.0, DX, 1.5 * DX, 12 * DX)) < 1e-6 / DX
     assert np.isnan(interface_curvature_local(straight[:3], RIGHT, 0.0, 0.0, DX, 1.5 * DX, 12 * DX))
+    # a circle of radius 2 dx fixed on the 1.5-6 dx band of a vertical line bends away before the wall: nan
+    t, xw = contact_angle_local_fit(straight, RIGHT, 0.0, 3 * DX, DX, x_split=0.0, curvature=0.5 / DX)
+    assert np.isnan(t) and np.isnan(xw)
 
 
 @pytest.mark.parametrize("theta", [30.0, 60.0, 90.0, 120.0, 150.0])

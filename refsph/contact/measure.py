@@ -103,7 +103,10 @@ def _quadratic_in_frame(s, w, degree, c2=None):
     if c2 is None:
         c[:degree + 1] = _polyfit(s, w, degree)
     else:
-        c[:2] = _polyfit(s, w - _circle_term(s, c2)[0], 1)
+        g = _circle_term(s, c2)[0]
+        if not np.all(np.isfinite(g)):              # points beyond the circle's reach: no fit (nan)
+            return np.array([np.nan, np.nan, c2])
+        c[:2] = _polyfit(s, w - g, 1)
         c[2] = c2
     return c
 
@@ -136,9 +139,10 @@ def _wall_crossing_rotated(p, y_wall, degree, c2=None):
         w, _ = _frame_curve(c, ss, True)
         y = m[1] - y_wall + ss * t[1] + w * n[1]
         k = np.flatnonzero(np.isfinite(y[:-1]) & np.isfinite(y[1:]) & (np.sign(y[:-1]) != np.sign(y[1:])))
-        if len(k):
-            k = k[np.argmin(np.abs(ss[k] - s0))]
-            s0 = ss[k] + y[k] / (y[k] - y[k + 1]) * (ss[k + 1] - ss[k])
+        if len(k) == 0:                                  # the circle bends away before it meets the wall
+            return np.full(2, np.nan), np.full(2, np.nan)
+        k = k[np.argmin(np.abs(ss[k] - s0))]
+        s0 = ss[k] + y[k] / (y[k] - y[k + 1]) * (ss[k + 1] - ss[k])
         w0, dw0 = _frame_curve(c, s0, True)
         return t + dw0 * n, m + s0 * t + w0 * n
     disc = B * B - 4.0 * A * C
@@ -158,9 +162,10 @@ def contact_angle_local_fit(points, side, y_wall, x_contact_guess, dx, ymin=None
     the points' principal axis, so it is a graph for any angle (non-graph y(x) above 90 degrees included).
     frame="xy": the literal quadratic x(y); on exact circles (R = 25 dx) it is biased by up to 5 degrees
     near 30 and 150 degrees, where x(y) curves strongly, so it is kept for comparison only.
-    `curvature` (1/m, deviation D27; frame "rotated" only): the quadratic's curvature is fixed to it (the
-    drop's own over a longer band, `interface_curvature_local`) and only its offset and slope are fitted, so
-    that the point noise is not extrapolated through a free curvature.
+    `curvature` (1/m, deviation D27; frame "rotated" only): the quadratic is replaced by the circle of that
+    curvature (the drop's own over a longer band, `interface_curvature_local`), of which only the offset and
+    slope are fitted, so that the point noise is not extrapolated through a free curvature; nan where that
+    circle does not reach the wall.
     Points used: heights in [ymin, ymax] and on the `side` of `x_split` if given (one drop: its middle;
     preferred), else within `window` (default 3 ymax, enough for theta >= 18 degrees) of `x_contact_guess`
     along x, which can catch the other side of a small or flat drop.  Returns (theta_deg, x_contact);
@@ -214,10 +219,10 @@ def pratt_circle_curvature(q):
 
 
 def _side_curvature(q, side, up):
-    """Signed curvature (1/length of q) of one side's points q (centred): Pratt's circle (the magnitude), > 0
-    where the circle's centre lies on the liquid's side of the points (a convex liquid); in the points' frame
-    (t along `up`, n = t rotated +90 deg) the liquid lies on the side -side n... n points into the liquid on the
-    right side (side +1) and out of it on the left, so convex <=> side (C . n) > 0."""
+    """Signed curvature (1/length of q) of one side's points q (centred): Pratt's circle gives the magnitude; the
+    sign is + where the circle's centre C lies on the liquid's side of the points (a convex liquid).  In the
+    points' frame (t along `up`, n = t rotated +90 deg) n points into the liquid on the right side (side +1)
+    and out of it on the left, so convex <=> side (C . n) > 0."""
     k, centre = pratt_circle_curvature(q)
     if not np.isfinite(k) or k == 0.0:
         return k
@@ -387,7 +392,8 @@ def contact_angle_local_fit_curved(points, side, curve, s_split, dx, dmin=None, 
     the sign change of the signed distance nearest the band, refined linearly), and with t the fitted
     tangent there (pointing away from the wall) and (t_w, n_w) the wall's tangent (left -> right) and normal
     at the crossing, theta = atan2(t . n_w, -side t . t_w).  On a flat floor this is contact_angle_local_fit.
-    `curvature` (1/m, D27): the quadratic's curvature fixed to it, as in `contact_angle_local_fit`.
+    `curvature` (1/m, D27): the circle of that curvature in place of the quadratic, as in
+    `contact_angle_local_fit`.
     Returns (theta_deg, crossing point (2,)); (nan, nan-point) with fewer than degree + 2 points or no
     crossing."""
     from ..walls import project_on_curve
