@@ -330,7 +330,7 @@ def test_groove_readings_on_particle_layers_that_follow_the_analytic_profile(x0)
     D27 reading is within 2.5 deg (measured: -1.8 crest, -0.9 flank, 0.0 at 0.9 mm)."""
     from refsph.contact.measure import interface_points, measure_contact_angles_curved
     from refsph.neighbours import find_pairs
-    from verification.groove.groove import convex_curvature, profile_relative
+    from verification.groove.groove import convex_curvature, near_line_theta, profile_relative
     dx = 1e-4
     scene, curve, xc, prof, pts = _fig21_analytic_profile(x0, 0.01 * dx)
     x, ph = _layered_particles(pts, curve, dx)
@@ -339,7 +339,7 @@ def test_groove_readings_on_particle_layers_that_follow_the_analytic_profile(x0)
     for r in (1.5, 2.25):
         pl = find_pairs(x, r * dx)
         rel = profile_relative(interface_points(x, ph, pl.i, pl.j, dx, radius=r), prof, dx, curve)
-        models[r] = [60.0 + d - np.degrees(k * a * dx / np.sin(np.radians(60.0))) for (d, a, _), k in zip(rel, kap)]
+        models[r] = near_line_theta(60.0, rel, kap, dx)
     assert np.allclose(models[1.5], 60.0, atol=0.3)
     if x0 == 1.8e-3:
         assert all(m < 57.0 for m in models[2.25])

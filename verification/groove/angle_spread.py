@@ -41,7 +41,7 @@ from refsph.contact.measure import (LEFT, RIGHT, contact_angle_local_fit_curved,
 from refsph.neighbours import find_pairs  # noqa: E402
 from refsph.scenes import groove_walls  # noqa: E402
 from refsph.walls import project_on_curve  # noqa: E402
-from verification.groove.groove import compare, convex_curvature, profile_relative  # noqa: E402
+from verification.groove.groove import compare, convex_curvature, near_line_theta, profile_relative  # noqa: E402
 from verification.groove.report import load_scene  # noqa: E402
 
 RADII = (1.5, 1.7, 2.0)
@@ -73,9 +73,8 @@ def analyse_state(scene, positions, phase):
     rel = {rad: profile_relative(interface_points(x, ph, pl.i, pl.j, dx, radius=rad), prof, dx, curve)
            for rad in (1.5, 2.0)}
     kap = convex_curvature(scene, 0.5 * scene.box_x + r["x0_mm"] * 1e-3)
-    th = np.radians(scene.theta_eq_deg)
-    model = [scene.theta_eq_deg + d - np.degrees(kap * a * dx / np.sin(th)) for d, a, _ in rel[1.5]]
-    arc = measure_contact_angles_curved(x, ph, curve, scene.h, dx, curvature_band=12.0)
+    model = near_line_theta(scene.theta_eq_deg, rel[1.5], (kap, kap), dx)
+    arc = measure_contact_angles_curved(x, ph, curve, scene.h, dx, curvature_band=scene.young_curvature_band)
     return dict(fits=fits, rel=rel, model=model, sens=float(np.degrees(kap * dx)), theta_eq=scene.theta_eq_deg,
                 arc=(arc["left_deg"], arc["right_deg"]))
 

@@ -83,6 +83,14 @@ def profile_relative(points, prof, dx, curve, band=(1.5, 6.0), s_max=10.0):
     return out
 
 
+def near_line_theta(theta_eq_deg, rel, kaps, dx):
+    """The near-line model's local angle per side (module docstring, "near line"): theta_eq + d - kappa_w a /
+    sin(theta_eq), with (d_deg, a_dx, n) per side from `profile_relative` and kaps the wall's convex curvature
+    (1/m, `convex_curvature`) at each side's contact point."""
+    th = np.radians(theta_eq_deg)
+    return [float(theta_eq_deg + d - np.degrees(k * a * dx / np.sin(th))) for (d, a, _), k in zip(rel, kaps)]
+
+
 def convex_curvature(scene, x):
     """Convex curvature (1/m, > 0 where the floor bends down, e.g. on a crest) of the groove floor at x."""
     q = 2.0 * np.pi / scene.groove_wavelength
@@ -135,11 +143,10 @@ def compare(scene, positions, phase, wall_positions=None, wall_colour=None):
         ok = ok and abs(out["centre_offset_dx"]) <= TARGET_CENTRE_DX
     out["targets_met"] = bool(ok)
     # the near-line interface against the analytic profile (module docstring, "near line")
-    (dl, al, _), (dr, ar, _) = profile_relative(pts, prof, dx, curve)
+    rel = profile_relative(pts, prof, dx, curve)
+    (dl, al, _), (dr, ar, _) = rel
     kap = [convex_curvature(scene, xc + s * x0) for s in (-1, 1)]
-    th = np.radians(scene.theta_eq_deg)
-    model = [scene.theta_eq_deg + d - np.degrees(k * a * dx / np.sin(th)) for d, a, k in ((dl, al, kap[0]),
-                                                                                        (dr, ar, kap[1]))]
+    model = near_line_theta(scene.theta_eq_deg, rel, kap, dx)
     out.update(rotation_left_deg=dl, rotation_right_deg=dr, line_offset_left_dx=al, line_offset_right_dx=ar,
                theta_model_left_deg=float(model[0]), theta_model_right_deg=float(model[1]),
                wall_turn_deg_per_dx=float(np.degrees(max(kap, key=abs) * dx)))
@@ -147,13 +154,12 @@ def compare(scene, positions, phase, wall_positions=None, wall_colour=None):
     # neighbours whatever h is): at the crest the two point sets differ by up to 0.2 dx in offset, 3-4 deg there
     pq = find_pairs(positions[fl], 1.5 * dx)
     pts_dx = interface_points(positions[fl], phase[fl], pq.i, pq.j, dx)
-    (dl2, al2, _), (dr2, ar2, _) = profile_relative(pts_dx, prof, dx, curve)
-    model2 = [scene.theta_eq_deg + d - np.degrees(k * a * dx / np.sin(th)) for d, a, k in ((dl2, al2, kap[0]),
-                                                                                         (dr2, ar2, kap[1]))]
-    out.update(theta_model_dx_left_deg=float(model2[0]), theta_model_dx_right_deg=float(model2[1]),
-               line_offset_dx_left_dx=al2, line_offset_dx_right_dx=ar2)
+    rel2 = profile_relative(pts_dx, prof, dx, curve)
+    model2 = near_line_theta(scene.theta_eq_deg, rel2, kap, dx)
+    out.update(theta_model_dx_left_deg=model2[0], theta_model_dx_right_deg=model2[1],
+               line_offset_dx_left_dx=rel2[0][1], line_offset_dx_right_dx=rel2[1][1])
     # the fixed-curvature reading of D27 (the drop's own curvature, no analytic profile) and its wall crossings
-    arc = measure_contact_angles_curved(positions, phase, curve, h, dx, curvature_band=12.0)
+    arc = measure_contact_angles_curved(positions, phase, curve, h, dx, curvature_band=scene.young_curvature_band)
     ql, qr = np.array(arc["p_left"]), np.array(arc["p_right"])
     out.update(theta_arc_left_deg=arc["left_deg"], theta_arc_right_deg=arc["right_deg"],
                contact_err_arc_left_dx=float(np.linalg.norm(ql - np.array([xc - x0, yc])) / dx),

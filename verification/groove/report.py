@@ -129,7 +129,7 @@ def arc_readings(folder: Path, scene, r, t_end):
             st = np.load(f)
             fl = st["phase"] != WALL
             m = measure_contact_angles_curved(st["positions"][fl], st["phase"][fl], curve, scene.h, scene.dx,
-                                              curvature_band=12.0)
+                                              curvature_band=scene.young_curvature_band)
             vals.append((m["left_deg"], m["right_deg"]))
     elif "theta_arc_left_deg" in r:
         vals.append((r["theta_arc_left_deg"], r["theta_arc_right_deg"]))
