@@ -345,3 +345,35 @@ def test_groove_readings_on_particle_layers_that_follow_the_analytic_profile(x0)
         assert all(m < 57.0 for m in models[2.25])
     m = measure_contact_angles_curved(x, ph, curve, dx, dx, curvature_band=12.0)
     assert abs(m["left_deg"] - 60.0) < 2.5 and abs(m["right_deg"] - 60.0) < 2.5
+
+
+def test_groove_report_arc_readings_average_the_kept_states_of_the_last_fifth_only(tmp_path):
+    """report.arc_readings (the D27 columns): over <folder>/states/ it reads only the states at t >= 0.8 t_end,
+    and its mean, min and max are those of measure_contact_angles_curved on each of them. The early states here
+    hold the drop rotated by 8 deg about its centre, so taking one of them in would move the mean by degrees."""
+    from refsph.contact.measure import measure_contact_angles_curved
+    from verification.groove.report import arc_readings
+    dx = 1e-4
+    scene, curve, xc, prof, pts = _fig21_analytic_profile(0.9e-3, 0.01 * dx)
+    x, ph = _layered_particles(pts, curve, dx)
+    c = np.array([xc, 1.0e-3])
+    a = np.radians(8.0)
+    rot = c + (x - c) @ np.array([[np.cos(a), np.sin(a)], [-np.sin(a), np.cos(a)]])
+    shifted = x + np.array([0.3 * dx, 0.0])
+    (tmp_path / "states").mkdir()
+    kept = {}
+    for t_ms, pos in ((20.0, rot), (60.0, rot), (80.0, x), (100.0, shifted)):
+        np.savez(tmp_path / "states" / f"state_{t_ms:08.4f}ms.npz", positions=pos, phase=ph)
+        if t_ms >= 80.0:
+            m = measure_contact_angles_curved(pos, ph, curve, scene.h, dx, curvature_band=scene.young_curvature_band)
+            kept[t_ms] = (m["left_deg"], m["right_deg"])
+    r = {}
+    arc_readings(tmp_path, scene, r, 0.1)
+    v = np.array(list(kept.values()))
+    assert np.isfinite(v).all() and r["arc_states"] == 2
+    assert np.isclose(r["theta_arc_left_mean_deg"], v[:, 0].mean())
+    assert np.isclose(r["theta_arc_right_mean_deg"], v[:, 1].mean())
+    assert r["theta_arc_min_deg"] == v.min() and r["theta_arc_max_deg"] == v.max()
+    early = measure_contact_angles_curved(rot, ph, curve, scene.h, dx, curvature_band=scene.young_curvature_band)
+    assert abs(early["left_deg"] - v[0, 0]) > 3.0 and abs(early["right_deg"] - v[0, 1]) > 3.0
+    assert "targets_near_met" not in r                  # no comparison in r: no verdict

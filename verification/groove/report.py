@@ -121,7 +121,7 @@ def arc_readings(folder: Path, scene, r, t_end):
     from refsph.contact.measure import measure_contact_angles_curved
     from refsph.scenes import groove_walls
     files = sorted((folder / "states").glob("state_*ms.npz")) if (folder / "states").is_dir() else []
-    files = [f for f in files if float(f.name[6:-6]) * 1e-3 >= 0.8 * t_end]
+    files = [f for f in files if float(f.name[6:-6]) * 1e-3 >= 0.8 * t_end - 1e-7]   # names: t to 1e-4 ms
     curve = groove_walls(scene).curve
     vals = []
     if files:
