@@ -61,6 +61,29 @@ def test_groove_script_resume_continues_the_run_and_its_history_bit_for_bit(tmp_
         main(["groove", "--resume", str(b / "checkpoint.npz"), "--set", "nx=60", "--steps", "14"])
 
 
+def test_groove_report_versus_prints_the_row_minus_a_committed_entry(tmp_path, capsys):
+    """report.py --versus KEY: a run compared with its own committed row differs by exactly zero in every
+    drift column, a run in a 8 mm box carries the box in its key, and the keys must match the folders."""
+    from verification.groove import report
+    from verification.groove.groove import main
+    small = ["--set", "box_x=8e-3", "--set", "box_y=3e-3", "--set", "nx=80", "--set", "lump_x=2.4e-3",
+             "--set", "lump_y=1.4e-3", "--set", "groove_amplitude=0.5e-3", "--set", "groove_wavelength=4e-3"]
+    a, ref = tmp_path / "a", tmp_path / "ref.json"
+    assert main(["groove", "--steps", "4", "--samples", "2", "--out", str(a)] + small) == 0
+    assert report.main([str(a), "--reference", str(ref), "--save-reference"]) == 0
+    key = next(iter(__import__("json").loads(ref.read_text())))
+    assert key.endswith(" box 8 x 3 mm")
+    capsys.readouterr()
+    assert report.main([str(a), "--reference", str(ref), "--versus", key]) == 0
+    line = [ln for ln in capsys.readouterr().out.splitlines() if " minus " in ln]
+    assert len(line) == 1
+    diffs = [float(v.split()[-1]) for v in line[0].split(": ", 1)[1].split(", ")]
+    finite = [d for d in diffs if np.isfinite(d)]
+    assert len(finite) >= 6 and all(d == 0.0 for d in finite)
+    with pytest.raises(SystemExit):
+        report.main([str(a), "--reference", str(ref), "--versus", key, key])
+
+
 def test_sessile_equilibrium_time_ignores_a_failed_fit_frame_but_not_a_moving_cap():
     from verification.sessile.sessile import equilibrium_time as sessile_teq
     t = np.linspace(0, 0.03, 301)

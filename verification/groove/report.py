@@ -69,8 +69,8 @@ def equilibrium_time(h, dx, ke_frac=1e-3, dmove=0.5, window=5e-3):
 
 def run_key(r) -> str:
     """The reference entry of a run: case, delta_theta, end time (a run extended with --resume is another) and
-    the adjusting-force variant when it is not the paper's, the liquid viscosity when it is not 0.1 Pa s (the
-    settings of RESULTS' groove runs)."""
+    the adjusting-force variant when it is not the paper's, the liquid viscosity when it is not 0.1 Pa s, the
+    box when it is neither the 7.3 mm nor the 12 mm one (the settings of RESULTS' groove runs)."""
     v = r.get("adjust_variant", "paper")
     mu = r.get("mu_l", 0.1)
     tau = r.get("young_integral_time", 0.0)
@@ -81,7 +81,9 @@ def run_key(r) -> str:
             + ("" if r.get("young_gain", 1.0) == 1.0 else f" gain {r['young_gain']:g}")
             + ("" if r.get("young_sensor", "fit") == "fit" else f" sensor {r['young_sensor']}")
             + ("" if r.get("virtual_line_anchor", "p") == "p" else f" anchor {r['virtual_line_anchor']}")
-            + ("" if r.get("nx", 73) in (73, 120) else f" nx {r['nx']}")
+            + ("" if r.get("nx", 73) in (73, 120, 200) else f" nx {r['nx']}")
+            + ("" if r.get("box_x", 7.3e-3) in (7.3e-3, 12e-3)
+               else f" box {r['box_x'] * 1e3:g} x {r.get('box_y', 0.0) * 1e3:g} mm")
             + (" no adjusting force" if v == "paper" and r.get("adjust_delta", 1.0) == 0 else ""))
 
 
@@ -102,7 +104,7 @@ def analyse(folder: Path) -> dict:
              young_integral_deadband=scene.young_integral_deadband,
              young_line_friction=scene.young_line_friction, virtual_line_anchor=scene.virtual_line_anchor,
              adjust_delta=scene.adjust_delta, young_gain=scene.young_gain, young_sensor=scene.young_sensor,
-             mu_l=scene.mu_l, nx=scene.nx, box_x=scene.box_x, history=h)
+             mu_l=scene.mu_l, nx=scene.nx, box_x=scene.box_x, box_y=scene.box_y, history=h)
     arc_readings(folder, scene, r, float(h[-1, 0]))
     if "x0_mm" in r:
         ok = (max(r["contact_err_left_dx"], r["contact_err_right_dx"]) <= TARGET_CONTACT_DX
@@ -237,7 +239,12 @@ def main(argv=None):
     ap.add_argument("--png", help="history plot (kinetic energy, left angle, contact half-width)")
     ap.add_argument("--reference", default=str(ROOT / "verification" / "groove" / "reference.json"))
     ap.add_argument("--save-reference", action="store_true")
+    ap.add_argument("--versus", nargs="+", metavar="KEY",
+                    help="committed results to compare with, one per folder in order (e.g. the same case in "
+                         "another box): prints each run's row minus that entry")
     a = ap.parse_args(argv)
+    if a.versus and len(a.versus) != len(a.folders):
+        ap.error(f"--versus: give one reference key per folder ({len(a.folders)}), got {len(a.versus)}")
     rows = [analyse(Path(f)) for f in a.folders]
     ref_path = Path(a.reference)
     ref = json.loads(ref_path.read_text()) if ref_path.exists() else {}
@@ -259,6 +266,12 @@ def main(argv=None):
                   ", ".join(f"{k} {v:+.2f}" for k, v in d.items()))
         else:
             print(f"drift: no committed result for {key}")
+    for r, key in zip(rows, a.versus or ()):
+        if key not in ref:
+            print(f"versus: no committed result {key!r}")
+            continue
+        d = {k: r.get(k, float("nan")) - ref[key].get(k, float("nan")) for k in DRIFT_KEYS + ("area_mm2", "x0_mm")}
+        print(f"{run_key(r)} minus {key}: " + ", ".join(f"{k} {v:+.2f}" for k, v in d.items()))
     if a.png:
         plot_history(a.png, rows)
         print(f"wrote {a.png}")
