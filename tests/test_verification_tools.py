@@ -64,6 +64,7 @@ def test_groove_script_resume_continues_the_run_and_its_history_bit_for_bit(tmp_
 def test_groove_report_versus_prints_the_row_minus_a_committed_entry(tmp_path, capsys):
     """report.py --versus KEY: a run compared with its own committed row differs by exactly zero in every
     drift column, a run in a 8 mm box carries the box in its key, and the keys must match the folders."""
+    import json
     from verification.groove import report
     from verification.groove.groove import main
     small = ["--set", "box_x=8e-3", "--set", "box_y=3e-3", "--set", "nx=80", "--set", "lump_x=2.4e-3",
@@ -71,7 +72,7 @@ def test_groove_report_versus_prints_the_row_minus_a_committed_entry(tmp_path, c
     a, ref = tmp_path / "a", tmp_path / "ref.json"
     assert main(["groove", "--steps", "4", "--samples", "2", "--out", str(a)] + small) == 0
     assert report.main([str(a), "--reference", str(ref), "--save-reference"]) == 0
-    key = next(iter(__import__("json").loads(ref.read_text())))
+    key = next(iter(json.loads(ref.read_text())))
     assert key.endswith(" box 8 x 3 mm")
     capsys.readouterr()
     assert report.main([str(a), "--reference", str(ref), "--versus", key]) == 0

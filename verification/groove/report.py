@@ -233,6 +233,11 @@ def plot_history(path, rows):
     plt.close(fig)
 
 
+def minus(r, entry, keys) -> str:
+    """'key +d.dd, ...': the run's value minus the committed entry's for each key (nan where either lacks it)."""
+    return ", ".join(f"{k} {r.get(k, float('nan')) - entry.get(k, float('nan')):+.2f}" for k in keys)
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("folders", nargs="+")
@@ -261,17 +266,14 @@ def main(argv=None):
     for r in rows:
         key = run_key(r)
         if key in ref:
-            d = {k: r.get(k, float("nan")) - ref[key].get(k, float("nan")) for k in DRIFT_KEYS}
-            print(f"drift from the committed result, {key}: " +
-                  ", ".join(f"{k} {v:+.2f}" for k, v in d.items()))
+            print(f"drift from the committed result, {key}: " + minus(r, ref[key], DRIFT_KEYS))
         else:
             print(f"drift: no committed result for {key}")
     for r, key in zip(rows, a.versus or ()):
         if key not in ref:
             print(f"versus: no committed result {key!r}")
             continue
-        d = {k: r.get(k, float("nan")) - ref[key].get(k, float("nan")) for k in DRIFT_KEYS + ("area_mm2", "x0_mm")}
-        print(f"{run_key(r)} minus {key}: " + ", ".join(f"{k} {v:+.2f}" for k, v in d.items()))
+        print(f"{run_key(r)} minus {key}: " + minus(r, ref[key], DRIFT_KEYS + ("area_mm2", "x0_mm")))
     if a.png:
         plot_history(a.png, rows)
         print(f"wrote {a.png}")
