@@ -401,3 +401,38 @@ def test_groove_report_arc_readings_average_the_kept_states_of_the_last_fifth_on
     early = measure_contact_angles_curved(rot, ph, curve, scene.h, dx, curvature_band=scene.young_curvature_band)
     assert abs(early["left_deg"] - v[0, 0]) > 3.0 and abs(early["right_deg"] - v[0, 1]) > 3.0
     assert "targets_near_met" not in r                  # no comparison in r: no verdict
+
+
+def test_bench_best_of_picks_the_least_median_run_and_reports_the_spread():
+    from verification.bench_step import best_of
+    runs = [dict(n=10, us=1.3, us_mean=2.0, pairs=17.0, rebuilds=29.0),
+            dict(n=10, us=0.9, us_mean=1.7, pairs=17.5, rebuilds=28.0),
+            dict(n=10, us=1.1, us_mean=1.9, pairs=17.2, rebuilds=30.0)]
+    b = best_of(runs)
+    assert b["us"] == 0.9 and b["us_mean"] == 1.7 and b["rebuilds"] == 28.0     # the best run's own figures
+    assert b["us_median_of_runs"] == 1.1 and (b["us_min"], b["us_max"]) == (0.9, 1.3)
+    assert b["us_runs"] == [1.3, 0.9, 1.1]
+    assert runs[1] == dict(n=10, us=0.9, us_mean=1.7, pairs=17.5, rebuilds=28.0)   # inputs untouched
+
+
+def test_bench_repeat_table_interleaves_the_repeats_of_every_case(capsys, monkeypatch):
+    import types
+    import verification.bench_step as bs
+    calls = []
+
+    def fake_bench(scene, steps, warmup):
+        calls.append(scene)
+        return dict(n=100, us=float(len(calls)), us_mean=1.0, pairs=10.0, rebuilds=0.0)
+
+    monkeypatch.setattr(bs, "bench", fake_bench)
+    cases = [("floor lump A", lambda i: ("A", i)), ("floor lump B", lambda i: ("B", i)),
+             ("periodic square droplet", lambda i: ("D", i))]
+    rows = bs.repeat_table(types.SimpleNamespace(repeat=3, steps=5, warmup=1), cases)
+    order = [("A", "kdk"), ("A", "pc"), ("B", "kdk"), ("B", "pc"), ("D", "kdk"), ("D", "pc")]
+    assert calls == order * 3                     # round after round, every case once per round
+    best = {(n, i): r for n, i, r in rows}
+    assert best[("floor lump A", "kdk")]["us_runs"] == [1.0, 7.0, 13.0]
+    assert best[("floor lump A", "kdk")]["us"] == 1.0 and best[("periodic square droplet", "pc")]["us"] == 6.0
+    out = capsys.readouterr().out
+    assert "kdk: per-particle cost, largest / smallest floor lump = 3.00" in out     # B's 3 over A's 1
+    assert "pc: floor lump 100x50 / periodic square droplet = 0.67" in out         # B's 4 over D's 6

@@ -3,8 +3,13 @@ rebuilds per 100 steps, median over timed steps after a warm-up, for the floor-l
 6k and 24k particles and the periodic square droplet at 80 x 80 (density ratio 1, a 0.3 x 0.3 lump in a
 1 x 1 box), with both integrators.
 
-    python verification/bench_step.py [--steps 100] [--warmup 20] [--quick] [--log-every 50]
+    python verification/bench_step.py [--steps 100] [--warmup 20] [--quick] [--repeat 1] [--log-every 50]
                                       [--no-recording | --recording-only]
+
+With --repeat R every case is measured R times, the repeats interleaved (each round runs every case once), and
+the table gives each case's best per-run median (another job on the machine only ever adds time, so the best
+run is the closest to the code's own cost), the median of the R per-run medians, and their range; the ratios
+are taken from the best runs.
 
 A second table measures the rerun recording: two identical simulations advanced in alternation, one with a
 `Recorder` (every stage, particle fields every --log-every steps) and one without, mean step cost of each
@@ -102,6 +107,8 @@ def main():
     p.add_argument("--steps", type=int, default=100)
     p.add_argument("--warmup", type=int, default=20)
     p.add_argument("--quick", action="store_true", help="skip the 24k case")
+    p.add_argument("--repeat", type=int, default=1,
+                   help="measure every case R times, interleaved; report the best per-run median and the spread")
     p.add_argument("--log-every", type=int, default=50, help="recording table: particle fields every K steps")
     p.add_argument("--no-recording", action="store_true", help="skip the recording table")
     p.add_argument("--recording-only", action="store_true", help="only the recording table")
@@ -119,6 +126,10 @@ def main():
     if not a.quick:
         cases.append(("floor lump 200x100", lambda i: floor_lump(200, i)))
     cases.append(("periodic square droplet 80x80", square_droplet))
+    if a.repeat < 1:
+        p.error(f"--repeat must be >= 1, got {a.repeat}")
+    if a.repeat > 1:
+        return repeat_table(a, cases)
     rows = []
     print("| case | integrator | particles | us/particle-step (median) | mean | pairs/particle | rebuilds/100 steps |")
     print("|---|---|---|---|---|---|---|")
@@ -128,13 +139,49 @@ def main():
             rows.append((name, integ, r))
             print(f"| {name} | {integ} | {r['n']} | {r['us']:.2f} | {r['us_mean']:.2f} | {r['pairs']:.1f} | "
                   f"{r['rebuilds']:.1f} |", flush=True)
+    print_ratios(rows)
+    if not a.no_recording:
+        bench_recording_table(a)
+
+
+def print_ratios(rows):
+    """The issue's two ratio targets from (case, integrator, result) rows."""
     for integ in ("kdk", "pc"):
         fl = [r for n, i, r in rows if i == integ and n.startswith("floor")]
         print(f"{integ}: per-particle cost, largest / smallest floor lump = {fl[-1]['us'] / fl[0]['us']:.2f}")
         sq = [r for n, i, r in rows if i == integ and n.startswith("periodic")][0]
         print(f"{integ}: floor lump 100x50 / periodic square droplet = {fl[1]['us'] / sq['us']:.2f}")
-    if not a.no_recording:
-        bench_recording_table(a)
+
+
+def best_of(runs):
+    """Summary of repeated bench() results: the best run (least median) with the median and range of the
+    per-run medians, and the per-run medians themselves."""
+    us = np.array([r["us"] for r in runs])
+    best = dict(runs[int(np.argmin(us))])
+    best.update(us_median_of_runs=float(np.median(us)), us_min=float(us.min()), us_max=float(us.max()),
+                us_runs=us.tolist())
+    return best
+
+
+def repeat_table(a, cases):
+    """Every case measured a.repeat times, interleaved; the table of best runs, then the ratios from them."""
+    keys = [(name, integ, mk) for name, mk in cases for integ in ("kdk", "pc")]
+    runs = {(name, integ): [] for name, integ, _ in keys}
+    for k in range(a.repeat):
+        for name, integ, mk in keys:
+            runs[(name, integ)].append(bench(mk(integ), a.steps, a.warmup))
+        print(f"round {k + 1} of {a.repeat} done", flush=True)
+    print(f"\n| case | integrator | particles | us/particle-step, best run's median | median of {a.repeat} runs | "
+          "range of the runs | best run's mean | pairs/particle | rebuilds/100 steps |")
+    print("|---|---|---|---|---|---|---|---|---|")
+    rows = []
+    for name, integ, _ in keys:
+        r = best_of(runs[(name, integ)])
+        rows.append((name, integ, r))
+        print(f"| {name} | {integ} | {r['n']} | {r['us']:.2f} | {r['us_median_of_runs']:.2f} | "
+              f"{r['us_min']:.2f}-{r['us_max']:.2f} | {r['us_mean']:.2f} | {r['pairs']:.1f} | {r['rebuilds']:.1f} |")
+    print_ratios(rows)
+    return rows
 
 
 def profile_table(a, top=14):
