@@ -436,3 +436,31 @@ def test_bench_repeat_table_interleaves_the_repeats_of_every_case(capsys, monkey
     out = capsys.readouterr().out
     assert "kdk: per-particle cost, largest / smallest floor lump = 3.00" in out     # B's 3 over A's 1
     assert "pc: floor lump 100x50 / periodic square droplet = 0.67" in out         # B's 4 over D's 6
+
+
+@pytest.mark.parametrize("sensor", ["fit", "arc"])
+def test_sessile_readings_at_a_checkpoint_are_the_forces_own_reading(tmp_path, sensor):
+    """verification/sessile/readings.py: restored from a checkpoint, the reading of the run's own sensor is the
+    angle its measured-angle force used in the last evaluation (bit for bit), and the readings are ordered
+    left (side -1) then right."""
+    from refsph.checkpoint import load_checkpoint, save_checkpoint
+    from refsph.simulation import Simulation
+    from verification.sessile.readings import readings, summary
+    from verification.sessile.sessile import sessile_scene
+    sc = sessile_scene(60.0, 0.0, 50, 9.81).replace(box_x=4e-3, box_y=2e-3, nx=40, lump_x=2.0e-3, lump_y=1.0e-3,
+                                                    h_factor=1.5, wall_layers=5, adjust_variant="young",
+                                                    young_sensor=sensor)
+    sim = Simulation(sc)
+    for _ in range(5):
+        sim.step()
+    own = np.asarray(sim.last_eval.extra["adjust_theta_measured"])
+    sides = [c.side for c in sim.contacts]
+    save_checkpoint(tmp_path / "c.npz", sim)
+    r = readings(load_checkpoint(tmp_path / "c.npz")[0])
+    want = tuple(float(own[sides.index(s)]) for s in (-1, 1))
+    assert r[sensor] == want and np.all(np.isfinite(want))
+    assert all(0.0 < v < 180.0 for v in (*r["fit"], *r["arc"]))      # both sensors read both sides
+    rows = [dict(t=0.1 * k, fit=(60.0 + k, 61.0), arc=(59.0, 59.0 - 0.5 * k), p_x=(1e-4 * k, 0.0)) for k in range(4)]
+    s, n = summary(rows, 0.1)
+    assert n == 3 and s["fit L"] == (2.0, 2.0) and s["arc R"] == (1.0, -1.0) and s["fit R"] == (0.0, 0.0)
+    assert s["p' L"] == pytest.approx(2e-4) and s["p' R"] == 0.0

@@ -1,0 +1,103 @@
+"""The measured-angle force's angle readings at saved checkpoints of a flat-floor run (D19's free local fit and
+D27's fit with the curvature of the 1.5-12 dx arc), with the contact points p' and the integral I of D23.
+
+A long run's history (`sessile.py --tag`) samples the shape angles and the free local fit of
+`contact.measure`; it does not hold the reading the force itself used.  Each checkpoint does: restoring it
+re-evaluates the state the run evaluated last, so the readings here are the run's own (bit for bit), and the
+other sensor's reading is computed from the same interface points.  Copies of the checkpoint taken as the run
+goes (one file per save) give its history.
+
+    python verification/sessile/readings.py CKPT.npz [CKPT.npz ...] [--from T] [--csv OUT.csv]
+
+Prints one row per checkpoint (sorted by time) and, over the checkpoints at t >= T, the range of each reading
+and its last - first change (deg), and how far each p' moved (dx).
+"""
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[2]))
+
+
+def readings(sim):
+    """dict(t, fit (L, R), arc (L, R), p_x (L, R) in m, integral (L, R)) of a restored flat-floor simulation with
+    two contact points (one drop); L is the contact point with side -1.  Both readings use the interface points
+    of the run's last evaluation (pairs closer than 1.5 dx), as `Simulation._young_force` does."""
+    from refsph.contact.measure import interface_points
+    from refsph.contact.virtual_interface import contact_angles_at
+    s, ev, nf = sim.scene, sim.last_eval, sim.nf
+    pg = ev.pairs
+    pi = pg.index
+    ff = (pi.i < nf) & (pi.j < nf) & (pg.r2 < (1.5 * sim.dx) ** 2)
+    pts = interface_points(ev.extra["x"], sim.fluid_props["phase"], pi.i[ff], pi.j[ff], sim.dx)
+    band = (s.young_band, s.young_band + 4.5)
+    y0 = sim.walls.fluid_region[2]
+    fit = contact_angles_at(pts, sim.contacts, y0, sim.dx, band=band)
+    arc = contact_angles_at(pts, sim.contacts, y0, sim.dx, band=band, curvature_band=s.young_curvature_band)
+    order = sorted(range(len(sim.contacts)), key=lambda k: sim.contacts[k].side)      # side -1 (left) first
+    if len(order) != 2:
+        raise ValueError(f"expected 2 contact points (one drop on a flat floor), found {len(order)}")
+    integral = np.asarray(getattr(sim, "young_integral", []), dtype=np.float64)
+    pick = lambda a: tuple(float(a[k]) for k in order)
+    return dict(t=float(sim.time), fit=pick(fit), arc=pick(arc),
+                p_x=tuple(float(sim.contacts[k].p_wall[0]) for k in order),
+                integral=pick(integral) if len(integral) == len(sim.contacts) else (np.nan, np.nan))
+
+
+def summary(rows, t_from):
+    """Over rows with t >= t_from: for each reading (fit, arc) and side, (range, last - first) in deg, and the
+    largest |p' - p'_first| (m) per side."""
+    w = [r for r in rows if r["t"] >= t_from]
+    out = {}
+    for key in ("fit", "arc"):
+        for s, side in enumerate("LR"):
+            v = np.array([r[key][s] for r in w])
+            out[f"{key} {side}"] = (float(np.nanmax(v) - np.nanmin(v)), float(v[-1] - v[0]))
+    for s, side in enumerate("LR"):
+        p = np.array([r["p_x"][s] for r in w])
+        out[f"p' {side}"] = float(np.max(np.abs(p - p[0])))
+    return out, len(w)
+
+
+def main(argv=None):
+    from refsph.checkpoint import load_checkpoint
+    p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    p.add_argument("checkpoints", nargs="+")
+    p.add_argument("--from", dest="t_from", type=float, default=0.0, help="summary over t >= T (s)")
+    p.add_argument("--csv", help="also write the rows to this CSV")
+    a = p.parse_args(argv)
+    rows = []
+    for f in a.checkpoints:
+        sim, _ = load_checkpoint(f)
+        rows.append(readings(sim))
+        dx = sim.dx
+    rows.sort(key=lambda r: r["t"])
+    sensor = sim.scene.young_sensor
+    print(f"sensor of the run's force: {sensor} (young_integral_time {sim.scene.young_integral_time:g} s)")
+    print("| t (s) | fit L / R (deg) | arc (D27) L / R (deg) | p' x L / R (dx from the first) | I L / R |")
+    print("|---|---|---|---|---|")
+    x0 = rows[0]["p_x"]
+    for r in rows:
+        print(f"| {r['t']:.4f} | {r['fit'][0]:.2f} / {r['fit'][1]:.2f} | {r['arc'][0]:.2f} / {r['arc'][1]:.2f} | "
+              f"{(r['p_x'][0] - x0[0]) / dx:+.2f} / {(r['p_x'][1] - x0[1]) / dx:+.2f} | "
+              f"{r['integral'][0]:.4f} / {r['integral'][1]:.4f} |")
+    s, n = summary(rows, a.t_from)
+    moved = [s[k] / dx for k in ("p' L", "p' R")]
+    print(f"\nover the {n} checkpoints at t >= {a.t_from:g} s: range / last - first (deg): " +
+          ", ".join(f"{k} {v[0]:.2f} / {v[1]:+.2f}" for k, v in s.items() if not k.startswith("p'")) +
+          f"; largest p' move L / R {moved[0]:.2f} / {moved[1]:.2f} dx")
+    if a.csv:
+        with open(a.csv, "w") as f:
+            f.write("t_s,fit_left_deg,fit_right_deg,arc_left_deg,arc_right_deg,p_left_x_m,p_right_x_m,"
+                    "integral_left,integral_right\n")
+            for r in rows:
+                f.write(",".join(f"{v:.8g}" for v in (r["t"], *r["fit"], *r["arc"], *r["p_x"], *r["integral"]))
+                        + "\n")
+
+
+if __name__ == "__main__":
+    sys.exit(main())
