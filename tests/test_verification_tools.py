@@ -464,3 +464,10 @@ def test_sessile_readings_at_a_checkpoint_are_the_forces_own_reading(tmp_path, s
     s, n = summary(rows, 0.1)
     assert n == 3 and s["fit L"] == (2.0, 2.0) and s["arc R"] == (1.0, -1.0) and s["fit R"] == (0.0, 0.0)
     assert s["p' L"] == pytest.approx(2e-4) and s["p' R"] == 0.0
+
+
+def test_laplace_table_reads_h_over_dx_from_the_record_or_its_override():
+    from verification.laplace.table import h_over_dx
+    assert h_over_dx(dict(h_factor=1.5, overrides=["h_factor=2"])) == 1.5     # the recorded field wins
+    assert h_over_dx(dict(overrides=["background_pressure=0.02", "h_factor=1.5"])) == 1.5
+    assert h_over_dx(dict(overrides=["background_pressure=0.02"])) == 1.0 and h_over_dx({}) == 1.0

@@ -116,7 +116,8 @@ def main(argv=None):
     sc = apply_overrides(laplace_scene(a.ratio, a.r_dx, mu_l=a.mu_l, correction=not a.no_correction,
                                        integrator=a.integrator, scheme=a.scheme), a.set)
     res = run_case(sc, a.t_end, checkpoint=a.checkpoint, checkpoint_every=a.checkpoint_every)
-    res.update(c_l=sc.c_l, background_pressure=sc.background_pressure, overrides=a.set, checkpoint=a.checkpoint)
+    res.update(c_l=sc.c_l, background_pressure=sc.background_pressure, h_factor=sc.h_factor, overrides=a.set,
+               checkpoint=a.checkpoint)
     out = Path(a.out)
     out.parent.mkdir(parents=True, exist_ok=True)
     with out.open("a") as f:

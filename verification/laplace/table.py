@@ -48,6 +48,16 @@ def parse(argv):
     return a
 
 
+def h_over_dx(r):
+    """The run's h/dx: its record's h_factor, else an h_factor= override, else the scene default 1."""
+    if "h_factor" in r:
+        return float(r["h_factor"])
+    for o in r.get("overrides", []):
+        if o.replace(" ", "").startswith("h_factor="):
+            return float(o.split("=", 1)[1])
+    return 1.0
+
+
 def curvature_label(r):
     if r["scheme"] == "renormalised" and r["correction"]:
         return "D7 + D8 (default)"
@@ -61,23 +71,24 @@ def main(argv):
     bal = a.balance or a.balance_records is not None
     stored = a.stored                  # --balance-records: balance results by checkpoint stem (committed)
     rows = sorted(load(a.files), key=lambda r: (r["scheme"] != "renormalised", r.get("c_l", 10.0) != 10.0,
-                                              -r["ratio"], -r.get("background_pressure", 0.1), r["R_over_dx"]))
-    print("| density ratio | R/dx | curvature | c_l (m/s) | mu_l (Pa s) | P_b (B_l) | sigma/R (Pa) | "
+                                              -r["ratio"], h_over_dx(r), -r.get("background_pressure", 0.1),
+                                              r["R_over_dx"]))
+    print("| density ratio | R/dx | h/dx | curvature | c_l (m/s) | mu_l (Pa s) | P_b (B_l) | sigma/R (Pa) | "
           "measured dP (Pa) | error | KE end/peak | steps | wall s |")
-    print("|---|---|---|---|---|---|---|---|---|---|---|---|")
+    print("|---|---|---|---|---|---|---|---|---|---|---|---|---|")
     for r in rows:
-        print(f"| {r['ratio']:g} | {r['R_over_dx']:.1f} | {curvature_label(r)} | {r.get('c_l', 10.0):g} | "
+        print(f"| {r['ratio']:g} | {r['R_over_dx']:.1f} | {h_over_dx(r):g} | {curvature_label(r)} | {r.get('c_l', 10.0):g} | "
               f"{r.get('mu_l', float('nan')):g} | {r.get('background_pressure', 0.1):g} | {r['sigma_over_R']:.2f} | "
               f"{r['dP']:.2f} | "
               f"{100 * r['rel_error']:+.1f}% | {r['ke_end_over_peak']:.1e} | {r['steps']} | {r['wall_time']:.0f} |")
     if not bal:
         return 0
     print()
-    print("| density ratio | R/dx | mu_l (Pa s) | P_b (B_l) | surface-tension integral st_factor - 1 | "
+    print("| density ratio | R/dx | h/dx | mu_l (Pa s) | P_b (B_l) | surface-tension integral st_factor - 1 | "
           "pressure-term part dP_eos/dP_force - 1 | dP_eos error (final state) | dP_eos - dP_force (Pa) | "
           "balance residual / 2 sigma | "
           "outer liquid: nearest gas / nearest liquid (dx) | q_l - 1 | q_g - 1 | virial-predicted dP_eos error |")
-    print("|---|---|---|---|---|---|---|---|---|---|---|---|---|")
+    print("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|")
     for r in rows:
         ck = r.get("checkpoint")
         if stored is not None:
@@ -90,7 +101,7 @@ def main(argv):
                 continue
             b = json.loads(bj.read_text())
         s = b["sigma_over_R"]
-        print(f"| {r['ratio']:g} | {r['R_over_dx']:.1f} | {r.get('mu_l', float('nan')):g} | "
+        print(f"| {r['ratio']:g} | {r['R_over_dx']:.1f} | {h_over_dx(r):g} | {r.get('mu_l', float('nan')):g} | "
               f"{r.get('background_pressure', 0.1):g} | {b['st_factor'] - 1:+.2%} | "
               f"{b['dP_eos'] / b['dP_force'] - 1:+.2%} | {b['dP_eos'] / s - 1:+.2%} | "
               f"{b['dP_eos'] - b['dP_force']:+.3f} | {b['residual_y'] / (2 * b['sigma']):+.2%} | "
