@@ -77,7 +77,8 @@ def main(argv):
           "measured dP (Pa) | error | KE end/peak | steps | wall s |")
     print("|---|---|---|---|---|---|---|---|---|---|---|---|---|")
     for r in rows:
-        print(f"| {r['ratio']:g} | {r['R_over_dx']:.1f} | {h_over_dx(r):g} | {curvature_label(r)} | {r.get('c_l', 10.0):g} | "
+        print(f"| {r['ratio']:g} | {r['R_over_dx']:.1f} | {h_over_dx(r):g} | {curvature_label(r)} | "
+              f"{r.get('c_l', 10.0):g} | "
               f"{r.get('mu_l', float('nan')):g} | {r.get('background_pressure', 0.1):g} | {r['sigma_over_R']:.2f} | "
               f"{r['dP']:.2f} | "
               f"{100 * r['rel_error']:+.1f}% | {r['ke_end_over_peak']:.1e} | {r['steps']} | {r['wall_time']:.0f} |")
