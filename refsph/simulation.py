@@ -473,15 +473,21 @@ class Simulation:
             ev.extra["adjust_members"] = members
             ev.f_surface = fs + fa
 
-    def _young_force(self, ev, xall, liq, has, gradC, r_v):
-        """Variant 'young' (D19): the contact angles measured from this evaluation's liquid-gas pairs closer
-        than 1.5 dx (their midpoints, `contact.measure.interface_points`), then Eq. 19 spread over Omega_tri."""
+    def young_interface_points(self, ev):
+        """The interface points the measured-angle force (D19) reads its angles from: midpoints of this
+        evaluation's fluid liquid-gas pairs closer than 1.5 dx (`contact.measure.interface_points`)."""
         from .contact.measure import interface_points
-        from .contact.virtual_interface import contact_angles_at, contact_angles_at_curved, young_adjusting_force
-        s, nf, pg = self.scene, self.nf, ev.pairs
+        nf, pg = self.nf, ev.pairs
         pi = pg.index
         ff = (pi.i < nf) & (pi.j < nf) & (pg.r2 < (1.5 * self.dx) ** 2)
-        pts = interface_points(ev.extra["x"], self.fluid_props["phase"], pi.i[ff], pi.j[ff], self.dx)
+        return interface_points(ev.extra["x"], self.fluid_props["phase"], pi.i[ff], pi.j[ff], self.dx)
+
+    def _young_force(self, ev, xall, liq, has, gradC, r_v):
+        """Variant 'young' (D19): the contact angles measured from this evaluation's liquid-gas pairs closer
+        than 1.5 dx (`young_interface_points`), then Eq. 19 spread over Omega_tri."""
+        from .contact.virtual_interface import contact_angles_at, contact_angles_at_curved, young_adjusting_force
+        s, nf = self.scene, self.nf
+        pts = self.young_interface_points(ev)
         band = (s.young_band, s.young_band + 4.5)
         kband = s.young_curvature_band if s.young_sensor == "arc" else None         # deviation D27
         if self.walls.curve is not None:                  # against the local tangent (curved floor, Eq. 30)

@@ -26,14 +26,10 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[2]))
 def readings(sim):
     """dict(t, fit (L, R), arc (L, R), p_x (L, R) in m, integral (L, R)) of a restored flat-floor simulation with
     two contact points (one drop); L is the contact point with side -1.  Both readings use the interface points
-    of the run's last evaluation (pairs closer than 1.5 dx), as `Simulation._young_force` does."""
-    from refsph.contact.measure import interface_points
+    of the run's last evaluation (`Simulation.young_interface_points`, the force's own)."""
     from refsph.contact.virtual_interface import contact_angles_at
-    s, ev, nf = sim.scene, sim.last_eval, sim.nf
-    pg = ev.pairs
-    pi = pg.index
-    ff = (pi.i < nf) & (pi.j < nf) & (pg.r2 < (1.5 * sim.dx) ** 2)
-    pts = interface_points(ev.extra["x"], sim.fluid_props["phase"], pi.i[ff], pi.j[ff], sim.dx)
+    s = sim.scene
+    pts = sim.young_interface_points(sim.last_eval)
     band = (s.young_band, s.young_band + 4.5)
     y0 = sim.walls.fluid_region[2]
     fit = contact_angles_at(pts, sim.contacts, y0, sim.dx, band=band)
