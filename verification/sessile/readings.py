@@ -72,8 +72,11 @@ def main(argv=None):
         rows.append(readings(sim))
         dx = sim.dx
     rows.sort(key=lambda r: r["t"])
-    sensor = sim.scene.young_sensor
-    print(f"sensor of the run's force: {sensor} (young_integral_time {sim.scene.young_integral_time:g} s)")
+    sc = sim.scene
+    if sc.adjust_variant == "young":
+        print(f"sensor of the run's force: {sc.young_sensor} (young_integral_time {sc.young_integral_time:g} s)")
+    else:                                   # the readings are then diagnostics only: the force reads no angle
+        print(f"the run's force: adjust_variant {sc.adjust_variant!r}, which reads no angle (readings diagnostic)")
     print("| t (s) | fit L / R (deg) | arc (D27) L / R (deg) | p' x L / R (dx from the first) | I L / R |")
     print("|---|---|---|---|---|")
     x0 = rows[0]["p_x"]
