@@ -443,6 +443,7 @@ def test_sessile_readings_at_a_checkpoint_are_the_forces_own_reading(tmp_path, s
     """verification/sessile/readings.py: restored from a checkpoint, the reading of the run's own sensor is the
     angle its measured-angle force used in the last evaluation (bit for bit), and the readings are ordered
     left (side -1) then right."""
+    from refsph import LIQUID
     from refsph.checkpoint import load_checkpoint, save_checkpoint
     from refsph.simulation import Simulation
     from verification.sessile.readings import readings, summary
@@ -460,6 +461,10 @@ def test_sessile_readings_at_a_checkpoint_are_the_forces_own_reading(tmp_path, s
     want = tuple(float(own[sides.index(s)]) for s in (-1, 1))
     assert r[sensor] == want and np.all(np.isfinite(want))
     assert all(0.0 < v < 180.0 for v in (*r["fit"], *r["arc"]))      # both sensors read both sides
+    liq = sim.fluid_props["phase"] == LIQUID                        # volume sum m/rho of the liquid, its top
+    vol = np.sum(sim.fluid_props["mass"][liq] / sim.last_eval.density[:sim.nf][liq])
+    assert r["volume_ratio"] == pytest.approx(vol / (liq.sum() * sim.dx ** 2), rel=1e-12)
+    assert abs(r["volume_ratio"] - 1.0) < 1e-2 and r["top"] == sim.x[liq, 1].max() - sim.walls.fluid_region[2]
     rows = [dict(t=0.1 * k, fit=(60.0 + k, 61.0), arc=(59.0, 59.0 - 0.5 * k), p_x=(1e-4 * k, 0.0)) for k in range(4)]
     s, n = summary(rows, 0.1)
     assert n == 3 and s["fit L"] == (2.0, 2.0) and s["arc R"] == (1.0, -1.0) and s["fit R"] == (0.0, 0.0)

@@ -10,7 +10,8 @@ goes (one file per save) give its history.
     python verification/sessile/readings.py CKPT.npz [CKPT.npz ...] [--from T] [--csv OUT.csv]
 
 Prints one row per checkpoint (sorted by time) and, over the checkpoints at t >= T, the range of each reading
-and its last - first change (deg), and how far each p' moved (dx).
+and its last - first change (deg), how far each p' moved (dx), how far the drop's top moved (dx) and the range of
+the liquid's volume (sum m/rho) over N dx^2.
 """
 from __future__ import annotations
 
@@ -24,9 +25,11 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[2]))
 
 
 def readings(sim):
-    """dict(t, fit (L, R), arc (L, R), p_x (L, R) in m, integral (L, R)) of a restored flat-floor simulation with
-    two contact points (one drop); L is the contact point with side -1.  Both readings use the interface points
-    of the run's last evaluation (`Simulation.young_interface_points`, the force's own)."""
+    """dict(t, fit (L, R), arc (L, R), p_x (L, R) in m, integral (L, R), volume_ratio, top) of a restored
+    flat-floor simulation with two contact points (one drop); L is the contact point with side -1.  Both readings
+    use the interface points of the run's last evaluation (`Simulation.young_interface_points`, the force's own).
+    volume_ratio: the liquid's volume sum m/rho over its N dx^2; top: its highest particle above the wall (m)."""
+    from refsph import LIQUID
     from refsph.contact.virtual_interface import contact_angles_at
     s = sim.scene
     pts = sim.young_interface_points(sim.last_eval)
@@ -39,9 +42,13 @@ def readings(sim):
         raise ValueError(f"expected 2 contact points (one drop on a flat floor), found {len(order)}")
     integral = np.asarray(getattr(sim, "young_integral", []), dtype=np.float64)
     pick = lambda a: tuple(float(a[k]) for k in order)
+    liq = sim.fluid_props["phase"] == LIQUID
+    volume = float(np.sum(sim.fluid_props["mass"][liq] / sim.last_eval.density[:sim.nf][liq]))
     return dict(t=float(sim.time), fit=pick(fit), arc=pick(arc),
                 p_x=tuple(float(sim.contacts[k].p_wall[0]) for k in order),
-                integral=pick(integral) if len(integral) == len(sim.contacts) else (np.nan, np.nan))
+                integral=pick(integral) if len(integral) == len(sim.contacts) else (np.nan, np.nan),
+                volume_ratio=volume / (np.count_nonzero(liq) * sim.dx ** 2),
+                top=float(sim.x[liq, 1].max() - y0))
 
 
 def summary(rows, t_from):
@@ -77,18 +84,23 @@ def main(argv=None):
         print(f"sensor of the run's force: {sc.young_sensor} (young_integral_time {sc.young_integral_time:g} s)")
     else:                                   # the readings are then diagnostics only: the force reads no angle
         print(f"the run's force: adjust_variant {sc.adjust_variant!r}, which reads no angle (readings diagnostic)")
-    print("| t (s) | fit L / R (deg) | arc (D27) L / R (deg) | p' x L / R (dx from the first) | I L / R |")
-    print("|---|---|---|---|---|")
+    print("| t (s) | fit L / R (deg) | arc (D27) L / R (deg) | p' x L / R (dx from the first) | I L / R | "
+          "liquid volume / (N dx^2) | top (dx) |")
+    print("|---|---|---|---|---|---|---|")
     x0 = rows[0]["p_x"]
     for r in rows:
         print(f"| {r['t']:.4f} | {r['fit'][0]:.2f} / {r['fit'][1]:.2f} | {r['arc'][0]:.2f} / {r['arc'][1]:.2f} | "
               f"{(r['p_x'][0] - x0[0]) / dx:+.2f} / {(r['p_x'][1] - x0[1]) / dx:+.2f} | "
-              f"{r['integral'][0]:.4f} / {r['integral'][1]:.4f} |")
+              f"{r['integral'][0]:.4f} / {r['integral'][1]:.4f} | {r['volume_ratio']:.6f} | {r['top'] / dx:.3f} |")
     s, n = summary(rows, a.t_from)
     moved = [s[k] / dx for k in ("p' L", "p' R")]
     print(f"\nover the {n} checkpoints at t >= {a.t_from:g} s: range / last - first (deg): " +
           ", ".join(f"{k} {v[0]:.2f} / {v[1]:+.2f}" for k, v in s.items() if not k.startswith("p'")) +
           f"; largest p' move L / R {moved[0]:.2f} / {moved[1]:.2f} dx")
+    w = [r for r in rows if r["t"] >= a.t_from]
+    vr = [r["volume_ratio"] for r in w]
+    print(f"top of the drop, last - first: {(w[-1]['top'] - w[0]['top']) / dx:+.3f} dx; liquid volume / (N dx^2) "
+          f"{min(vr):.6f}-{max(vr):.6f}")
     if a.csv:
         with open(a.csv, "w") as f:
             f.write("t_s,fit_left_deg,fit_right_deg,arc_left_deg,arc_right_deg,p_left_x_m,p_right_x_m,"
