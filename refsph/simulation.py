@@ -479,7 +479,12 @@ class Simulation:
         from .contact.measure import interface_points
         nf, pg = self.nf, ev.pairs
         pi = pg.index
-        ff = (pi.i < nf) & (pi.j < nf) & (pg.r2 < (1.5 * self.dx) ** 2)
+        if getattr(self, "_lg_pairs_of", None) is not pi:      # the fluid pairs of unlike phase, once per rebuild
+            ph = self.fluid_props["phase"]
+            fluid = np.nonzero((pi.i < nf) & (pi.j < nf))[0]
+            self._lg_pairs = fluid[ph[pi.i[fluid]] != ph[pi.j[fluid]]]
+            self._lg_pairs_of = pi
+        ff = self._lg_pairs[pg.r2[self._lg_pairs] < (1.5 * self.dx) ** 2]
         return interface_points(ev.extra["x"], self.fluid_props["phase"], pi.i[ff], pi.j[ff], self.dx)
 
     def _young_force(self, ev, xall, liq, has, gradC, r_v):
