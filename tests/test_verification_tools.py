@@ -476,3 +476,40 @@ def test_laplace_table_reads_h_over_dx_from_the_record_or_its_override():
     assert h_over_dx(dict(h_factor=1.5, overrides=["h_factor=2"])) == 1.5     # the recorded field wins
     assert h_over_dx(dict(overrides=["background_pressure=0.02", "h_factor=1.5"])) == 1.5
     assert h_over_dx(dict(overrides=["background_pressure=0.02"])) == 1.0 and h_over_dx({}) == 1.0
+
+
+def test_sessile_flips_reports_typing_changes_and_their_kicks_without_touching_the_run():
+    """verification/sessile/flips.py: following a run step by step (with the kick of each typing change) leaves
+    the run bit for bit as a plain run; each change is a real change of type; its kick is the same state's Eq. 9
+    force with the new typing minus with the old (undoing the change gives exactly minus it), mirror-symmetric in
+    a symmetric scene, and nonzero on the liquid."""
+    import copy
+    from refsph.simulation import Simulation
+    from verification.sessile.flips import follow, typing_kick
+    from verification.sessile.sessile import sessile_scene
+    sc = sessile_scene(60.0, 0.0, 50, 9.81).replace(box_x=4e-3, box_y=2e-3, nx=40, lump_x=2.0e-3, lump_y=1.0e-3,
+                                                    h_factor=1.5, wall_layers=5, adjust_variant="young",
+                                                    young_sensor="arc")
+    a, b = Simulation(sc), Simulation(sc)
+    lines = []
+    events = []
+    while not events:                            # one step at a time, to the first change of the typing
+        events += follow(a, a.time + 1e-12, every=1, kick=True, out=lines.append)
+        assert a.step_count < 200
+    while b.step_count < a.step_count:
+        b.step()
+    assert np.array_equal(a.x, b.x) and np.array_equal(a.u, b.u) and np.array_equal(a.wall_colour, b.wall_colour)
+    assert sum(s.startswith("CHANGE") for s in lines) == len(events)
+    e = events[-1]
+    assert e["step"] == a.step_count and all(o != c for o, c in zip(e["old"], e["colours"]))
+    k = e["kick"]
+    undone = copy.deepcopy(a)                    # undoing the change on the same state gives minus the kick
+    col = undone.wall_colour.copy()
+    col[e["dummies"]] = e["old"]
+    undone._set_wall_colour(col)
+    back = typing_kick(undone, np.array(e["dummies"]), np.array(e["colours"]))
+    assert all(back[key] == -v for key, v in k.items())
+    scale = sc.sigma
+    assert abs(k[("tension liquid", "L")]) > 1e-4 * scale                              # a dummy's type acts
+    assert k[("tension liquid", "L")] == pytest.approx(-k[("tension liquid", "R")], rel=1e-6, abs=1e-12 * scale)
+    assert k[("tension gas", "L")] == pytest.approx(-k[("tension gas", "R")], rel=1e-6, abs=1e-12 * scale)
