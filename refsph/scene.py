@@ -111,8 +111,8 @@ class Scene:
     young_integral_deadband: float = _f(1.0, "deg", "D23 holds I while |theta - theta_eq| is below this (the fit's "
                                         "sample noise near theta_eq is not integrated)", lo=0.0, hi=10.0)
     young_gain: float = _f(1.0, "-", "gain k of the 'young' variant's proportional part (D26): F = sigma (k (cos "
-                           "theta_eq - cos theta) + I); 1: Eq. 19 as D19 uses it; 0: the integral (D23) alone",
-                           lo=0.0, hi=1.0)
+                           "theta_eq - cos theta) + I); 1: Eq. 19 as D19 uses it; 0: the integral (D23) alone; "
+                           "above 1: stronger than Eq. 19 (against the dummy-typing kicks)", lo=0.0, hi=10.0)
     young_line_friction: float = _f(0.0, "Pa s", "contact-line friction zeta of the 'young' variant (D24): F "
                                     "loses zeta U, U the adjusted particles' mean velocity along tau_w "
                                     "(dissipative: the force's power is -zeta U^2); 0: off", lo=0.0, hi=100.0)
@@ -198,7 +198,7 @@ class Scene:
         if self.young_gain == 0 and not self.young_integral_time > 0:
             raise SceneError(f"young_gain = 0: without its proportional part the measured-angle force is the "
                              f"integral alone (D23); it needs young_integral_time > 0 (got "
-                             f"{self.young_integral_time!r}), or young_gain in (0, 1]")
+                             f"{self.young_integral_time!r}), or young_gain in (0, 10]")
         if self.young_line_friction > 0 and self.adjust_variant != "young":
             raise SceneError(f"young_line_friction = {self.young_line_friction!r} Pa s: the contact-line friction "
                              f"(D24) acts on the measured-angle force; it needs adjust_variant = 'young' (got "
