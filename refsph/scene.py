@@ -96,6 +96,9 @@ class Scene:
                                   "(through p, the l-g midpoint, deviation D17), 'p_wall' (through p', as printed) "
                                   "or 'fit' (at the measured-angle fit's crossing with a curved floor, D25; needs "
                                   "adjust_variant = 'young')", choices=("p", "p_wall", "fit"))
+    typing_samples: int = _f(1, "-", "N > 1: Eq. 9's force is the mean over N dummy typings, each with the desired "
+                             "lines shifted along the wall by offsets spread evenly over one dx (deviation D28: one "
+                             "dummy's change of type is then a step of 1/N); 1: one typing (the paper)", lo=1, hi=9)
     young_band: float = _f(1.5, "dx", "lower edge above the wall of the 4.5 dx tall local-fit band that measures the "
                            "angle of the 'young' variant (D19)", lo=0.5, hi=20.0)
     young_sensor: str = _f("fit", "-", "how the 'young' variant reads its angle: 'fit' (the free quadratic of the "
@@ -207,6 +210,10 @@ class Scene:
             raise SceneError(f"virtual_line_anchor = 'fit': the anchor at the measured-angle fit's crossing (D25) "
                              f"needs adjust_variant = 'young' (got {self.adjust_variant!r}) on a curved floor "
                              f"(kind = 'groove', got {self.kind!r}); allowed otherwise: 'p', 'p_wall'")
+        if self.typing_samples > 1 and (self.kind == "groove" or not self.contact_angle):
+            raise SceneError(f"typing_samples = {self.typing_samples!r}: the shifted typings (D28) are for the "
+                             f"contact line on a flat floor; it needs contact_angle = true (got {self.contact_angle!r}) "
+                             f"and kind 'sessile' (got {self.kind!r}), or typing_samples = 1")
         if self.young_sensor != "fit" and self.adjust_variant != "young":
             raise SceneError(f"young_sensor = {self.young_sensor!r}: the angle reading of the measured-angle force "
                              f"(D27) needs adjust_variant = 'young' (got {self.adjust_variant!r}), or young_sensor "

@@ -33,7 +33,8 @@ from .surface_tension import (colour_gradient, colour_pairs, curvature, curvatur
 from .timestep import select_time_step, time_step_criteria
 from .walls import dummy_pressure, dummy_static_number_density, wall_ghost_velocity, wall_pressure_by_phase
 from .integrator import kick_drift_kick_step, predictor_corrector_step
-from .contact.virtual_interface import adjusting_force, anchor_through_p, drop_curvature_near, type_dummies
+from .contact.virtual_interface import (adjusting_force, anchor_through_p, drop_curvature_near, shifted_lines,
+                                        type_dummies, typing_offsets)
 
 
 class InstabilityError(RuntimeError):
@@ -427,30 +428,51 @@ class Simulation:
         # Eqs. 9-14 run in the band's index space (`band_nodes`, local ids); the results are spread back to all
         # n particles at the end (zero off the band, as the sums over band pairs give there)
         nodes, n = self.band_nodes, self.n
-        col, rho_b, V_b = self.colour[nodes], ev.density[nodes], ev.volume[nodes]
-        cross = colour_pairs(bi, W, col)
-        cp = bi.subset(cross)
-        gradC = colour_gradient(cp, F[cross], rx[cross], ry[cross], rho_b, V_b)
-        has = interface_particles(bi, cross)
+        V_b = ev.volume[nodes]
+        L = None
         if s.colour_gradient_correction:                 # D22 (experimental): L^-1 gradC over all neighbours
-            from .surface_tension import corrected_colour_gradient, gradient_correction_matrix
-            L = gradient_correction_matrix(pg.index, pg.F, pg.rx, pg.ry, ev.volume)
-            gradC = corrected_colour_gradient(gradC, L[nodes], has)
-        normals, _ = unit_normals(gradC, has)
-        use = bi.gather_i(has) & bi.gather_j(has) & (W > 0)
-        if s.curvature_scheme == "paper":
-            kappa = curvature(bi.subset(use), F[use], rx[use], ry[use], r2[use], normals, has, col, V_b)
-        else:
-            kappa = curvature_renormalised(bi.subset(use), F[use], rx[use], ry[use], normals, has, col, V_b)
-        ev.curvature_raw = _spread(kappa, nodes, n)
+            from .surface_tension import gradient_correction_matrix
+            L = gradient_correction_matrix(pg.index, pg.F, pg.rx, pg.ry, ev.volume)[nodes]
+
+        def tension(col, rho_b):
+            """Eqs. 10-14 and 9 in the band for one colouring: (gradC, has, normals, raw kappa, kappa, fs, frac,
+            dist), frac and dist None without the D7 correction."""
+            cross = colour_pairs(bi, W, col)
+            cp = bi.subset(cross)
+            gradC = colour_gradient(cp, F[cross], rx[cross], ry[cross], rho_b, V_b)
+            has = interface_particles(bi, cross)
+            if L is not None:
+                from .surface_tension import corrected_colour_gradient
+                gradC = corrected_colour_gradient(gradC, L, has)
+            normals, _ = unit_normals(gradC, has)
+            use = bi.gather_i(has) & bi.gather_j(has) & (W > 0)
+            if s.curvature_scheme == "paper":
+                kappa = curvature(bi.subset(use), F[use], rx[use], ry[use], r2[use], normals, has, col, V_b)
+            else:
+                kappa = curvature_renormalised(bi.subset(use), F[use], rx[use], ry[use], normals, has, col, V_b)
+            raw, frac, dist = kappa, None, None
+            if s.curvature_correction:
+                frac = other_phase_fraction(bi, W, cross, V_b)
+                dist = interface_distance(frac, self.h)
+                kappa = curvature_at_interface(kappa, dist)
+            fs = surface_tension_force(kappa, gradC, s.sigma, has)
+            fs[self.band_dummy] = 0.0            # dummies are fixed: they carry normals, not forces
+            return gradC, has, normals, raw, kappa, fs, frac, dist
+
+        gradC, has, normals, raw, kappa, fs, frac, dist = tension(self.colour[nodes], ev.density[nodes])
+        ev.curvature_raw = _spread(raw, nodes, n)
         if s.curvature_correction:
-            frac = other_phase_fraction(bi, W, cross, V_b)
-            dist = interface_distance(frac, self.h)
             ev.extra["other_phase_fraction"] = _spread(frac, nodes, n)
             ev.extra["interface_distance"] = _spread(dist, nodes, n, interface_distance(np.zeros(1), self.h)[0])
-            kappa = curvature_at_interface(kappa, dist)
-        fs = surface_tension_force(kappa, gradC, s.sigma, has)
-        fs[self.band_dummy] = 0.0                # dummies are fixed: they carry normals, not forces
+        samples = self.shifted_typings() if s.typing_samples > 1 else None
+        if samples:                              # deviation D28: Eq. 9 averaged over the shifted typings
+            phase, nf = self.fluid_props["phase"], self.nf
+            rho_f = ev.density[:nf]
+            fs = np.zeros_like(fs)
+            for c in samples:
+                wr = np.where(c == LIQUID, s.rho_l, np.where(c == GAS, s.rho_g, 0.0))
+                fs += tension(np.concatenate([phase, c])[nodes], np.concatenate([rho_f, wr])[nodes])[5]
+            fs /= len(samples)
         gradC, has, normals, kappa, fs = (_spread(a, nodes, n) for a in (gradC, has, normals, kappa, fs))
         ev.extra["f_tension"] = fs               # Eq. 9 alone (f_surface adds the adjusting force)
         ev.grad_c, ev.has_normal, ev.normals, ev.curvature, ev.f_surface = gradC, has, normals, kappa, fs
@@ -472,6 +494,20 @@ class Simulation:
             ev.f_adjust = fa
             ev.extra["adjust_members"] = members
             ev.f_surface = fs + fa
+
+    def shifted_typings(self):
+        """Deviation D28: the dummy colours of the `typing_samples` typings with the desired lines of this step
+        (`contact_lines`) shifted along the wall by `typing_offsets` (flat floor), once per step."""
+        s, lines = self.scene, getattr(self, "contact_lines", None)
+        if not lines:
+            return None
+        if getattr(self, "_shifted_for", None) is not lines:
+            theta_in = s.theta_eq_deg + s.delta_theta_deg
+            reach = SUPPORT * self.h + s.wall_layers * self.dx
+            self._shifted = [type_dummies(self.wall_x, shifted_lines(lines, d), theta_in, reach=reach)
+                             for d in typing_offsets(s.typing_samples, self.dx)]
+            self._shifted_for = lines
+        return self._shifted
 
     def young_interface_points(self, ev):
         """The interface points the measured-angle force (D19) reads its angles from: midpoints of this

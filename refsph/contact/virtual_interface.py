@@ -63,6 +63,19 @@ def anchor_through_p(c: ContactPoint, theta_input_deg: float) -> ContactPoint:
     return replace(c, p_wall=np.asarray(c.p_wall) + shift * np.asarray(c.tangent))
 
 
+def typing_offsets(n: int, dx: float) -> np.ndarray:
+    """Deviation D28: the n shifts (m) of the desired lines for the shifted typings, spread evenly over one dx
+    and centred on 0: (k - (n - 1)/2) dx / n, k = 0..n-1 (n odd: 0 is one of them)."""
+    return (np.arange(n) - 0.5 * (n - 1)) * (dx / n)
+
+
+def shifted_lines(lines: list[ContactPoint], d: float) -> list[ContactPoint]:
+    """Deviation D28: copies of the desired lines with their wall points moved by d along their own wall tangents
+    tau_w (the lines keep their directions)."""
+    from dataclasses import replace
+    return [replace(c, p_wall=np.asarray(c.p_wall) + d * np.asarray(c.tangent)) for c in lines]
+
+
 def contacts_by_drop(contacts: list[ContactPoint]) -> list[list[ContactPoint]]:
     """The contact points grouped by drop (in order of first appearance): one list per drop."""
     drops: dict[int, list[ContactPoint]] = {}
