@@ -132,8 +132,7 @@ class Simulation:
         if walls is not None:
             self.wall_x = walls.positions
             self.wall_colour = walls.colour.copy()
-            self.wall_rho = np.where(self.wall_colour == LIQUID, s.rho_l,
-                                     np.where(self.wall_colour == GAS, s.rho_g, 0.0))
+            self.wall_rho = self.colour_density(self.wall_colour)
         else:
             self.wall_x = np.zeros((0, 2))
             self.wall_colour = np.zeros(0, np.int8)
@@ -181,9 +180,17 @@ class Simulation:
 
     def _set_wall_colour(self, colour):
         """Dummy colour types (0 gas, 1 liquid, -1 none) and their colour densities (Fig. 4)."""
-        s = self.scene
         self.wall_colour = np.asarray(colour, np.int8)
-        self.wall_rho = np.where(self.wall_colour == LIQUID, s.rho_l, np.where(self.wall_colour == GAS, s.rho_g, 0.0))
+        self.wall_rho = self.colour_density(self.wall_colour)
+
+    def colour_density(self, colour):
+        """The dummies' colour densities of Eq. 10 for a colour type array: rho_l (liquid), rho_g (gas), 0 (none)."""
+        s = self.scene
+        return np.where(colour == LIQUID, s.rho_l, np.where(colour == GAS, s.rho_g, 0.0))
+
+    def typing_reach(self):
+        """How far from the wetted wall segment the typing colours dummies liquid: 3h + the wall's layers."""
+        return SUPPORT * self.h + self.scene.wall_layers * self.dx
 
     # ------------------------------------------------------------------------------------------------
     def _active_stages(self):
@@ -470,7 +477,7 @@ class Simulation:
             rho_f = ev.density[:nf]
             fs = np.zeros_like(fs)
             for c in samples:
-                wr = np.where(c == LIQUID, s.rho_l, np.where(c == GAS, s.rho_g, 0.0))
+                wr = self.colour_density(c)
                 fs += tension(np.concatenate([phase, c])[nodes], np.concatenate([rho_f, wr])[nodes])[5]
             fs /= len(samples)
         gradC, has, normals, kappa, fs = (_spread(a, nodes, n) for a in (gradC, has, normals, kappa, fs))
@@ -503,7 +510,7 @@ class Simulation:
             return None
         if getattr(self, "_shifted_for", None) is not lines:
             theta_in = s.theta_eq_deg + s.delta_theta_deg
-            reach = SUPPORT * self.h + s.wall_layers * self.dx
+            reach = self.typing_reach()
             self._shifted = [type_dummies(self.wall_x, shifted_lines(lines, d), theta_in, reach=reach)
                              for d in typing_offsets(s.typing_samples, self.dx)]
             self._shifted_for = lines
@@ -599,7 +606,7 @@ class Simulation:
             else:
                 lines = [anchor_through_p(c, theta_in) for c in self.contacts]
         self.contact_lines = lines
-        reach = SUPPORT * self.h + s.wall_layers * self.dx
+        reach = self.typing_reach()
         if self.walls.curve is not None:                              # curved floor (section 4.3)
             from .contact.curved import type_dummies_curved
             colour = type_dummies_curved(self.walls, lines, theta_in, reach)

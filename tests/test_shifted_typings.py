@@ -41,7 +41,7 @@ def _left_tension_sweep(sim, shifts):
     s = sim.scene
     base = sim.contact_lines
     theta_in = s.theta_eq_deg + s.delta_theta_deg
-    reach = 3.0 * sim.h + s.wall_layers * sim.dx
+    reach = sim.typing_reach()
     liq = sim.fluid_props["phase"] == LIQUID
     mid = 0.5 * sum(float(c.p_wall[0]) for c in sim.contacts)
     left = liq & (sim.x[:, 0] < mid)
