@@ -37,20 +37,16 @@ def _small_sessile(**kw):
 def _left_tension_sweep(sim, shifts):
     """Eq. 9's x-force (N/m) on the liquid left of the drop's middle, at the present state, with the typed lines
     (and the dummies' types) moved by each shift along the wall."""
-    from refsph import LIQUID
+    from verification.sessile.flips import side_forces
     s = sim.scene
     base = sim.contact_lines
     theta_in = s.theta_eq_deg + s.delta_theta_deg
     reach = sim.typing_reach()
-    liq = sim.fluid_props["phase"] == LIQUID
-    mid = 0.5 * sum(float(c.p_wall[0]) for c in sim.contacts)
-    left = liq & (sim.x[:, 0] < mid)
     out = []
     for d in shifts:
         sim.contact_lines = shifted_lines(base, d)
         sim._set_wall_colour(type_dummies(sim.wall_x, sim.contact_lines, theta_in, reach=reach))
-        ev = sim.evaluate(sim.x, sim.u)
-        out.append(float((ev.extra["f_tension"][:sim.nf, 0] * ev.volume[:sim.nf])[left].sum()))
+        out.append(side_forces(sim, sim.evaluate(sim.x, sim.u))[("tension liquid", "L")])
     return np.array(out)
 
 
