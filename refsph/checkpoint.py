@@ -57,6 +57,26 @@ def _unopt(a):
     return None if np.isnan(v) else v
 
 
+def _put_contacts(arrays, prefix, cs):
+    """Store a list of ContactPoint as arrays named prefix + field (nothing for an empty list)."""
+    if not cs:
+        return
+    for k in ("side", "drop", "l", "g"):
+        arrays[prefix + k] = np.array([getattr(c, k) for c in cs], np.int64)
+    for k in ("p", "p_wall", "tangent", "normal"):
+        arrays[prefix + k] = np.array([getattr(c, k) for c in cs], np.float64).reshape(len(cs), 2)
+
+
+def _get_contacts(arrays, prefix):
+    """The list of ContactPoint stored by `_put_contacts` (empty if none)."""
+    from .contact.virtual_interface import ContactPoint
+    if prefix + "side" not in arrays:
+        return []
+    return [ContactPoint(*(int(arrays[prefix + n][k]) for n in ("side", "drop", "l", "g")),
+                         *(arrays[prefix + n][k].copy() for n in ("p", "p_wall", "tangent", "normal")))
+            for k in range(len(arrays[prefix + "side"]))]
+
+
 def simulation_state(sim) -> tuple[dict, dict]:
     """(arrays, meta) holding the complete state of `sim` between two steps; reads, never changes, `sim`."""
     arrays = dict(x=sim.x, u=sim.u, ids=sim.fluid_props["ids"], phase=sim.fluid_props["phase"], wall_x=sim.wall_x,
@@ -70,14 +90,9 @@ def simulation_state(sim) -> tuple[dict, dict]:
     if ev is not None:
         arrays["x_eval"] = ev.extra["x"]
         arrays["u_eval"] = ev.extra.get("u", sim.u)
-    cs = sim.contacts
-    if cs:
-        arrays["contact_side"] = np.array([c.side for c in cs], np.int64)
-        arrays["contact_drop"] = np.array([c.drop for c in cs], np.int64)
-        arrays["contact_l"] = np.array([c.l for c in cs], np.int64)
-        arrays["contact_g"] = np.array([c.g for c in cs], np.int64)
-        for k in ("p", "p_wall", "tangent", "normal"):
-            arrays["contact_" + k] = np.array([getattr(c, k) for c in cs], np.float64).reshape(len(cs), 2)
+    _put_contacts(arrays, "contact_", sim.contacts)
+    if sim.scene.typing_play > 0:                    # D29: the typed lines are the next step's anchors
+        _put_contacts(arrays, "line_", getattr(sim, "contact_lines", None))
     if len(sim.young_integral):
         arrays["young_integral"] = np.array(sim.young_integral, np.float64)
     meta = dict(format=FORMAT, version=VERSION, refsph=__version__, scene=sim.scene.to_dict(),
@@ -163,7 +178,6 @@ def read_checkpoint(path) -> tuple[dict, dict]:
 
 def restore_simulation(arrays: dict, meta: dict, where: str = "checkpoint"):
     """A Simulation in exactly the saved state (the inverse of `simulation_state`)."""
-    from .contact.virtual_interface import ContactPoint
     from .scene import Scene, SceneError
     from .simulation import Simulation
     try:
@@ -187,12 +201,9 @@ def restore_simulation(arrays: dict, meta: dict, where: str = "checkpoint"):
     sim.time, sim.step_count = float(arrays["time"]), int(meta["step"])
     sim.dt0, sim.last_dt = _unopt(arrays["dt0"]), _unopt(arrays["last_dt"])
     sim.last_criterion, sim.last_criteria = meta.get("last_criterion"), meta.get("last_criteria")
-    sim.contacts = []
-    if "contact_side" in arrays:
-        for k in range(len(arrays["contact_side"])):
-            sim.contacts.append(ContactPoint(*(int(arrays["contact_" + n][k]) for n in ("side", "drop", "l", "g")),
-                                             *(arrays["contact_" + n][k].copy() for n in ("p", "p_wall", "tangent",
-                                                                                          "normal"))))
+    sim.contacts = _get_contacts(arrays, "contact_")
+    if "line_side" in arrays:                        # D29's anchors
+        sim.contact_lines = _get_contacts(arrays, "line_")
     if "young_integral" in arrays:
         sim.young_integral = arrays["young_integral"].copy()
     if "x_build" in arrays:

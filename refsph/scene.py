@@ -99,6 +99,9 @@ class Scene:
     typing_samples: int = _f(1, "-", "N > 1: Eq. 9's force is the mean over N dummy typings, each with the desired "
                              "lines shifted along the wall by offsets spread evenly over one dx (deviation D28: one "
                              "dummy's change of type is then a step of 1/N); 1: one typing (the paper)", lo=1, hi=9)
+    typing_play: float = _f(0.0, "dx", "half-width of a play on the typed lines' wall points (deviation D29): the "
+                            "typing holds while a line moves by less than twice it and follows a moving line that far "
+                            "behind; 0: the line of this step (the paper)", lo=0.0, hi=2.0)
     young_band: float = _f(1.5, "dx", "lower edge above the wall of the 4.5 dx tall local-fit band that measures the "
                            "angle of the 'young' variant (D19)", lo=0.5, hi=20.0)
     young_sensor: str = _f("fit", "-", "how the 'young' variant reads its angle: 'fit' (the free quadratic of the "
@@ -214,6 +217,10 @@ class Scene:
             raise SceneError(f"typing_samples = {self.typing_samples!r}: the shifted typings (D28) are for the "
                              f"contact line on a flat floor; it needs contact_angle = true (got {self.contact_angle!r}) "
                              f"and kind 'sessile' (got {self.kind!r}), or typing_samples = 1")
+        if self.typing_play > 0 and (self.kind == "groove" or not self.contact_angle):
+            raise SceneError(f"typing_play = {self.typing_play!r} dx: the play on the typed lines (D29) is for the "
+                             f"contact line on a flat floor; it needs contact_angle = true (got {self.contact_angle!r}) "
+                             f"and kind 'sessile' (got {self.kind!r}), or typing_play = 0")
         if self.young_sensor != "fit" and self.adjust_variant != "young":
             raise SceneError(f"young_sensor = {self.young_sensor!r}: the angle reading of the measured-angle force "
                              f"(D27) needs adjust_variant = 'young' (got {self.adjust_variant!r}), or young_sensor "

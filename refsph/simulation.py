@@ -605,6 +605,10 @@ class Simulation:
                 lines = [anchor_through_p_curved(c, theta_in, self.walls.curve) for c in self.contacts]
             else:
                 lines = [anchor_through_p(c, theta_in) for c in self.contacts]
+        if s.typing_play > 0:                                          # deviation D29: a play on the lines
+            from .contact.virtual_interface import play_lines
+            lines = play_lines(lines, getattr(self, "contact_lines", None) or [], s.typing_play * self.dx,
+                               3.0 * self.dx)
         self.contact_lines = lines
         reach = self.typing_reach()
         if self.walls.curve is not None:                              # curved floor (section 4.3)

@@ -41,7 +41,9 @@ SCENES = {"periodic": periodic_drop(), "sessile-contact": walled_sessile(),
           "groove-young-fit-friction": builtin_scene("groove").replace(
               box_x=8e-3, box_y=3e-3, nx=80, lump_x=2.4e-3, lump_y=1.4e-3, groove_amplitude=0.5e-3,
               groove_wavelength=4e-3, skin=0.3, adjust_variant="young", young_integral_time=1e-5,
-              young_integral_window=90.0, young_line_friction=0.3, virtual_line_anchor="fit")}
+              young_integral_window=90.0, young_line_friction=0.3, virtual_line_anchor="fit"),
+          # D29: the typed lines of the last step are the anchors of the play
+          "sessile-young-play": walled_sessile(adjust_variant="young", typing_play=0.5)}
 
 
 def assert_same_state(a: Simulation, b: Simulation):
@@ -53,6 +55,8 @@ def assert_same_state(a: Simulation, b: Simulation):
     assert np.array_equal(a.young_integral, b.young_integral)
     if a.scene.young_integral_time > 0:
         assert len(a.young_integral) == 2 and np.all(a.young_integral != 0.0)
+    if a.scene.typing_play > 0:
+        assert [c.p_wall.tolist() for c in a.contact_lines] == [c.p_wall.tolist() for c in b.contact_lines]
     assert a.time == b.time and a.step_count == b.step_count and a.last_dt == b.last_dt
     assert np.array_equal(a.verlet.pairs.i, b.verlet.pairs.i) and np.array_equal(a.verlet.pairs.j, b.verlet.pairs.j)
 

@@ -76,6 +76,35 @@ def shifted_lines(lines: list[ContactPoint], d: float) -> list[ContactPoint]:
     return [replace(c, p_wall=np.asarray(c.p_wall) + d * np.asarray(c.tangent)) for c in lines]
 
 
+def play_lines(lines: list[ContactPoint], anchors: list[ContactPoint], width: float,
+               match: float) -> list[ContactPoint]:
+    """Deviation D29: the desired lines held by a play (backlash) of half-width `width` (m) along the wall.  Each
+    line's wall point stays at its last anchor (the same side's line of the last step within `match` of it) while
+    it lies within `width` of it, and is dragged at `width` behind it otherwise:
+
+        a_new = a                          if |s| <= width,   s = (p_wall - a) . tau_w
+        a_new = p_wall - sign(s) width tau_w   otherwise
+
+    So the typing does not change while the line jitters or creeps by less than 2 width, and it follows a moving
+    line continuously, `width` behind.  A line with no anchor keeps its own wall point.  Returns copies of the
+    lines with a_new as p_wall (the anchors of the next step)."""
+    from dataclasses import replace
+    out = []
+    for c in lines:
+        best, a = match, None
+        for o in anchors:
+            d = float(np.linalg.norm(np.asarray(o.p_wall) - c.p_wall))
+            if o.side == c.side and d <= best:
+                best, a = d, np.asarray(o.p_wall)
+        if a is None:
+            out.append(c)
+            continue
+        t = np.asarray(c.tangent)
+        s = float(np.dot(np.asarray(c.p_wall) - a, t))
+        out.append(replace(c, p_wall=a.copy() if abs(s) <= width else np.asarray(c.p_wall) - np.sign(s) * width * t))
+    return out
+
+
 def contacts_by_drop(contacts: list[ContactPoint]) -> list[list[ContactPoint]]:
     """The contact points grouped by drop (in order of first appearance): one list per drop."""
     drops: dict[int, list[ContactPoint]] = {}
