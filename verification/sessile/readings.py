@@ -1,5 +1,6 @@
 """The measured-angle force's angle readings at saved checkpoints of a flat-floor run (D19's free local fit and
-D27's fit with the curvature of the 1.5-12 dx arc), with the contact points p' and the integral I of D23.
+D27's fit with the curvature of the 1.5-12 dx arc), with the contact points p', the integral I of D23 and the
+offset of D29's typed lines.
 
 A long run's history (`sessile.py --tag`) samples the shape angles and the free local fit of
 `contact.measure`; it does not hold the reading the force itself used.  Each checkpoint does: restoring it
@@ -44,11 +45,24 @@ def readings(sim):
     pick = lambda a: tuple(float(a[k]) for k in order)
     liq = sim.fluid_props["phase"] == LIQUID
     volume = float(np.sum(sim.fluid_props["mass"][liq] / sim.last_eval.density[:sim.nf][liq]))
-    return dict(t=float(sim.time), fit=pick(fit), arc=pick(arc),
+    return dict(t=float(sim.time), fit=pick(fit), arc=pick(arc), play=play_offsets(sim, order),
                 p_x=tuple(float(sim.contacts[k].p_wall[0]) for k in order),
                 integral=pick(integral) if len(integral) == len(sim.contacts) else (np.nan, np.nan),
                 volume_ratio=volume / (np.count_nonzero(liq) * sim.dx ** 2),
                 top=float(sim.x[liq, 1].max() - y0))
+
+
+def play_offsets(sim, order):
+    """D29: per side (order as `readings`), how far the typed line's wall point lies from the paper's line through
+    p (D17), along tau_w (m); +-typing_play dx: dragged, inside: held.  (nan, nan) without the play."""
+    from refsph.contact.virtual_interface import anchor_through_p
+    s, lines = sim.scene, getattr(sim, "contact_lines", None) or []
+    if s.typing_play <= 0 or len(lines) != len(sim.contacts):
+        return (np.nan, np.nan)
+    theta_in = s.theta_eq_deg + s.delta_theta_deg
+    raw = [anchor_through_p(c, theta_in) for c in sim.contacts]
+    off = [float(np.dot(lines[k].p_wall - raw[k].p_wall, sim.contacts[k].tangent)) for k in range(len(raw))]
+    return tuple(off[k] for k in order)
 
 
 def summary(rows, t_from):
@@ -85,13 +99,14 @@ def main(argv=None):
     else:                                   # the readings are then diagnostics only: the force reads no angle
         print(f"the run's force: adjust_variant {sc.adjust_variant!r}, which reads no angle (readings diagnostic)")
     print("| t (s) | fit L / R (deg) | arc (D27) L / R (deg) | p' x L / R (dx from the first) | I L / R | "
-          "liquid volume / (N dx^2) | top (dx) |")
-    print("|---|---|---|---|---|---|---|")
+          "liquid volume / (N dx^2) | top (dx) | play offset L / R (dx, D29) |")
+    print("|---|---|---|---|---|---|---|---|")
     x0 = rows[0]["p_x"]
     for r in rows:
         print(f"| {r['t']:.4f} | {r['fit'][0]:.2f} / {r['fit'][1]:.2f} | {r['arc'][0]:.2f} / {r['arc'][1]:.2f} | "
               f"{(r['p_x'][0] - x0[0]) / dx:+.2f} / {(r['p_x'][1] - x0[1]) / dx:+.2f} | "
-              f"{r['integral'][0]:.4f} / {r['integral'][1]:.4f} | {r['volume_ratio']:.6f} | {r['top'] / dx:.3f} |")
+              f"{r['integral'][0]:.4f} / {r['integral'][1]:.4f} | {r['volume_ratio']:.6f} | {r['top'] / dx:.3f} | "
+              f"{r['play'][0] / dx:+.3f} / {r['play'][1] / dx:+.3f} |")
     s, n = summary(rows, a.t_from)
     moved = [s[k] / dx for k in ("p' L", "p' R")]
     print(f"\nover the {n} checkpoints at t >= {a.t_from:g} s: range / last - first (deg): " +
@@ -104,10 +119,10 @@ def main(argv=None):
     if a.csv:
         with open(a.csv, "w") as f:
             f.write("t_s,fit_left_deg,fit_right_deg,arc_left_deg,arc_right_deg,p_left_x_m,p_right_x_m,"
-                    "integral_left,integral_right\n")
+                    "integral_left,integral_right,play_left_m,play_right_m\n")
             for r in rows:
-                f.write(",".join(f"{v:.8g}" for v in (r["t"], *r["fit"], *r["arc"], *r["p_x"], *r["integral"]))
-                        + "\n")
+                f.write(",".join(f"{v:.8g}" for v in (r["t"], *r["fit"], *r["arc"], *r["p_x"], *r["integral"],
+                                                      *r["play"])) + "\n")
 
 
 if __name__ == "__main__":
