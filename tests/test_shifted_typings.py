@@ -70,16 +70,18 @@ def test_shifted_typings_cut_the_steps_of_the_tension_force_as_the_line_moves():
     assert abs(curves[5].mean() - curves[1].mean()) < 0.1 * np.abs(j1).sum()
 
 
-def test_shifted_typings_one_sample_is_the_paper_and_the_option_is_for_flat_floors():
-    """typing_samples = 1 runs the single typing bit for bit; N > 1 needs the contact angle on a flat floor."""
+@pytest.mark.parametrize("field, off, on", [("typing_samples", 1, 3), ("typing_play", 0.0, 0.5)])
+def test_typing_options_off_are_the_paper_and_are_for_flat_floors(field, off, on):
+    """typing_samples = 1 (D28) and typing_play = 0 (D29) run the single typing of the paper bit for bit; on,
+    each needs the contact angle on a flat floor."""
+    from refsph.scenes import builtin_scene
     from refsph.simulation import Simulation
-    a, b = Simulation(_small_sessile()), Simulation(_small_sessile(typing_samples=1))
+    a, b = Simulation(_small_sessile()), Simulation(_small_sessile(**{field: off}))
     for _ in range(5):
         a.step()
         b.step()
     assert np.array_equal(a.x, b.x) and np.array_equal(a.u, b.u)
-    with pytest.raises(SceneError, match="typing_samples"):
-        _small_sessile(typing_samples=3, contact_angle=False)
-    from refsph.scenes import builtin_scene
-    with pytest.raises(SceneError, match="typing_samples"):
-        builtin_scene("groove").replace(typing_samples=3)
+    with pytest.raises(SceneError, match=f"{field}.*flat floor"):
+        _small_sessile(contact_angle=False, **{field: on})
+    with pytest.raises(SceneError, match=f"{field}.*flat floor"):
+        builtin_scene("groove").replace(**{field: on})

@@ -4,6 +4,7 @@ import pytest
 
 from refsph.contact.virtual_interface import anchor_through_p, play_lines, type_dummies
 from refsph.scene import SceneError
+from tests.test_shifted_typings import _small_sessile
 from tests.test_virtual_interface import floor_contacts
 
 DX = 1e-4
@@ -36,13 +37,6 @@ def test_play_needs_an_anchor_of_the_same_side_nearby():
     assert [c.p_wall[0] for c in play_lines(lines, swapped, w, 3 * DX)] == [20.2 * DX, 40.2 * DX]
 
 
-def _small_sessile(**kw):
-    from verification.sessile.sessile import sessile_scene
-    return sessile_scene(60.0, 0.0, 50, 9.81).replace(box_x=4e-3, box_y=2e-3, nx=40, lump_x=2.0e-3, lump_y=1.0e-3,
-                                                      h_factor=1.5, wall_layers=5, adjust_variant="young",
-                                                      young_sensor="arc", **kw)
-
-
 def test_play_in_a_run_keeps_the_typed_lines_within_its_width_and_the_typing_still_until_it_is_passed():
     """Each step the typed line lies within the play's width of the paper's line through p (D17), it moves only
     when that line has left the play, and the dummies' types then change only with the typed line."""
@@ -73,21 +67,10 @@ def test_play_in_a_run_keeps_the_typed_lines_within_its_width_and_the_typing_sti
     assert held > 20 and moved > 20                 # the lump spreads (lines dragged) and also pauses (held)
 
 
-def test_play_zero_is_the_paper_and_the_option_is_for_flat_floors():
-    from refsph.scenes import builtin_scene
-    from refsph.simulation import Simulation
-    a, b = Simulation(_small_sessile()), Simulation(_small_sessile(typing_play=0.0))
-    for _ in range(5):
-        a.step()
-        b.step()
-    assert np.array_equal(a.x, b.x) and np.array_equal(a.u, b.u)
-    for bad in (dict(typing_play=-0.1), dict(typing_play=2.5)):
-        with pytest.raises(SceneError, match="typing_play"):
-            _small_sessile(**bad)
-    with pytest.raises(SceneError, match="typing_play.*flat floor"):
-        builtin_scene("groove").replace(typing_play=0.5)
-    with pytest.raises(SceneError, match="typing_play.*flat floor"):
-        _small_sessile(typing_play=0.5, contact_angle=False)
+def test_play_width_is_checked():
+    for bad in (-0.1, 2.5):
+        with pytest.raises(SceneError, match=r"typing_play.*\[0, 2\]|typing_play"):
+            _small_sessile(typing_play=bad)
 
 
 def test_readings_give_the_typed_lines_offset_from_the_paper_line_restored_from_a_checkpoint(tmp_path):
