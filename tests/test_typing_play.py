@@ -69,7 +69,7 @@ def test_play_in_a_run_keeps_the_typed_lines_within_its_width_and_the_typing_sti
 
 def test_play_width_is_checked():
     for bad in (-0.1, 2.5):
-        with pytest.raises(SceneError, match=r"typing_play.*\[0, 2\]|typing_play"):
+        with pytest.raises(SceneError, match=r"typing_play = .*allowed range \[0\.0, 2\.0\] dx"):
             _small_sessile(typing_play=bad)
 
 
