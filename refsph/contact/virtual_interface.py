@@ -91,15 +91,11 @@ def play_lines(lines: list[ContactPoint], anchors: list[ContactPoint], width: fl
     from dataclasses import replace
     out = []
     for c in lines:
-        best, a = match, None
-        for o in anchors:
-            d = float(np.linalg.norm(np.asarray(o.p_wall) - c.p_wall))
-            if o.side == c.side and d <= best:
-                best, a = d, np.asarray(o.p_wall)
-        if a is None:
+        m = nearest_same_side(c, anchors, match)
+        if m is None:
             out.append(c)
             continue
-        t = np.asarray(c.tangent)
+        a, t = np.asarray(anchors[m].p_wall), np.asarray(c.tangent)
         s = float(np.dot(np.asarray(c.p_wall) - a, t))
         out.append(replace(c, p_wall=a.copy() if abs(s) <= width else np.asarray(c.p_wall) - np.sign(s) * width * t))
     return out
