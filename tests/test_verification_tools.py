@@ -513,3 +513,28 @@ def test_sessile_flips_reports_typing_changes_and_their_kicks_without_touching_t
     assert abs(k[("tension liquid", "L")]) > 1e-4 * scale                              # a dummy's type acts
     assert k[("tension liquid", "L")] == pytest.approx(-k[("tension liquid", "R")], rel=1e-6, abs=1e-12 * scale)
     assert k[("tension gas", "L")] == pytest.approx(-k[("tension gas", "R")], rel=1e-6, abs=1e-12 * scale)
+
+
+def test_sessile_fork_continues_the_same_state_under_the_changed_field_only(tmp_path):
+    """verification/sessile/fork.py: the fork's checkpoint holds the same state (bit for bit) and scene but for the
+    fields set; its history keeps the rows up to the checkpoint's step; a --set that changes nothing is refused."""
+    from refsph.checkpoint import load_checkpoint, save_checkpoint
+    from refsph.scene import SceneError
+    from refsph.simulation import Simulation
+    from tests.test_shifted_typings import _small_sessile
+    from verification.sessile.fork import fork
+    sim = Simulation(_small_sessile())
+    for _ in range(6):
+        sim.step()
+    save_checkpoint(tmp_path / "a_checkpoint.npz", sim)
+    head = "t_s,kinetic_energy_J_per_m,theta_left_deg,theta_right_deg,theta_cap_deg,theta_circle_deg,umax_m_per_s," \
+           "umax_liquid_m_per_s,steps,wall_s"
+    (tmp_path / "a_history.csv").write_text(head + "\n" + "".join(f"{k},0,0,0,0,0,0,0,{k},0.1\n" for k in (2, 6, 9)))
+    path, hist, changed = fork(tmp_path / "a_checkpoint.npz", tmp_path / "a_history.csv", ["typing_play=0.5"], "b")
+    assert changed == {"typing_play": (0.0, 0.5)} and path == tmp_path / "b_checkpoint.npz"
+    f, _ = load_checkpoint(path)
+    assert f.scene == sim.scene.replace(typing_play=0.5)
+    assert np.array_equal(f.x, sim.x) and np.array_equal(f.u, sim.u) and f.step_count == sim.step_count == 6
+    assert [int(r.split(",")[8]) for r in hist.read_text().splitlines()[1:]] == [2, 6]
+    with pytest.raises(SceneError, match="no fork"):
+        fork(tmp_path / "a_checkpoint.npz", tmp_path / "a_history.csv", ["typing_play=0"], "c")
