@@ -538,3 +538,29 @@ def test_sessile_fork_continues_the_same_state_under_the_changed_field_only(tmp_
     assert [int(r.split(",")[8]) for r in hist.read_text().splitlines()[1:]] == [2, 6]
     with pytest.raises(SceneError, match="no fork"):
         fork(tmp_path / "a_checkpoint.npz", tmp_path / "a_history.csv", ["typing_play=0"], "c")
+
+
+def test_sessile_power_of_the_forces_closes_the_kinetic_energy_balance():
+    """verification/sessile/power.py: the powers of the five forces (pressure, viscous, tension, adjusting,
+    gravity) summed over the fluid and over the steps are the change of the kinetic energy (to 2% on a spreading
+    lump, where it changes by 10% or more), and the parts add up to the total pair + surface + gravity force."""
+    from refsph.simulation import Simulation
+    from tests.test_shifted_typings import _small_sessile
+    from verification.sessile.power import FORCES, force_parts, power
+    sim = Simulation(_small_sessile())
+    for _ in range(20):
+        sim.step()
+    ke0, work = sum(sim.kinetic_energy().values()), 0.0
+    for _ in range(60):
+        sim.step()
+        p = power(sim, sim.last_eval)
+        work += sim.last_dt * sum(p[(f, ph)] for f in FORCES for ph in ("liquid", "gas"))
+    ke1 = sum(sim.kinetic_energy().values())
+    assert abs(ke1 - ke0) > 0.1 * ke0
+    assert work == pytest.approx(ke1 - ke0, rel=0.02)
+    ev, nf = sim.last_eval, sim.nf
+    parts = force_parts(sim, ev)
+    total = sum(parts.values())
+    m = sim.fluid_props["mass"][:, None]
+    assert np.allclose(total / m, ev.acceleration, rtol=1e-9, atol=1e-12 * np.abs(ev.acceleration).max())
+    assert np.abs(parts["adjust"]).max() > 0 and np.abs(parts["tension"]).max() > 0

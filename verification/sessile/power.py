@@ -1,0 +1,120 @@
+"""What feeds the flow of a drop at rest: the power each force delivers to the fluid, continued from a checkpoint.
+
+At rest a sessile drop keeps a slow flow (the spurious currents), which moves its particles and with them its
+measured shape.  Continuing a run from a copy of its checkpoint (bit for bit as the run itself went on), this
+script sums, at every force evaluation, the power P_k = sum_i F_k,i . u_i (W/m, per unit depth) of each force on
+the liquid and on the gas:
+
+- pressure (Eq. 7) and viscous (Eq. 8) pair forces, walls included (the viscous part is the pair force minus the
+  pressure part);
+- surface tension (Eq. 9) and the adjusting force (Eq. 21 or D19), force per volume times the particle volume;
+- gravity, m g.
+
+Over a window at rest the forces that feed the flow give positive mean power and the viscous force takes it
+out; their sum is the rate of change of the kinetic energy (printed as a check).  The script also prints the
+liquid's mean displacement in height bands between the first and last state (the circulation: which layers
+move outwards, which inwards).
+
+    python verification/sessile/power.py CKPT.npz --steps N [--every K]
+"""
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[2]))
+
+FORCES = ("pressure", "viscous", "tension", "adjust", "gravity")
+
+
+def force_parts(sim, ev):
+    """dict name -> (nf, 2) force per particle (N/m) on the fluid at evaluation ev, for the names in FORCES."""
+    from refsph.fluid import scatter_pair_forces
+    nf, pg = sim.nf, ev.pairs
+    sp = ev.extra["pressure_coefficient"]
+    fp = scatter_pair_forces(pg.index, -sp * pg.rx, -sp * pg.ry)[:nf]
+    V = ev.volume[:nf, None]
+    m = sim.fluid_props["mass"][:, None]
+    zero = np.zeros((nf, 2))
+    g = np.zeros((nf, 2)) if sim.gravity_vec is None else m * np.asarray(sim.gravity_vec)[None, :]
+    return dict(pressure=fp, viscous=ev.f_pair[:nf] - fp,
+                tension=ev.extra["f_tension"][:nf] * V if "f_tension" in ev.extra else zero,
+                adjust=ev.f_adjust[:nf] * V if getattr(ev, "f_adjust", None) is not None else zero,
+                gravity=g)
+
+
+def power(sim, ev):
+    """dict (force, phase) -> P (W/m) at evaluation ev, phase 'liquid' / 'gas'; with the evaluation's own u."""
+    from refsph import LIQUID
+    u = ev.extra["u"]
+    liq = sim.fluid_props["phase"] == LIQUID
+    out = {}
+    for k, f in force_parts(sim, ev).items():
+        p = np.einsum("ij,ij->i", f, u)
+        out[(k, "liquid")] = float(p[liq].sum())
+        out[(k, "gas")] = float(p[~liq].sum())
+    return out
+
+
+def circulation(sim0_x, sim1_x, ids0, ids1, phase0, y_wall, dx, x_mid, bands=(0.0, 1.5, 3.0, 4.5, 6.0, 1e9)):
+    """Mean displacement (dx) of the liquid by band of height above the wall (from the first state): rows
+    (lo, hi, n, mean outward displacement (x away from x_mid), mean dy)."""
+    from refsph import LIQUID
+    o0, o1 = np.argsort(ids0), np.argsort(ids1)
+    x0, x1, ph = sim0_x[o0], sim1_x[o1], phase0[o0]
+    liq = ph == LIQUID
+    d = (x1[liq] - x0[liq]) / dx
+    y = (x0[liq, 1] - y_wall) / dx
+    out_dir = np.sign(x0[liq, 0] - x_mid)
+    rows = []
+    for lo, hi in zip(bands[:-1], bands[1:]):
+        s = (y >= lo) & (y < hi)
+        if s.any():
+            rows.append((lo, hi, int(s.sum()), float(np.mean(d[s, 0] * out_dir[s])), float(np.mean(d[s, 1]))))
+    return rows
+
+
+def main(argv=None):
+    from refsph.checkpoint import load_checkpoint
+    p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    p.add_argument("checkpoint")
+    p.add_argument("--steps", type=int, required=True, help="steps to continue (the window)")
+    p.add_argument("--every", type=int, default=1, help="sum the power every K-th evaluation (default 1)")
+    a = p.parse_args(argv)
+    sim, _ = load_checkpoint(a.checkpoint)
+    x0, ids0, ph0 = sim.x.copy(), sim.fluid_props["ids"].copy(), sim.fluid_props["phase"].copy()
+    t0, ke0 = sim.time, sum(sim.kinetic_energy().values())
+    acc, n, dt_sum = {}, 0, 0.0
+    for k in range(a.steps):
+        sim.step()
+        if k % a.every == 0:
+            for key, v in power(sim, sim.last_eval).items():
+                acc[key] = acc.get(key, 0.0) + v
+            n += 1
+    t1, ke1 = sim.time, sum(sim.kinetic_energy().values())
+    print(f"window {t0:.6f}-{t1:.6f} s ({a.steps} steps, power summed at {n} evaluations); kinetic energy "
+          f"{ke0:.3e} -> {ke1:.3e} J/m")
+    print("| force | mean power on the liquid (W/m) | on the gas (W/m) |")
+    print("|---|---|---|")
+    total = 0.0
+    for f in FORCES:
+        pl, pg = acc[(f, "liquid")] / n, acc[(f, "gas")] / n
+        total += pl + pg
+        print(f"| {f} | {pl:+.3e} | {pg:+.3e} |")
+    print(f"sum of the mean powers {total:+.3e} W/m; (KE end - KE start) / window {(ke1 - ke0) / (t1 - t0):+.3e} W/m")
+    xs = sorted(float(c.p_wall[0]) for c in sim.contacts)
+    x_mid = 0.5 * (xs[0] + xs[-1]) if xs else 0.5 * sim.scene.box_x
+    print("\nliquid displacement over the window by height above the wall (from the first state):")
+    print("| height (dx) | particles | mean outward (dx) | mean up (dx) |")
+    print("|---|---|---|---|")
+    for lo, hi, cnt, dout, dy in circulation(x0, sim.x, ids0, sim.fluid_props["ids"], ph0,
+                                             sim.walls.fluid_region[2], sim.dx, x_mid):
+        print(f"| {lo:g}-{hi:g} | {cnt} | {dout:+.4f} | {dy:+.4f} |".replace("-1e+09", "+"))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
