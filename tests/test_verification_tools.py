@@ -564,3 +564,36 @@ def test_sessile_power_of_the_forces_closes_the_kinetic_energy_balance():
     m = sim.fluid_props["mass"][:, None]
     assert np.allclose(total / m, ev.acceleration, rtol=1e-9, atol=1e-12 * np.abs(ev.acceleration).max())
     assert np.abs(parts["adjust"]).max() > 0 and np.abs(parts["tension"]).max() > 0
+
+
+def test_sessile_power_by_height_sums_to_the_totals():
+    """verification/sessile/power.py --where: the banded powers of Eq. 9, pressure and viscous force add up, over
+    the bands, to power()'s totals on each phase; the banded curvature is a |gradC|-weighted mean of the
+    liquid's interface curvatures (between their extremes), and every liquid interface particle is counted."""
+    from refsph import LIQUID
+    from refsph.simulation import Simulation
+    from tests.test_shifted_typings import _small_sessile
+    from verification.sessile.power import WHERE_BANDS, power, where
+    sim = Simulation(_small_sessile())
+    acc, tot = {}, {}
+    for _ in range(5):
+        sim.step()
+        where(sim, sim.last_eval, acc)
+        for key, v in power(sim, sim.last_eval).items():
+            tot[key] = tot.get(key, 0.0) + v
+    assert acc["evals"] == 5
+    for name in ("tension", "pressure", "viscous"):
+        for ph in ("liquid", "gas"):
+            assert acc[(name, ph)].sum() == pytest.approx(tot[(name, ph)], rel=1e-9, abs=1e-18)
+    one = {}
+    where(sim, sim.last_eval, one)                     # one evaluation: each band's mean lies within its particles'
+    ev, nf = sim.last_eval, sim.nf
+    s = (sim.fluid_props["phase"] == LIQUID) & ev.has_normal[:nf]
+    y = (ev.extra["x"][:nf, 1] - sim.walls.fluid_region[2]) / sim.dx
+    band = np.clip(np.searchsorted(WHERE_BANDS, y, side="right") - 1, 0, len(WHERE_BANDS) - 2)
+    assert one["n"].sum() == s.sum() > 0
+    kap = ev.curvature[:nf]
+    for b in np.flatnonzero(one["n"]):
+        kb = kap[s & (band == b)]
+        assert kb.min() - 1e-9 <= one["k_w"][b] / one["w"][b] <= kb.max() + 1e-9
+    assert np.abs(acc[("tension", "liquid")]).max() > 0

@@ -13,9 +13,10 @@ the liquid and on the gas:
 Over a window at rest the forces that feed the flow give positive mean power and the viscous force takes it
 out; their sum is the rate of change of the kinetic energy (printed as a check).  The script also prints the
 liquid's mean displacement in height bands between the first and last state (the circulation: which layers
-move outwards, which inwards).
+move outwards, which inwards).  With --where it also prints the powers by band of height above the wall, with
+the liquid interface's mean curvature in each band (where along the interface the tension feeds the flow).
 
-    python verification/sessile/power.py CKPT.npz --steps N [--every K]
+    python verification/sessile/power.py CKPT.npz --steps N [--every K] [--where]
 """
 from __future__ import annotations
 
@@ -59,6 +60,47 @@ def power(sim, ev):
     return out
 
 
+WHERE_BANDS = (0.0, 1.5, 3.0, 4.5, 6.0, 9.0, 12.0, 18.0, 24.0, 1e9)
+
+
+def where(sim, ev, acc, bands=WHERE_BANDS):
+    """Add to `acc` (dict) this evaluation's power of Eq. 9 and of the pressure force on the liquid and the gas, by
+    band of height above the wall (dx), and the |gradC|-weighted sums of the curvature (Eq. 13 with D7) of the
+    liquid particles that carry a normal: where along the interface the surface tension feeds the flow."""
+    from refsph import LIQUID
+    nf = sim.nf
+    u = ev.extra["u"]
+    y = (ev.extra["x"][:, 1] - sim.walls.fluid_region[2]) / sim.dx
+    band = np.clip(np.searchsorted(bands, y, side="right") - 1, 0, len(bands) - 2)
+    liq = sim.fluid_props["phase"] == LIQUID
+    parts = force_parts(sim, ev)
+    nb = len(bands) - 1
+    for name in ("tension", "pressure", "viscous"):
+        pw = np.einsum("ij,ij->i", parts[name], u)
+        for ph, sel in (("liquid", liq), ("gas", ~liq)):
+            acc[(name, ph)] = acc.get((name, ph), 0.0) + np.bincount(band[sel], pw[sel], nb)
+    g = np.hypot(ev.grad_c[:nf, 0], ev.grad_c[:nf, 1])
+    s = liq & ev.has_normal[:nf]
+    acc["k_w"] = acc.get("k_w", 0.0) + np.bincount(band[s], ev.curvature[:nf][s] * g[s], nb)
+    acc["w"] = acc.get("w", 0.0) + np.bincount(band[s], g[s], nb)
+    acc["n"] = acc.get("n", 0.0) + np.bincount(band[s], None, nb)
+    acc["evals"] = acc.get("evals", 0) + 1
+
+
+def print_where(acc, bands=WHERE_BANDS):
+    n = acc["evals"]
+    print("\nwhere the power goes, by height above the wall (mean power W/m; curvature of the liquid's interface "
+          "particles, |gradC|-weighted, 1/m):")
+    print("| height (dx) | tension, liquid | tension, gas | pressure, liquid | viscous, liquid | interface particles "
+          "(liquid) | mean curvature |")
+    print("|---|---|---|---|---|---|---|")
+    for b, (lo, hi) in enumerate(zip(bands[:-1], bands[1:])):
+        k = acc["k_w"][b] / acc["w"][b] if acc["w"][b] > 0 else float("nan")
+        print(f"| {lo:g}-{hi:g} | {acc[('tension', 'liquid')][b] / n:+.2e} | {acc[('tension', 'gas')][b] / n:+.2e} | "
+              f"{acc[('pressure', 'liquid')][b] / n:+.2e} | {acc[('viscous', 'liquid')][b] / n:+.2e} | "
+              f"{acc['n'][b] / n:.1f} | {k:.2f} |".replace("-1e+09", "+"))
+
+
 def circulation(sim0_x, sim1_x, ids0, ids1, phase0, y_wall, dx, x_mid, bands=(0.0, 1.5, 3.0, 4.5, 6.0, 1e9)):
     """Mean displacement (dx) of the liquid by band of height above the wall (from the first state): rows
     (lo, hi, n, mean outward displacement (x away from x_mid), mean dy)."""
@@ -83,16 +125,20 @@ def main(argv=None):
     p.add_argument("checkpoint")
     p.add_argument("--steps", type=int, required=True, help="steps to continue (the window)")
     p.add_argument("--every", type=int, default=1, help="sum the power every K-th evaluation (default 1)")
+    p.add_argument("--where", action="store_true", help="also the power by height above the wall, with the "
+                   "interface curvature there")
     a = p.parse_args(argv)
     sim, _ = load_checkpoint(a.checkpoint)
     x0, ids0, ph0 = sim.x.copy(), sim.fluid_props["ids"].copy(), sim.fluid_props["phase"].copy()
     t0, ke0 = sim.time, sum(sim.kinetic_energy().values())
-    acc, n, dt_sum = {}, 0, 0.0
+    acc, n, dt_sum, wacc = {}, 0, 0.0, {}
     for k in range(a.steps):
         sim.step()
         if k % a.every == 0:
             for key, v in power(sim, sim.last_eval).items():
                 acc[key] = acc.get(key, 0.0) + v
+            if a.where:
+                where(sim, sim.last_eval, wacc)
             n += 1
     t1, ke1 = sim.time, sum(sim.kinetic_energy().values())
     print(f"window {t0:.6f}-{t1:.6f} s ({a.steps} steps, power summed at {n} evaluations); kinetic energy "
@@ -113,6 +159,8 @@ def main(argv=None):
     for lo, hi, cnt, dout, dy in circulation(x0, sim.x, ids0, sim.fluid_props["ids"], ph0,
                                              sim.walls.fluid_region[2], sim.dx, x_mid):
         print(f"| {lo:g}-{hi:g} | {cnt} | {dout:+.4f} | {dy:+.4f} |".replace("-1e+09", "+"))
+    if a.where:
+        print_where(wacc)
     return 0
 
 
