@@ -16,7 +16,7 @@ liquid's mean displacement in height bands between the first and last state (the
 move outwards, which inwards).  With --where it also prints the powers by band of height above the wall, with
 the liquid interface's mean curvature in each band (where along the interface the tension feeds the flow).
 
-    python verification/sessile/power.py CKPT.npz --steps N [--every K] [--where]
+    python verification/sessile/power.py CKPT.npz --steps N [--skip M] [--every K] [--where]
 """
 from __future__ import annotations
 
@@ -124,11 +124,14 @@ def main(argv=None):
     p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     p.add_argument("checkpoint")
     p.add_argument("--steps", type=int, required=True, help="steps to continue (the window)")
+    p.add_argument("--skip", type=int, default=0, help="steps to continue before the window (default 0)")
     p.add_argument("--every", type=int, default=1, help="sum the power every K-th evaluation (default 1)")
     p.add_argument("--where", action="store_true", help="also the power by height above the wall, with the "
                    "interface curvature there")
     a = p.parse_args(argv)
     sim, _ = load_checkpoint(a.checkpoint)
+    for _ in range(a.skip):
+        sim.step()
     x0, ids0, ph0 = sim.x.copy(), sim.fluid_props["ids"].copy(), sim.fluid_props["phase"].copy()
     t0, ke0 = sim.time, sum(sim.kinetic_energy().values())
     acc, n, dt_sum, wacc = {}, 0, 0.0, {}
