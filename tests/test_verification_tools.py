@@ -597,3 +597,32 @@ def test_sessile_power_by_height_sums_to_the_totals():
         kb = kap[s & (band == b)]
         assert kb.min() - 1e-9 <= one["k_w"][b] / one["w"][b] <= kb.max() + 1e-9
     assert np.abs(acc[("tension", "liquid")]).max() > 0
+
+
+def test_sessile_foot_curvature_excess_is_zero_for_a_hydrostatic_interface():
+    """readings.foot_curvature_excess: with the interface curvature replaced by a Young-Laplace profile
+    kappa = a - (rho_l - rho_g) |g| y / sigma the excess is 0 (to rounding), for any a; with a uniform curvature it
+    is minus the hydrostatic rise between the weighted foot and upper heights, and a kink added at the foot adds
+    itself."""
+    from refsph import LIQUID
+    from refsph.simulation import Simulation
+    from tests.test_shifted_typings import _small_sessile
+    from verification.sessile.readings import foot_curvature_excess
+    sim = Simulation(_small_sessile())
+    for _ in range(3):
+        sim.step()
+    ev, nf, s = sim.last_eval, sim.nf, sim.scene
+    y = ev.extra["x"][:nf, 1] - sim.walls.fluid_region[2]
+    c = (s.rho_l - s.rho_g) * 9.81 / s.sigma
+    kap = ev.curvature.copy()
+    for a in (300.0, 900.0):
+        ev.curvature[:nf] = a - c * y
+        assert foot_curvature_excess(sim, ev) == pytest.approx(0.0, abs=1e-9 * a)
+    ev.curvature[:nf] = 500.0
+    ex = foot_curvature_excess(sim, ev)
+    assert ex < -0.5 * c * sim.dx                               # the upper band lies at least a dx higher
+    ev.curvature[:nf] = 500.0 + np.where(y < 3.0 * sim.dx, 40.0, 0.0)
+    assert foot_curvature_excess(sim, ev) == pytest.approx(ex + 40.0, rel=1e-12)
+    ev.curvature[:] = kap
+    assert np.isfinite(foot_curvature_excess(sim, ev))
+    assert np.any((sim.fluid_props["phase"] == LIQUID) & ev.has_normal[:nf] & (y < 3.0 * sim.dx))

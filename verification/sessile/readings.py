@@ -1,6 +1,6 @@
 """The measured-angle force's angle readings at saved checkpoints of a flat-floor run (D19's free local fit and
 D27's fit with the curvature of the 1.5-12 dx arc), with the contact points p', the integral I of D23 and the
-offset of D29's typed lines.
+offset of D29's typed lines, and the curvature at the drop's foot in excess of hydrostatics.
 
 A long run's history (`sessile.py --tag`) samples the shape angles and the free local fit of
 `contact.measure`; it does not hold the reading the force itself used.  Each checkpoint does: restoring it
@@ -49,7 +49,31 @@ def readings(sim):
                 p_x=tuple(float(sim.contacts[k].p_wall[0]) for k in order),
                 integral=pick(integral) if len(integral) == len(sim.contacts) else (np.nan, np.nan),
                 volume_ratio=volume / (np.count_nonzero(liq) * sim.dx ** 2),
-                top=float(sim.x[liq, 1].max() - y0))
+                top=float(sim.x[liq, 1].max() - y0), foot_excess=foot_curvature_excess(sim, sim.last_eval))
+
+
+def foot_curvature_excess(sim, ev, foot=3.0):
+    """The curvature (Eq. 13 with D7) of the liquid's interface particles at the foot of the drop, within `foot` dx
+    of the wall, in excess of hydrostatics (1/m): kappa_foot - kappa_up - (rho_l - rho_g) |g| (y_up - y_foot) /
+    sigma, with |gradC|-weighted means over the foot and over the upper half of the drop (from max(foot, top/2)
+    to the top; y the weighted mean heights).  0 for a drop at rest whose interface obeys Young-Laplace
+    (sigma kappa = the pressure jump, which grows downwards by (rho_l - rho_g) |g| per metre); a kink at the foot
+    shows as a positive excess."""
+    from refsph import LIQUID
+    s, nf = sim.scene, sim.nf
+    y = ev.extra["x"][:nf, 1] - sim.walls.fluid_region[2]
+    liq = sim.fluid_props["phase"] == LIQUID
+    sel = liq & ev.has_normal[:nf]
+    w = np.hypot(ev.grad_c[:nf, 0], ev.grad_c[:nf, 1])
+    top = float(y[liq].max())
+    lo = y < foot * sim.dx
+    up = y >= max(foot * sim.dx, 0.5 * top)
+    if not (np.any(sel & lo) and np.any(sel & up)):
+        return np.nan
+    mean = lambda a, m: float(np.sum(a[sel & m] * w[sel & m]) / np.sum(w[sel & m]))
+    kap = ev.curvature[:nf]
+    g = 0.0 if sim.gravity_vec is None else float(np.linalg.norm(sim.gravity_vec))
+    return (mean(kap, lo) - mean(kap, up) - (s.rho_l - s.rho_g) * g * (mean(y, up) - mean(y, lo)) / s.sigma)
 
 
 def play_offsets(sim, order):
@@ -99,14 +123,14 @@ def main(argv=None):
     else:                                   # the readings are then diagnostics only: the force reads no angle
         print(f"the run's force: adjust_variant {sc.adjust_variant!r}, which reads no angle (readings diagnostic)")
     print("| t (s) | fit L / R (deg) | arc (D27) L / R (deg) | p' x L / R (dx from the first) | I L / R | "
-          "liquid volume / (N dx^2) | top (dx) | play offset L / R (dx, D29) |")
-    print("|---|---|---|---|---|---|---|---|")
+          "liquid volume / (N dx^2) | top (dx) | play offset L / R (dx, D29) | foot curvature excess (1/m) |")
+    print("|---|---|---|---|---|---|---|---|---|")
     x0 = rows[0]["p_x"]
     for r in rows:
         print(f"| {r['t']:.4f} | {r['fit'][0]:.2f} / {r['fit'][1]:.2f} | {r['arc'][0]:.2f} / {r['arc'][1]:.2f} | "
               f"{(r['p_x'][0] - x0[0]) / dx:+.2f} / {(r['p_x'][1] - x0[1]) / dx:+.2f} | "
               f"{r['integral'][0]:.4f} / {r['integral'][1]:.4f} | {r['volume_ratio']:.6f} | {r['top'] / dx:.3f} | "
-              f"{r['play'][0] / dx:+.3f} / {r['play'][1] / dx:+.3f} |")
+              f"{r['play'][0] / dx:+.3f} / {r['play'][1] / dx:+.3f} | {r['foot_excess']:+.1f} |")
     s, n = summary(rows, a.t_from)
     moved = [s[k] / dx for k in ("p' L", "p' R")]
     print(f"\nover the {n} checkpoints at t >= {a.t_from:g} s: range / last - first (deg): " +
@@ -119,10 +143,10 @@ def main(argv=None):
     if a.csv:
         with open(a.csv, "w") as f:
             f.write("t_s,fit_left_deg,fit_right_deg,arc_left_deg,arc_right_deg,p_left_x_m,p_right_x_m,"
-                    "integral_left,integral_right,play_left_m,play_right_m\n")
+                    "integral_left,integral_right,play_left_m,play_right_m,foot_curvature_excess_per_m\n")
             for r in rows:
                 f.write(",".join(f"{v:.8g}" for v in (r["t"], *r["fit"], *r["arc"], *r["p_x"], *r["integral"],
-                                                      *r["play"])) + "\n")
+                                                      *r["play"], r["foot_excess"])) + "\n")
 
 
 if __name__ == "__main__":
