@@ -68,10 +68,10 @@ def where(sim, ev, acc, bands=WHERE_BANDS):
     band of height above the wall (dx), and the |gradC|-weighted sums of the curvature (Eq. 13 with D7) of the
     liquid particles that carry a normal: where along the interface the surface tension feeds the flow."""
     from refsph import LIQUID
-    nf = sim.nf
+    from verification.sessile.readings import liquid_interface
     u = ev.extra["u"]
-    y = (ev.extra["x"][:, 1] - sim.walls.fluid_region[2]) / sim.dx
-    band = np.clip(np.searchsorted(bands, y, side="right") - 1, 0, len(bands) - 2)
+    y, s, g, kappa = liquid_interface(sim, ev)
+    band = np.clip(np.searchsorted(bands, y / sim.dx, side="right") - 1, 0, len(bands) - 2)
     liq = sim.fluid_props["phase"] == LIQUID
     parts = force_parts(sim, ev)
     nb = len(bands) - 1
@@ -79,9 +79,7 @@ def where(sim, ev, acc, bands=WHERE_BANDS):
         pw = np.einsum("ij,ij->i", parts[name], u)
         for ph, sel in (("liquid", liq), ("gas", ~liq)):
             acc[(name, ph)] = acc.get((name, ph), 0.0) + np.bincount(band[sel], pw[sel], nb)
-    g = np.hypot(ev.grad_c[:nf, 0], ev.grad_c[:nf, 1])
-    s = liq & ev.has_normal[:nf]
-    acc["k_w"] = acc.get("k_w", 0.0) + np.bincount(band[s], ev.curvature[:nf][s] * g[s], nb)
+    acc["k_w"] = acc.get("k_w", 0.0) + np.bincount(band[s], kappa[s] * g[s], nb)
     acc["w"] = acc.get("w", 0.0) + np.bincount(band[s], g[s], nb)
     acc["n"] = acc.get("n", 0.0) + np.bincount(band[s], None, nb)
     acc["evals"] = acc.get("evals", 0) + 1

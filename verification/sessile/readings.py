@@ -52,6 +52,17 @@ def readings(sim):
                 top=float(sim.x[liq, 1].max() - y0), foot_excess=foot_curvature_excess(sim, sim.last_eval))
 
 
+def liquid_interface(sim, ev):
+    """The liquid's interface particles at evaluation ev, as the foot excess and `power.py --where` weigh them:
+    (height above the wall (m), mask of the liquid fluid particles that carry a normal, |gradC| (their weights),
+    curvature (Eq. 13 with D7)), each over the fluid particles."""
+    from refsph import LIQUID
+    nf = sim.nf
+    sel = (sim.fluid_props["phase"] == LIQUID) & ev.has_normal[:nf]
+    return (ev.extra["x"][:nf, 1] - sim.walls.fluid_region[2], sel, np.hypot(ev.grad_c[:nf, 0], ev.grad_c[:nf, 1]),
+            ev.curvature[:nf])
+
+
 def foot_curvature_excess(sim, ev, foot=3.0):
     """The curvature (Eq. 13 with D7) of the liquid's interface particles at the foot of the drop, within `foot` dx
     of the wall, in excess of hydrostatics (1/m): kappa_foot - kappa_up - (rho_l - rho_g) |g| (y_up - y_foot) /
@@ -60,18 +71,14 @@ def foot_curvature_excess(sim, ev, foot=3.0):
     (sigma kappa = the pressure jump, which grows downwards by (rho_l - rho_g) |g| per metre); a kink at the foot
     shows as a positive excess."""
     from refsph import LIQUID
-    s, nf = sim.scene, sim.nf
-    y = ev.extra["x"][:nf, 1] - sim.walls.fluid_region[2]
-    liq = sim.fluid_props["phase"] == LIQUID
-    sel = liq & ev.has_normal[:nf]
-    w = np.hypot(ev.grad_c[:nf, 0], ev.grad_c[:nf, 1])
-    top = float(y[liq].max())
+    s = sim.scene
+    y, sel, w, kap = liquid_interface(sim, ev)
+    top = float(y[sim.fluid_props["phase"] == LIQUID].max())
     lo = y < foot * sim.dx
     up = y >= max(foot * sim.dx, 0.5 * top)
     if not (np.any(sel & lo) and np.any(sel & up)):
         return np.nan
     mean = lambda a, m: float(np.sum(a[sel & m] * w[sel & m]) / np.sum(w[sel & m]))
-    kap = ev.curvature[:nf]
     g = 0.0 if sim.gravity_vec is None else float(np.linalg.norm(sim.gravity_vec))
     return (mean(kap, lo) - mean(kap, up) - (s.rho_l - s.rho_g) * g * (mean(y, up) - mean(y, lo)) / s.sigma)
 
