@@ -24,7 +24,7 @@ from refsph import GAS, LIQUID, WALL
 from refsph.neighbours import find_pairs
 from refsph.contact.measure import (
     LEFT, RIGHT, angle_from_slope, contact_angle_circle_fit, contact_angle_local_fit, interface_curvature_local,
-    interface_points, kasa_circle, measure_contact_angles, side_band,
+    interface_apex_height, interface_points, kasa_circle, measure_contact_angles, side_band,
 )
 
 DX = 1e-4
@@ -333,3 +333,55 @@ def test_points_in_polygon_matches_the_unit_disk(px, py):
     r = np.hypot(px - 0.5, py - 0.5)
     if abs(r - 0.4) > 1e-3:
         assert points_in_polygon([[px, py]], circle)[0] == (r < 0.4)
+
+
+# ---------------------------------------------------------------- the drop's top (shape angles from area and height)
+
+@pytest.mark.parametrize("theta", [30.0, 60.0, 90.0, 120.0, 150.0])
+def test_interface_apex_height_on_exact_circle_points_and_ring_caps(theta):
+    """Points on the cap circle: the vertex of the quadratic is its top yc + R within 0.002 dx (the circle's
+    quartic term over +-5 dx).  Ring caps with random radius, phase and centre: the interface points' apex is
+    the circle's top within 0.01 dx (measured 0.003)."""
+    p, R = _circle_cap_points(theta)
+    yc = -R * np.cos(np.radians(theta))
+    assert abs(interface_apex_height(p, 0.0, 0.0, DX) - (yc + R)) < 2e-3 * DX
+    rng = np.random.default_rng(int(theta))
+    for _ in range(5):
+        Rk = R + rng.uniform() * DX
+        x, ph, xc = ring_cap(theta, Rk, rng.uniform(), rng.uniform())
+        top = -Rk * np.cos(np.radians(theta)) + Rk
+        assert abs(interface_apex_height(points_of(x, ph), xc, 0.0, DX) - top) < 1e-2 * DX
+
+
+@pytest.mark.parametrize("theta", [60.0, 120.0])
+def test_interface_apex_height_scatters_less_than_the_top_particle(theta):
+    """0.05 dx Gaussian noise on a ring cap's particles (40 draws): the apex of the interface points scatters
+    less than 0.7 times the highest liquid particle's height (+ dx/2; measured 0.33-0.62 over 5 angles and 3
+    placements) and stays unbiased within 0.01 dx, while the highest particle is biased up by the noise (the
+    largest of many; measured +0.02 to +0.06 dx).  The highest particle is what the one-particle cap reads."""
+    R = cap_radius(theta) + 0.3 * DX
+    top = R - R * np.cos(np.radians(theta))
+    x, ph, xc = ring_cap(theta, R, 0.25, 0.4)
+    rng = np.random.default_rng(7)
+    apex, high = [], []
+    for _ in range(40):
+        xn = x + rng.normal(0.0, 0.05 * DX, x.shape)
+        apex.append(interface_apex_height(points_of(xn, ph), xc, 0.0, DX) - top)
+        high.append(xn[ph == LIQUID, 1].max() + 0.5 * DX - top)
+    assert np.std(apex) < 0.7 * np.std(high)
+    assert abs(np.mean(apex)) < 0.01 * DX < np.mean(high)
+
+
+def test_interface_apex_height_on_the_axis_flat_tops_and_too_few_points():
+    """The fit is read on the axis: a flat top (a young square lump) gives its height, a parabola its value at
+    the axis, off its vertex too; points outside the window or in the lower half do not count; fewer than 5
+    points: nan, not a number from a bad fit."""
+    u = np.linspace(-4, 4, 9) * DX
+    assert np.isnan(interface_apex_height(np.zeros((0, 2)), 0.0, 0.0, DX))
+    assert np.isnan(interface_apex_height(np.stack([u[:3], np.full(3, 5 * DX)], 1), 0.0, 0.0, DX))
+    assert interface_apex_height(np.stack([u, np.full(9, 5 * DX)], 1), 0.0, 0.0, DX) == pytest.approx(5 * DX)
+    par = np.stack([u, 5 * DX - u * u / (10 * DX)], 1)
+    assert interface_apex_height(par, 0.0, 0.0, DX) == pytest.approx(5 * DX)
+    assert interface_apex_height(par, DX, 0.0, DX) == pytest.approx(4.9 * DX)
+    far = np.array([[7.0, 4.0], [0.0, 1.0], [-8.0, 4.5]]) * DX         # off the window, in the lower half
+    assert interface_apex_height(np.vstack([par, far]), 0.0, 0.0, DX) == pytest.approx(5 * DX)

@@ -112,7 +112,19 @@ def test_sessile_run_case_resumes_bit_for_bit_with_its_history(tmp_path):
     assert sc_.step_count == sa.step_count and np.array_equal(sc_.x, sa.x) and np.array_equal(sc_.u, sa.u)
     ha = np.loadtxt(tmp_path / "a.csv", delimiter=",", skiprows=1, ndmin=2)
     hc = np.loadtxt(hb, delimiter=",", skiprows=1, ndmin=2)
-    assert np.array_equal(ha[:, :9], hc[:, :9])          # every column but the wall clock
+    assert ha.shape[1] == 11 and np.all(np.isfinite(ha[:, 10]))       # the cap angle from the interface's apex
+    wall = [9]
+    assert np.array_equal(np.delete(ha, wall, 1), np.delete(hc, wall, 1))          # every column but the clock
+    # a history begun before the apex column (10 columns) keeps its layout when resumed
+    old, ck2 = tmp_path / "old.csv", str(tmp_path / "b2.npz")
+    half = run_case(sc, t_end / 2, samples=3, checkpoint=ck2, checkpoint_every=7)[1].step_count
+    lines = (tmp_path / "b.csv").read_text().splitlines()
+    keep = [ln for ln in lines[1:] if int(ln.split(",")[8]) <= half]
+    old.write_text(lines[0].rsplit(",", 1)[0] + "\n" + "".join(ln.rsplit(",", 1)[0] + "\n" for ln in keep))
+    run_case(sc, t_end, samples=6, history_csv=str(old), checkpoint=ck2, checkpoint_every=7, resume=True)
+    ho = np.loadtxt(old, delimiter=",", skiprows=1, ndmin=2)
+    assert ho.shape == (len(ha), 10) and np.array_equal(ho[:, :9], ha[:, :9])
+    assert old.read_text().splitlines()[0].endswith(",wall_s")
 
 
 def test_laplace_half_box_balance_crossing_pairs_equal_the_pressure_force_on_the_half():
@@ -465,9 +477,17 @@ def test_sessile_readings_at_a_checkpoint_are_the_forces_own_reading(tmp_path, s
     vol = np.sum(sim.fluid_props["mass"][liq] / sim.last_eval.density[:sim.nf][liq])
     assert r["volume_ratio"] == pytest.approx(vol / (liq.sum() * sim.dx ** 2), rel=1e-12)
     assert abs(r["volume_ratio"] - 1.0) < 1e-2 and r["top"] == sim.x[liq, 1].max() - sim.walls.fluid_region[2]
-    rows = [dict(t=0.1 * k, fit=(60.0 + k, 61.0), arc=(59.0, 59.0 - 0.5 * k), p_x=(1e-4 * k, 0.0)) for k in range(4)]
+    from verification.sessile.sessile import interface_cap_angle, shape_angles
+    restored = load_checkpoint(tmp_path / "c.npz")[0]
+    cap_top, circle = shape_angles(restored)
+    assert r["shape"] == (cap_top, interface_cap_angle(restored), circle)
+    assert all(0.0 < v < 180.0 for v in r["shape"])                  # defined on a young (square) lump too
+    rows = [dict(t=0.1 * k, fit=(60.0 + k, 61.0), arc=(59.0, 59.0 - 0.5 * k), p_x=(1e-4 * k, 0.0),
+                 shape=(58.0, 60.0 + 0.25 * k, 61.0 - 0.1 * k * k)) for k in range(4)]
     s, n = summary(rows, 0.1)
     assert n == 3 and s["fit L"] == (2.0, 2.0) and s["arc R"] == (1.0, -1.0) and s["fit R"] == (0.0, 0.0)
+    assert s["cap (top particle)"] == (0.0, 0.0) and s["cap (interface apex)"] == (0.5, 0.5)
+    assert s["circle"] == pytest.approx((0.8, -0.8))
     assert s["p' L"] == pytest.approx(2e-4) and s["p' R"] == 0.0
 
 

@@ -18,6 +18,9 @@ angle inside the liquid between the wall and the tangent at the wall crossing, t
 t_x) with t the upward tangent (side +1 right, liquid on the left).  The band starts 1.5 dx above the wall
 so that the wall-perturbed first layer is not used.
 
+`interface_apex_height`: the drop's top from a quadratic of the interface points about its axis (for shape-based
+angles from area and height; the highest particle alone jitters by ~0.1 dx at rest).
+
 `contact_angle_circle_fit`: an algebraic (Kasa) circle fit of all interface points above ymin; theta =
 arccos(-(yc - y_wall)/R) (centre below the wall -> theta < 90 degrees), the contact points are the circle's
 intersections with the wall.  Exact for a gravity-free (circular) sessile drop, biased for a drop
@@ -271,6 +274,23 @@ def contact_angle_circle_fit(points, y_wall, dx, ymin=None):
     theta = float(np.degrees(np.arccos(c)))
     half = R * np.sqrt(1.0 - c * c)
     return dict(left_deg=theta, right_deg=theta, x_left=xc - half, x_right=xc + half, xc=xc, yc=yc, R=R)
+
+
+def interface_apex_height(points, x_axis, y_wall, dx, half_width=5.0, min_points=5):
+    """Height above the wall y = y_wall of a drop's top: the least-squares quadratic y(x) of the interface points
+    within half_width dx of the axis x = x_axis and in the drop's upper half (above half the highest point's
+    height), evaluated on the axis (its vertex, for a drop symmetric about it; defined for a flat top too).
+    Averages over the ~4 half_width points of the top, where the highest particle alone moves by ~0.1 dx as
+    surface particles slide past the axis (a 1-deg swing of a 338-particle cap's angle).  nan with fewer than
+    min_points points."""
+    p = np.asarray(points, dtype=np.float64).reshape(-1, 2)
+    if len(p) == 0:
+        return float("nan")
+    u, v = (p[:, 0] - x_axis) / dx, (p[:, 1] - y_wall) / dx
+    sel = (np.abs(u) < half_width) & (v > 0.5 * v.max())
+    if np.count_nonzero(sel) < min_points:
+        return float("nan")
+    return float(np.polyfit(u[sel], v[sel], 2)[2] * dx)
 
 
 def contact_guesses(positions, phase, y_wall, dx, layer=1.5):

@@ -8,7 +8,8 @@ Reads the history CSV that `verification/sessile/sessile.py --tag TAG` writes (T
               passes the 0.5 deg / 5 ms rule, so its hold would count the settling as drift)
   hold        t_end / t_eq (target >= 10)
   drift       over [t_eq, t_end]: max - min of the cap angle and of the circle-fit angle, and the change of the
-              local-fit angles L / R between the first and the last 10% of that window (means)
+              local-fit angles L / R between the first and the last 10% of that window (means); in 20 ms blocks
+              the same for the cap angle from the interface's apex (histories since round 30)
   spurious    max |u| of all fluid and of the liquid over the last 10% of the run (m/s)
 
     python verification/sessile/long_run.py logs/verification/long/long50_mu01_history.csv
@@ -26,7 +27,8 @@ from verification.sessile.sessile import equilibrium_time  # noqa: E402
 
 
 MEASURES = (("cap", "theta_cap_deg"), ("circle", "theta_circle_deg"), ("local L", "theta_left_deg"),
-            ("local R", "theta_right_deg"))
+            ("local R", "theta_right_deg"), ("cap (interface apex)", "theta_cap_interface_deg"))
+# the last: sessile.interface_cap_angle, in the histories written since round 30 (nan for older files)
 
 
 def block_drift(t, v, block):
@@ -57,7 +59,9 @@ def analyse(csv, ke_frac=1e-3, dtheta=0.5, window=5e-3, block=0.02):
                cap_first_last=(float(np.nanmean(d["theta_cap_deg"][first])), float(np.nanmean(d["theta_cap_deg"][last]))),
                local_change=(float(np.nanmean(d["theta_left_deg"][last]) - np.nanmean(d["theta_left_deg"][first])),
                              float(np.nanmean(d["theta_right_deg"][last]) - np.nanmean(d["theta_right_deg"][first]))))
-    out["blocks"] = {name: block_drift(tw, d[col][w], block) for name, col in MEASURES}
+    nan3 = (float("nan"),) * 3
+    out["blocks"] = {name: block_drift(tw, d[col][w], block) if col in d.dtype.names and np.isfinite(d[col][w]).any()
+                     else nan3 for name, col in MEASURES}
     tail = t >= t[-1] - 0.1 * t[-1]
     if "umax_m_per_s" in d.dtype.names:
         out.update(umax_tail=float(d["umax_m_per_s"][tail].max()), umax_liquid_tail=float(d["umax_liquid_m_per_s"][tail].max()))
@@ -110,7 +114,8 @@ def plot(csvs, rows, png, block):
     for k, (f, r) in enumerate(zip(csvs, rows)):
         d = np.genfromtxt(f, delimiter=",", names=True)
         t = d["t_s"]
-        for (name, col), c in zip(MEASURES, ("C0", "C1", "C2", "C3")):
+        cols = [(name, col) for name, col in MEASURES if col in d.dtype.names]
+        for (name, col), c in zip(cols, ("C0", "C1", "C2", "C3", "C4")):
             v = d[col]
             ax[0, k].plot(t, v, color=c, alpha=0.25, lw=0.6)
             b = np.floor(t / block).astype(int)
@@ -125,8 +130,8 @@ def plot(csvs, rows, png, block):
         ax[0, k].set_ylabel("contact angle (deg)")
         ax[1, k].set_ylabel("kinetic energy (J/m)")
         ax[1, k].set_xlabel("t (s)")
-        lo = np.nanpercentile(np.concatenate([d[c] for _, c in MEASURES]), 2)
-        hi = np.nanpercentile(np.concatenate([d[c] for _, c in MEASURES]), 98)
+        lo = np.nanpercentile(np.concatenate([d[c] for _, c in cols]), 2)
+        hi = np.nanpercentile(np.concatenate([d[c] for _, c in cols]), 98)
         ax[0, k].set_ylim(lo - 2, hi + 2)
         ax[0, k].legend(fontsize=8, loc="upper right")
     fig.tight_layout()

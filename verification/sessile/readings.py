@@ -1,6 +1,7 @@
 """The measured-angle force's angle readings at saved checkpoints of a flat-floor run (D19's free local fit and
 D27's fit with the curvature of the 1.5-12 dx arc), with the contact points p', the integral I of D23 and the
-offset of D29's typed lines, and the curvature at the drop's foot in excess of hydrostatics.
+offset of D29's typed lines, the curvature at the drop's foot in excess of hydrostatics, and the shape angles
+(the cap angle from the top particle and from the interface's apex, and the circle fit).
 
 A long run's history (`sessile.py --tag`) samples the shape angles and the free local fit of
 `contact.measure`; it does not hold the reading the force itself used.  Each checkpoint does: restoring it
@@ -29,7 +30,8 @@ def readings(sim):
     """dict(t, fit (L, R), arc (L, R), p_x (L, R) in m, integral (L, R), volume_ratio, top) of a restored
     flat-floor simulation with two contact points (one drop); L is the contact point with side -1.  Both readings
     use the interface points of the run's last evaluation (`Simulation.young_interface_points`, the force's own).
-    volume_ratio: the liquid's volume sum m/rho over its N dx^2; top: its highest particle above the wall (m)."""
+    volume_ratio: the liquid's volume sum m/rho over its N dx^2; top: its highest particle above the wall (m);
+    shape: the shape angles (cap from the top particle, cap from the interface's apex, circle fit; deg)."""
     from refsph import LIQUID
     from refsph.contact.virtual_interface import contact_angles_at
     s = sim.scene
@@ -45,7 +47,10 @@ def readings(sim):
     pick = lambda a: tuple(float(a[k]) for k in order)
     liq = sim.fluid_props["phase"] == LIQUID
     volume = float(np.sum(sim.fluid_props["mass"][liq] / sim.last_eval.density[:sim.nf][liq]))
+    from verification.sessile.sessile import interface_cap_angle, shape_angles
+    cap_top, circle = shape_angles(sim)
     return dict(t=float(sim.time), fit=pick(fit), arc=pick(arc), play=play_offsets(sim, order),
+                shape=(cap_top, interface_cap_angle(sim), circle),
                 p_x=tuple(float(sim.contacts[k].p_wall[0]) for k in order),
                 integral=pick(integral) if len(integral) == len(sim.contacts) else (np.nan, np.nan),
                 volume_ratio=volume / (np.count_nonzero(liq) * sim.dx ** 2),
@@ -97,14 +102,17 @@ def play_offsets(sim, order):
 
 
 def summary(rows, t_from):
-    """Over rows with t >= t_from: for each reading (fit, arc) and side, (range, last - first) in deg, and the
-    largest |p' - p'_first| (m) per side."""
+    """Over rows with t >= t_from: for each reading (fit, arc) and side and each shape angle, (range, last -
+    first) in deg, and the largest |p' - p'_first| (m) per side."""
     w = [r for r in rows if r["t"] >= t_from]
     out = {}
     for key in ("fit", "arc"):
         for s, side in enumerate("LR"):
             v = np.array([r[key][s] for r in w])
             out[f"{key} {side}"] = (float(np.nanmax(v) - np.nanmin(v)), float(v[-1] - v[0]))
+    for k, name in enumerate(("cap (top particle)", "cap (interface apex)", "circle")):
+        v = np.array([r["shape"][k] for r in w])
+        out[name] = (float(np.nanmax(v) - np.nanmin(v)), float(v[-1] - v[0]))
     for s, side in enumerate("LR"):
         p = np.array([r["p_x"][s] for r in w])
         out[f"p' {side}"] = float(np.max(np.abs(p - p[0])))
@@ -130,14 +138,16 @@ def main(argv=None):
     else:                                   # the readings are then diagnostics only: the force reads no angle
         print(f"the run's force: adjust_variant {sc.adjust_variant!r}, which reads no angle (readings diagnostic)")
     print("| t (s) | fit L / R (deg) | arc (D27) L / R (deg) | p' x L / R (dx from the first) | I L / R | "
-          "liquid volume / (N dx^2) | top (dx) | play offset L / R (dx, D29) | foot curvature excess (1/m) |")
-    print("|---|---|---|---|---|---|---|---|---|")
+          "liquid volume / (N dx^2) | top (dx) | play offset L / R (dx, D29) | foot curvature excess (1/m) | "
+          "cap: top particle / interface apex, circle (deg) |")
+    print("|---|---|---|---|---|---|---|---|---|---|")
     x0 = rows[0]["p_x"]
     for r in rows:
         print(f"| {r['t']:.4f} | {r['fit'][0]:.2f} / {r['fit'][1]:.2f} | {r['arc'][0]:.2f} / {r['arc'][1]:.2f} | "
               f"{(r['p_x'][0] - x0[0]) / dx:+.2f} / {(r['p_x'][1] - x0[1]) / dx:+.2f} | "
               f"{r['integral'][0]:.4f} / {r['integral'][1]:.4f} | {r['volume_ratio']:.6f} | {r['top'] / dx:.3f} | "
-              f"{r['play'][0] / dx:+.3f} / {r['play'][1] / dx:+.3f} | {r['foot_excess']:+.1f} |")
+              f"{r['play'][0] / dx:+.3f} / {r['play'][1] / dx:+.3f} | {r['foot_excess']:+.1f} | "
+              f"{r['shape'][0]:.2f} / {r['shape'][1]:.2f}, {r['shape'][2]:.2f} |")
     s, n = summary(rows, a.t_from)
     moved = [s[k] / dx for k in ("p' L", "p' R")]
     print(f"\nover the {n} checkpoints at t >= {a.t_from:g} s: range / last - first (deg): " +
@@ -150,10 +160,11 @@ def main(argv=None):
     if a.csv:
         with open(a.csv, "w") as f:
             f.write("t_s,fit_left_deg,fit_right_deg,arc_left_deg,arc_right_deg,p_left_x_m,p_right_x_m,"
-                    "integral_left,integral_right,play_left_m,play_right_m,foot_curvature_excess_per_m\n")
+                    "integral_left,integral_right,play_left_m,play_right_m,foot_curvature_excess_per_m,"
+                    "theta_cap_deg,theta_cap_interface_deg,theta_circle_deg\n")
             for r in rows:
                 f.write(",".join(f"{v:.8g}" for v in (r["t"], *r["fit"], *r["arc"], *r["p_x"], *r["integral"],
-                                                      *r["play"], r["foot_excess"])) + "\n")
+                                                      *r["play"], r["foot_excess"], *r["shape"])) + "\n")
 
 
 if __name__ == "__main__":

@@ -23,7 +23,7 @@ ROOT = Path(__file__).resolve().parents[2]
 if str(ROOT) not in sys.path:
     sys.path.insert(0, str(ROOT))
 
-from refsph import LIQUID
+from refsph import GAS, LIQUID
 from refsph.contact.measure import measure_contact_angles
 from refsph.scenes import builtin_scene
 from refsph.simulation import InstabilityError, Simulation
@@ -50,6 +50,21 @@ def shape_angles(sim):
     return cap, 0.5 * (c["left_deg"] + c["right_deg"])
 
 
+def interface_cap_angle(sim):
+    """Cap angle from the liquid's area and the height of its interface at the axis
+    (`contact.measure.interface_apex_height`: a quadratic of the interface points within 5 dx of the axis): the
+    shape estimate of `shape_angles` without its one-particle height, which jitters by ~0.1 dx at rest."""
+    from refsph.contact.measure import interface_apex_height, interface_points
+    from refsph.neighbours import find_pairs
+    ph = sim.fluid_props["phase"]
+    fl = np.nonzero((ph == LIQUID) | (ph == GAS))[0]
+    pl = find_pairs(sim.x[fl], 1.5 * sim.dx)
+    pts = interface_points(sim.x[fl], ph[fl], pl.i, pl.j, sim.dx)
+    liq = ph == LIQUID
+    top = interface_apex_height(pts, float(sim.x[liq, 0].mean()), sim.walls.fluid_region[2], sim.dx)
+    return cap_angle_deg(np.count_nonzero(liq) * sim.dx ** 2, top) if np.isfinite(top) else float("nan")
+
+
 def equilibrium_time(hist, ke_frac=1e-3, dtheta=0.5, window=5e-3):
     """t_eq: kinetic energy below ke_frac of its peak and the cap angle (column 4; the local fit swings by
     +-20 deg) within dtheta over `window` (verification/rest.py)."""
@@ -68,14 +83,16 @@ def cap_angle_deg(area, height):
 
 def run_case(scene, t_end, samples=200, history_csv=None, checkpoint=None, checkpoint_every=5000, resume=False):
     """Run one case to t_end, sampling `samples` history rows (t, KE, local L/R, cap, circle angles, max |u|
-    of all fluid and of the liquid).  With history_csv each row is also appended to that file as it is taken,
+    of all fluid and of the liquid; the file adds the cap angle from the interface's apex, `interface_cap_angle`,
+    after the step count and wall time).  With history_csv each row is also appended to that file as it is taken,
     so a partial record survives a stop.  With `checkpoint` (a path) the solver state is saved there every
     `checkpoint_every` steps (refsph.checkpoint, atomic); resume=True continues from that checkpoint and the
     rows of history_csv: the state and the history file end bit for bit as the uninterrupted run's; the
     returned means are taken from the rows as written (8 significant digits)."""
     from refsph.checkpoint import load_checkpoint, save_checkpoint
     wall0 = 0.0
-    hist, status, next_t = [], "completed", 0.0
+    hist, status, next_t, cap_i = [], "completed", 0.0, []
+    with_cap_i = True                                        # a file begun before that column keeps its layout
     if resume:
         sim = load_checkpoint(checkpoint)[0]
         rows = np.loadtxt(history_csv, delimiter=",", skiprows=1, ndmin=2)
@@ -84,15 +101,20 @@ def run_case(scene, t_end, samples=200, history_csv=None, checkpoint=None, check
         wall0 = float(rows[-1, 9]) if len(rows) else 0.0
         next_t = (np.floor(sim.time / (t_end / samples)) + 1.0) * (t_end / samples) if len(rows) else 0.0
         head = Path(history_csv).read_text().splitlines()[0]
+        with_cap_i = head.endswith(",theta_cap_interface_deg")
+        cap_i = [float(r[10]) for r in rows] if with_cap_i else []
         Path(history_csv).write_text(head + "\n" + "".join(",".join(f"{v:.8g}" for v in r[:8]) +
-                                                           f",{int(r[8])},{r[9]:.1f}\n" for r in rows))
+                                                           f",{int(r[8])},{r[9]:.1f}" +
+                                                           (f",{r[10]:.8g}" if with_cap_i else "") + "\n"
+                                                           for r in rows))
     else:
         sim = Simulation(scene)
     t0 = time.perf_counter() - wall0
     if history_csv is not None and not resume:
         Path(history_csv).parent.mkdir(parents=True, exist_ok=True)
         Path(history_csv).write_text("t_s,kinetic_energy_J_per_m,theta_left_deg,theta_right_deg,theta_cap_deg,"
-                                     "theta_circle_deg,umax_m_per_s,umax_liquid_m_per_s,steps,wall_s\n")
+                                     "theta_circle_deg,umax_m_per_s,umax_liquid_m_per_s,steps,wall_s,"
+                                     "theta_cap_interface_deg\n")
     try:
         while sim.time < t_end:
             sim.step()
@@ -104,11 +126,13 @@ def run_case(scene, t_end, samples=200, history_csv=None, checkpoint=None, check
                 liq_now = sim.fluid_props["phase"] == LIQUID
                 hist.append((sim.time, ke["liquid"] + ke["gas"], *angles(sim), *shape_angles(sim),
                              float(speed.max()), float(speed[liq_now].max())))
+                cap_i.append(interface_cap_angle(sim))
                 next_t += t_end / samples
                 if history_csv is not None:
                     with open(history_csv, "a") as f:
                         f.write(",".join(f"{v:.8g}" for v in hist[-1]) +
-                                f",{sim.step_count},{time.perf_counter() - t0:.1f}\n")
+                                f",{sim.step_count},{time.perf_counter() - t0:.1f}" +
+                                (f",{cap_i[-1]:.8g}" if with_cap_i else "") + "\n")
                 if len(hist) % 10 == 0:
                     print(f"  t = {sim.time:.4f} s  KE = {hist[-1][1]:.3e} J/m  theta L/R = {hist[-1][2]:.1f} / "
                           f"{hist[-1][3]:.1f} deg  cap {hist[-1][4]:.1f}  circle {hist[-1][5]:.1f}" +
@@ -123,6 +147,8 @@ def run_case(scene, t_end, samples=200, history_csv=None, checkpoint=None, check
     last = hist[hist[:, 0] >= 0.8 * hist[-1, 0]]
     tl, tr = float(np.nanmean(last[:, 2])), float(np.nanmean(last[:, 3]))
     cap_mean, circle_mean = float(np.nanmean(last[:, 4])), float(np.nanmean(last[:, 5]))
+    cap_i = np.array(cap_i, dtype=float)[hist[:, 0] >= 0.8 * hist[-1, 0]] if len(cap_i) == len(hist) else []
+    cap_i_mean = float(np.nanmean(cap_i)) if len(cap_i) and np.isfinite(cap_i).any() else float("nan")
     liq = sim.fluid_props["phase"] == LIQUID
     xl = sim.x[liq]
     return dict(theta_eq=scene.theta_eq_deg, delta=scene.delta_theta_deg, nx=scene.nx, gravity=scene.gravity,
@@ -133,7 +159,8 @@ def run_case(scene, t_end, samples=200, history_csv=None, checkpoint=None, check
                 com_x_offset_dx=float((xl[:, 0].mean() - 0.5 * scene.box_x) / scene.dx),
                 height=float(xl[:, 1].max() + 0.5 * scene.dx),
                 theta_cap=shape_angles(sim)[0],
-                theta_cap_mean=cap_mean, theta_circle_mean=circle_mean, h_factor=scene.h_factor,
+                theta_cap_mean=cap_mean, theta_circle_mean=circle_mean, theta_cap_interface_mean=cap_i_mean,
+                h_factor=scene.h_factor,
                 wall_layers=scene.wall_layers, mu_l=scene.mu_l,
                 history=hist.tolist(),
                 liquid_positions=xl.tolist()), sim
@@ -176,8 +203,8 @@ def main(argv=None):
         f.write(json.dumps(r) + "\n")
     print(f"theta_eq {a.theta:g} delta {a.delta:g} nx {a.nx} g {a.g:g} {a.set}: left {r['theta_left']:.2f} right "
           f"{r['theta_right']:.2f} (err {r['err_left']:+.2f}/{r['err_right']:+.2f}) cap {r['theta_cap_mean']:.2f} "
-          f"circle {r['theta_circle_mean']:.2f} t_eq {r['t_equilibrium']} "
-          f"steps {r['steps']} wall {r['wall_time']:.0f} s {r['status'][:60]}", flush=True)
+          f"(interface apex {r['theta_cap_interface_mean']:.2f}) circle {r['theta_circle_mean']:.2f} "
+          f"t_eq {r['t_equilibrium']} steps {r['steps']} wall {r['wall_time']:.0f} s {r['status'][:60]}", flush=True)
 
 
 if __name__ == "__main__":
