@@ -167,6 +167,31 @@ def test_sessile_cli_checkpoint_options_need_a_tag_and_valid_samples(capsys):
         assert e.value.code == 2 and text in capsys.readouterr().err
 
 
+def test_long_run_analyse_reads_the_window_after_rest_and_the_interface_cap_column(tmp_path):
+    """long_run.analyse on a made history: kinetic energy falls to rest at t = 0.01 s, then the cap swings by
+    +-0.3 deg and the circle and the apex cap by +-0.1 / +-0.2: the ranges over [t_eq, t_end] are those swings;
+    a history without the apex column (older files) gives nan for it, not an error."""
+    from verification.sessile.long_run import analyse
+    t = np.arange(1, 201) * 5e-4
+    ke = np.where(t < 0.01, 1e-5, 1e-10)
+    sw = np.where(np.arange(200) % 2 == 0, 1.0, -1.0) * (t >= 0.01)
+    cols = [t, ke, 60 + 0 * t, 60 + 0 * t, 59 + 0.3 * sw, 60 + 0.1 * sw, 1e-3 + 0 * t, 1e-3 + 0 * t,
+            np.arange(200), t]
+    head = ("t_s,kinetic_energy_J_per_m,theta_left_deg,theta_right_deg,theta_cap_deg,theta_circle_deg,"
+            "umax_m_per_s,umax_liquid_m_per_s,steps,wall_s")
+    np.savetxt(tmp_path / "new.csv", np.stack(cols + [61 + 0.2 * sw], 1), delimiter=",",
+               header=head + ",theta_cap_interface_deg", comments="")
+    np.savetxt(tmp_path / "old.csv", np.stack(cols, 1), delimiter=",", header=head, comments="")
+    r = analyse(tmp_path / "new.csv", dtheta=1.0, window=2e-3)
+    assert r["t_eq"] == pytest.approx(0.01, abs=6e-4) and r["hold"] == pytest.approx(10.0, rel=0.07)
+    assert r["cap_range"] == pytest.approx(0.6) and r["circle_range"] == pytest.approx(0.2)
+    assert r["cap_interface_range"] == pytest.approx(0.4)
+    assert r["blocks"]["cap (interface apex)"][0] == pytest.approx(0.4)
+    o = analyse(tmp_path / "old.csv", dtheta=1.0, window=2e-3)
+    assert o["cap_range"] == r["cap_range"] and np.isnan(o["cap_interface_range"])
+    assert np.isnan(o["blocks"]["cap (interface apex)"][0])
+
+
 def test_long_run_block_drift_separates_a_drift_from_sample_jitter():
     """verification/sessile/long_run.py block_drift: alternating +-0.4 deg jitter on a 0.3 deg linear drift gives a
     sample range of about 1.1 deg but a block-mean range and a last - first change of about the drift."""

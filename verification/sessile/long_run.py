@@ -56,15 +56,19 @@ def analyse(csv, ke_frac=1e-3, dtheta=0.5, window=5e-3, block=0.02):
                window=(float(tw[0]), float(tw[-1])),
                cap_range=float(np.nanmax(d["theta_cap_deg"][w]) - np.nanmin(d["theta_cap_deg"][w])),
                circle_range=float(np.nanmax(d["theta_circle_deg"][w]) - np.nanmin(d["theta_circle_deg"][w])),
-               cap_first_last=(float(np.nanmean(d["theta_cap_deg"][first])), float(np.nanmean(d["theta_cap_deg"][last]))),
+               cap_first_last=(float(np.nanmean(d["theta_cap_deg"][first])),
+                               float(np.nanmean(d["theta_cap_deg"][last]))),
                local_change=(float(np.nanmean(d["theta_left_deg"][last]) - np.nanmean(d["theta_left_deg"][first])),
                              float(np.nanmean(d["theta_right_deg"][last]) - np.nanmean(d["theta_right_deg"][first]))))
     nan3 = (float("nan"),) * 3
+    ci = d["theta_cap_interface_deg"][w] if "theta_cap_interface_deg" in d.dtype.names else np.full(w.sum(), np.nan)
+    out["cap_interface_range"] = float(np.nanmax(ci) - np.nanmin(ci)) if np.isfinite(ci).any() else float("nan")
     out["blocks"] = {name: block_drift(tw, d[col][w], block) if col in d.dtype.names and np.isfinite(d[col][w]).any()
                      else nan3 for name, col in MEASURES}
     tail = t >= t[-1] - 0.1 * t[-1]
     if "umax_m_per_s" in d.dtype.names:
-        out.update(umax_tail=float(d["umax_m_per_s"][tail].max()), umax_liquid_tail=float(d["umax_liquid_m_per_s"][tail].max()))
+        out.update(umax_tail=float(d["umax_m_per_s"][tail].max()),
+                   umax_liquid_tail=float(d["umax_liquid_m_per_s"][tail].max()))
     return out
 
 
@@ -81,8 +85,9 @@ def main(argv=None):
     print(f"rest rule: kinetic energy below {a.ke_frac:g} of its peak from then on, cap angle within {a.dtheta:g} deg "
           f"over {a.window * 1e3:g} ms")
     print("| run | t_end (s) | t_eq (s) | hold t_end/t_eq | window (s) | cap range (deg) | circle range (deg) | "
-          "cap first / last 10% | local L / R change (deg) | KE peak / end (J/m) | max |u| last 10%: fluid / liquid (m/s) |")
-    print("|---|---|---|---|---|---|---|---|---|---|---|")
+          "cap first / last 10% | local L / R change (deg) | KE peak / end (J/m) | "
+          "max |u| last 10%: fluid / liquid (m/s) | cap (interface apex) range (deg) |")
+    print("|---|---|---|---|---|---|---|---|---|---|---|---|")
     rows = []
     for f in a.csv:
         r = analyse(f, a.ke_frac, a.dtheta, a.window, a.block)
@@ -91,8 +96,10 @@ def main(argv=None):
         hold = "-" if r["hold"] is None else f"{r['hold']:.1f}"
         u = f"{r.get('umax_tail', float('nan')):.2e} / {r.get('umax_liquid_tail', float('nan')):.2e}"
         print(f"| {Path(f).name} | {r['t_end']:.3f} | {teq} | {hold} | {r['window'][0]:.3f}-{r['window'][1]:.3f} | "
-              f"{r['cap_range']:.2f} | {r['circle_range']:.2f} | {r['cap_first_last'][0]:.2f} / {r['cap_first_last'][1]:.2f} | "
-              f"{r['local_change'][0]:+.2f} / {r['local_change'][1]:+.2f} | {r['ke_peak']:.1e} / {r['ke_end']:.1e} | {u} |")
+              f"{r['cap_range']:.2f} | {r['circle_range']:.2f} | "
+              f"{r['cap_first_last'][0]:.2f} / {r['cap_first_last'][1]:.2f} | "
+              f"{r['local_change'][0]:+.2f} / {r['local_change'][1]:+.2f} | "
+              f"{r['ke_peak']:.1e} / {r['ke_end']:.1e} | {u} | {r['cap_interface_range']:.2f} |")
 
     print(f"\nOver [t_eq, t_end], blocks of {a.block * 1e3:g} ms: range of the samples / range of the block means / "
           "last - first block mean (deg)")
