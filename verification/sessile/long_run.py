@@ -121,12 +121,12 @@ def plot(csvs, rows, png, block):
     for k, (f, r) in enumerate(zip(csvs, rows)):
         d = np.genfromtxt(f, delimiter=",", names=True)
         t = d["t_s"]
-        cols = [(name, col) for name, col in MEASURES if col in d.dtype.names]
+        cols = [(name, col) for name, col in MEASURES if col in d.dtype.names and np.isfinite(d[col]).any()]
         for (name, col), c in zip(cols, ("C0", "C1", "C2", "C3", "C4")):
             v = d[col]
             ax[0, k].plot(t, v, color=c, alpha=0.25, lw=0.6)
             b = np.floor(t / block).astype(int)
-            ub = np.unique(b)
+            ub = [i for i in np.unique(b) if np.isfinite(v[b == i]).any()]
             ax[0, k].plot([t[b == i].mean() for i in ub], [np.nanmean(v[b == i]) for i in ub], color=c, lw=1.6,
                           label=name)
         ax[1, k].semilogy(t, d["kinetic_energy_J_per_m"], color="k", lw=0.8)
