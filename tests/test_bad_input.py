@@ -149,6 +149,16 @@ CASES = [
     ("golden unknown case", ["golden", "{tmp}/g", "--case", "nosuch"], ["--case 'nosuch'", "allowed:"]),
     ("golden output is a file", ["golden", "{tmp}/a_file"], ["a_file", "cannot write golden data"]),
     ("compare without arguments", ["compare"], ["golden_dir, port_dir"]),
+    # recordings (refsph check / refsph replay)
+    ("recording missing (check)", ["check", "{tmp}/nope.rrd"], ["nope.rrd", "no such file"]),
+    ("recording missing (replay)", ["replay", "{tmp}/nope.rrd"], ["nope.rrd", "no such file"]),
+    ("recording not rerun data (check)", ["check", "{tmp}/junk.rrd"], ["junk.rrd", "not a readable rerun recording"]),
+    ("recording not rerun data (replay)", ["replay", "{tmp}/junk.rrd"], ["junk.rrd", "not a readable rerun recording"]),
+    ("recording empty", ["check", "{tmp}/empty.rrd"], ["empty.rrd", "not a readable rerun recording"]),
+    ("recording is a directory", ["check", "{tmp}/dir.rrd"], ["dir.rrd", "not a file"]),
+    ("check tolerance negative", ["check", "{tmp}/junk.rrd", "--tol", "-1"], ["--tol", "finite number >= 0"]),
+    ("check tolerance nan", ["check", "{tmp}/junk.rrd", "--tol", "nan"], ["--tol nan", "finite number >= 0"]),
+    ("replay port out of range", ["replay", "{tmp}/junk.rrd", "--web-port", "0"], ["--web-port 0", "[1, 65535]"]),
 ]
 
 TOML_FILES = {
@@ -159,6 +169,7 @@ TOML_FILES = {
     "base_unknown.toml": b'base = "nosuch"\n', "base_int.toml": b"base = 5\n", "a_file": b"",
     "empty.npz": b"", "text.npz": b"not a checkpoint\n",
     "golden_garbage/manifest.json": b"garbage{", "golden_foreign/manifest.json": b'{"cases": 5}',
+    "junk.rrd": b"not a recording" * 10, "empty.rrd": b"",
 }
 
 
@@ -183,6 +194,7 @@ def make_bad_files(tmp):
         (tmp / name).parent.mkdir(exist_ok=True)
         (tmp / name).write_bytes(data)
     (tmp / "folder.toml").mkdir()
+    (tmp / "dir.rrd").mkdir()
     sim = Simulation(builtin_scene("square-drop").replace(nx=24, box_x=2.4e-3, box_y=2.4e-3, lump_x=1.2e-3,
                                                           lump_y=1.2e-3))
     sim.step()
