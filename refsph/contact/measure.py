@@ -59,6 +59,16 @@ def interface_points(positions, phase, pairs_i, pairs_j, h, shift=None, radius=1
     return x[i[close]] - 0.5 * r[close]
 
 
+def state_interface_points(positions, phase, dx):
+    """`interface_points` of a particle state: the midpoints of its liquid-gas pairs closer than 1.5 dx (the
+    lattice's axis and diagonal neighbours, whatever h is); wall dummies are ignored.  Returns (M, 2)."""
+    x = np.asarray(positions, dtype=np.float64)
+    phase = np.asarray(phase)
+    fluid = np.nonzero((phase == LIQUID) | (phase == GAS))[0]
+    pl = find_pairs(x[fluid], 1.5 * dx)
+    return interface_points(x[fluid], phase[fluid], pl.i, pl.j, dx)
+
+
 def angle_from_slope(slope_x_per_y, side):
     """Angle inside the liquid between the wall and the interface tangent (x'(y), 1) leaving the wall, in
     degrees in (0, 180): theta = atan2(1, -side x'), side +1 for a right contact point (liquid on -x)."""
@@ -314,9 +324,7 @@ def measure_contact_angles(positions, phase, y_wall, h, dx, method="local", ymin
     """
     x = np.asarray(positions, dtype=np.float64)
     phase = np.asarray(phase)
-    fluid = np.nonzero((phase == LIQUID) | (phase == GAS))[0]
-    pl = find_pairs(x[fluid], 1.5 * dx)      # the lattice's axis and diagonal neighbours, whatever h is
-    pts = interface_points(x[fluid], phase[fluid], pl.i, pl.j, dx)
+    pts = state_interface_points(x, phase, dx)
     if method == "circle":
         r = contact_angle_circle_fit(pts, y_wall, dx, ymin)
         return dict(left_deg=r["left_deg"], right_deg=r["right_deg"], x_left=r["x_left"],
@@ -484,8 +492,7 @@ def measure_contact_angles_curved(positions, phase, curve, h, dx, dmin=None, dma
     x = np.asarray(positions, dtype=np.float64)
     phase = np.asarray(phase)
     fluid = np.nonzero((phase == LIQUID) | (phase == GAS))[0]
-    pl = find_pairs(x[fluid], 1.5 * dx)      # the lattice's axis and diagonal neighbours, whatever h is
-    pts = interface_points(x[fluid], phase[fluid], pl.i, pl.j, dx)
+    pts = state_interface_points(x, phase, dx)
     pr = project_on_curve(x[fluid], curve)
     near = (phase[fluid] == LIQUID) & (pr["distance"] < layer * dx)
     nan = float("nan")

@@ -23,7 +23,7 @@ ROOT = Path(__file__).resolve().parents[2]
 if str(ROOT) not in sys.path:
     sys.path.insert(0, str(ROOT))
 
-from refsph import GAS, LIQUID
+from refsph import LIQUID
 from refsph.contact.measure import measure_contact_angles
 from refsph.scenes import builtin_scene
 from refsph.simulation import InstabilityError, Simulation
@@ -54,12 +54,9 @@ def interface_cap_angle(sim):
     """Cap angle from the liquid's area and the height of its interface at the axis
     (`contact.measure.interface_apex_height`: a quadratic of the interface points within 5 dx of the axis): the
     shape estimate of `shape_angles` without its one-particle height, which jitters by ~0.1 dx at rest."""
-    from refsph.contact.measure import interface_apex_height, interface_points
-    from refsph.neighbours import find_pairs
+    from refsph.contact.measure import interface_apex_height, state_interface_points
     ph = sim.fluid_props["phase"]
-    fl = np.nonzero((ph == LIQUID) | (ph == GAS))[0]
-    pl = find_pairs(sim.x[fl], 1.5 * sim.dx)
-    pts = interface_points(sim.x[fl], ph[fl], pl.i, pl.j, sim.dx)
+    pts = state_interface_points(sim.x, ph, sim.dx)
     liq = ph == LIQUID
     top = interface_apex_height(pts, float(sim.x[liq, 0].mean()), sim.walls.fluid_region[2], sim.dx)
     return cap_angle_deg(np.count_nonzero(liq) * sim.dx ** 2, top) if np.isfinite(top) else float("nan")
