@@ -88,15 +88,13 @@ def simulation_state(sim) -> tuple[dict, dict]:
         arrays["x_build"] = sim.verlet.x_build
     ev = getattr(sim, "last_eval", None)
     if ev is not None:
-        arrays["x_eval"] = ev.extra["x"]
-        arrays["u_eval"] = ev.extra.get("u", sim.u)
+        arrays["x_eval"] = ev.x
+        arrays["u_eval"] = ev.u
     _put_contacts(arrays, "contact_", sim.contacts)
-    if sim.scene.typing_play > 0:                    # D29: the typed lines are the next step's anchors
-        _put_contacts(arrays, "line_", getattr(sim, "contact_lines", None))
     if len(sim.young_integral):
         arrays["young_integral"] = np.array(sim.young_integral, np.float64)
     meta = dict(format=FORMAT, version=VERSION, refsph=__version__, scene=sim.scene.to_dict(),
-                nf=sim.nf, nw=sim.nw, step=sim.step_count, resort_pending=bool(sim._resort_pending),
+                nf=sim.nf, nw=sim.nw, step=sim.step_count, resort_pending=bool(sim.resort_pending),
                 evaluations=sim.evaluations, neighbour_builds=sim.verlet.builds,
                 last_criterion=sim.last_criterion, last_criteria=sim.last_criteria)
     return arrays, meta
@@ -181,7 +179,7 @@ def restore_simulation(arrays: dict, meta: dict, where: str = "checkpoint"):
     from .scene import Scene, SceneError
     from .simulation import Simulation
     try:
-        scene = Scene(**meta["scene"])
+        scene = Scene.from_dict(meta["scene"])
     except (SceneError, TypeError) as e:
         raise CheckpointError(f"{where}: its scene is not valid for this refsph ({e})") from None
     sim = Simulation(scene)
@@ -197,24 +195,22 @@ def restore_simulation(arrays: dict, meta: dict, where: str = "checkpoint"):
                               f"differ: a run from custom particles cannot be resumed from its scene)")
     sim.x, sim.u = arrays["x"].copy(), arrays["u"].copy()
     sim.a = arrays["a"].copy() if "a" in arrays else None
-    sim._set_wall_colour(arrays["wall_colour"])
+    sim.set_wall_colour(arrays["wall_colour"])
     sim.time, sim.step_count = float(arrays["time"]), int(meta["step"])
     sim.dt0, sim.last_dt = _unopt(arrays["dt0"]), _unopt(arrays["last_dt"])
     sim.last_criterion, sim.last_criteria = meta.get("last_criterion"), meta.get("last_criteria")
     sim.contacts = _get_contacts(arrays, "contact_")
-    if "line_side" in arrays:                        # D29's anchors
-        sim.contact_lines = _get_contacts(arrays, "line_")
     if "young_integral" in arrays:
         sim.young_integral = arrays["young_integral"].copy()
     if "x_build" in arrays:
         # the same positions give the same cKDTree pairs, order and image shifts; the band lists depend
         # only on the fluid phases (and, with the contact angle, on every fluid-dummy pair), not on the
         # dummy typing of the moment
-        sim._build_pairs(arrays["x_build"].copy())
+        sim.build_pairs(arrays["x_build"].copy())
     if "x_eval" in arrays:
         # observers and the next step read the last evaluation's outputs (interface flags, density, pressure)
         sim.evaluate(arrays["x_eval"].copy(), arrays["u_eval"].copy() if "u_eval" in arrays else sim.u)
-    sim._resort_pending = bool(meta["resort_pending"])
+    sim.resort_pending = bool(meta["resort_pending"])
     sim.evaluations = int(meta["evaluations"])
     sim.verlet.builds = int(meta["neighbour_builds"])
     return sim

@@ -1,5 +1,6 @@
-"""Command line: refsph run [SCENE | scene.toml] [--t-end T | --steps N] [--set FIELD=VALUE ...] [--out DIR]
-refsph golden OUT_DIR; refsph compare GOLDEN_DIR PORT_DIR (port conformance kit, see PORTING.md)"""
+"""Command line: refsph run [SCENE | scene.toml] [--preset NAME] [--set FIELD=VALUE ...] [--t-end T | --steps N]
+[--out DIR] [--show]; refsph presets; refsph scenes; refsph check / replay RUN.rrd; refsph golden OUT_DIR;
+refsph compare GOLDEN_DIR PORT_DIR (port conformance kit, docs/porting.md)"""
 from __future__ import annotations
 
 import argparse
@@ -7,12 +8,59 @@ import sys
 from pathlib import Path
 
 from .checkpoint import CheckpointError
-from .scene import Scene, SceneError, apply_overrides, load_toml
+from .scene import Scene, SceneError, apply_overrides
+from .scenes import load_toml
 
 
-def _scene_help():
-    rows = [f"  {n:<22} {d!r:<12} [{u}] {doc}" for n, d, u, doc in Scene.field_table()]
-    return "scene fields (--set FIELD=VALUE; also 'resolution=NXxNY'):\n" + "\n".join(rows)
+def _scene_help(scene: Scene | None = None, title: str = "the default scene"):
+    scene = scene or _default_scene()
+    rows = [f"  {n:<32} {d!r:<14} [{u}] {doc}" for n, d, u, doc in Scene.field_table(scene)]
+    return (f"fields of {title} with its values (--set FIELD=VALUE; method fields by dotted path; model slots "
+            f"'wall', 'contact', 'contact.adjust' take a model name; also 'resolution=NXxNY', 'preset=NAME'):\n"
+            + "\n".join(rows))
+
+
+def _default_scene():
+    from .scenes import builtin_scene
+    return builtin_scene(DEFAULT_SCENE)
+
+
+def _help_scene(argv):
+    """The scene `refsph run ... --help` is about: the SCENE argument, --preset and --set of argv (best effort;
+    the default scene if they do not resolve)."""
+    from .scenes import builtin_scene
+    args = list(sys.argv[1:] if argv is None else argv)
+    if "run" not in args:
+        return None, "the default scene"
+    rest = args[args.index("run") + 1:]
+    name, preset_name, sets = None, None, []
+    k = 0
+    while k < len(rest):
+        t = rest[k]
+        if t in ("--preset", "--set") and k + 1 < len(rest):
+            (sets.append(rest[k + 1]) if t == "--set" else None)
+            preset_name = rest[k + 1] if t == "--preset" else preset_name
+            k += 2
+            continue
+        if not t.startswith("-") and name is None:
+            name = t
+        k += 1
+    try:
+        scene = load_toml(name) if name and name.endswith(".toml") else builtin_scene(name or DEFAULT_SCENE, preset_name)
+        return apply_overrides(scene, sets), f"scene {name or DEFAULT_SCENE!r}"
+    except (SceneError, OSError):
+        return None, "the default scene"
+
+
+def _presets_text():
+    from .method import PAPER_FIXES, PRESETS
+    out = []
+    for name, m in PRESETS.items():
+        out.append(f"preset {name!r}" + (" (the default of refsph run)" if name == "refsph" else "") + ":")
+        out += ["  " + line for line in m.describe().split("\n")]
+    out.append("the 'paper' preset's fixes (the printed method cannot run without them):")
+    out += [f"  - {f}" for f in PAPER_FIXES]
+    return "\n".join(out)
 
 
 def _record_stages():
@@ -26,15 +74,21 @@ DEFAULT_SCENE = "fig9"          # `refsph run` with no scene
 def main(argv=None):
     p = argparse.ArgumentParser(prog="refsph", description="Reference 2D multiphase SPH with contact angles")
     sub = p.add_subparsers(dest="cmd", required=True)
+    help_scene, help_title = _help_scene(argv)
     r = sub.add_parser("run", help="run a scene", formatter_class=argparse.RawDescriptionHelpFormatter,
-                       epilog=_scene_help())
+                       epilog=_scene_help(help_scene, help_title))
     r.add_argument("scene", nargs="?", default=None,
                    help="built-in scene (fig9, square-drop, sessile, groove) or a .toml file (default: fig9, the "
                         "paper's Fig. 9 case run to rest)")
     g = r.add_mutually_exclusive_group()
     g.add_argument("--t-end", type=float, help="physical end time in s (default: the scene's t_end)")
     g.add_argument("--steps", type=int, help="number of time steps")
-    r.add_argument("--set", action="append", default=[], metavar="FIELD=VALUE", help="override a scene field")
+    r.add_argument("--preset", metavar="NAME", help="method preset: paper (as printed) or refsph (recommended, the "
+                   "default); `refsph presets` shows both")
+    r.add_argument("--set", action="append", default=[], metavar="FIELD=VALUE",
+                   help="override a case field (theta_eq_deg=90) or a method field (numerics.h_factor=1.5, wall=adami, "
+                        "contact.adjust=eq21)")
+    r.add_argument("--show", action="store_true", help="print the resolved scene, method and stage list; do not run")
     r.add_argument("--out", help="output folder (default: logs/<scene name>)")
     r.add_argument("--no-record", action="store_true", help="do not write the rerun recording")
     r.add_argument("--log-every", type=int, help="particle fields in the recording every K steps (default: ~200 frames)")
@@ -48,6 +102,7 @@ def main(argv=None):
                    help="continue the run saved in CHECKPOINT (its scene; bit for bit the uninterrupted run); "
                         "default --out: the checkpoint's folder, default end: the saved run's")
     sub.add_parser("scenes", help="list the built-in scenes and the scene fields")
+    sub.add_parser("presets", help="show the method presets (paper, refsph) and what each resolves to")
     from .golden import add_subcommands, compare_main, golden_main
     add_subcommands(sub)                      # refsph golden / refsph compare (port conformance kit)
     rp = sub.add_parser("replay", help="open a recording (run.rrd) in the rerun viewer (web viewer without a display)")
@@ -74,6 +129,9 @@ def main(argv=None):
             print("built-in scenes: " + ", ".join(BUILTIN))
             print(_scene_help())
             return 0
+        if a.cmd == "presets":
+            print(_presets_text())
+            return 0
         from .scenes import builtin_scene
         if a.resume is not None:
             from .checkpoint import read_checkpoint
@@ -83,10 +141,21 @@ def main(argv=None):
             scene = None                                  # run() takes the scene from the checkpoint
         elif (a.scene or DEFAULT_SCENE).endswith(".toml"):
             scene = load_toml(a.scene)
+            if a.preset is not None:
+                scene = apply_overrides(scene, [f"preset={a.preset}"])
         else:
-            scene = builtin_scene(a.scene or DEFAULT_SCENE)
+            scene = builtin_scene(a.scene or DEFAULT_SCENE, a.preset)
         if a.resume is None:
             scene = apply_overrides(scene, a.set)
+        if a.show:
+            if a.resume is not None:
+                raise SceneError("--show prints a scene given by SCENE / --set, not a checkpoint's")
+            from .pipeline import build_step
+            print(scene.describe())
+            print("method:\n  " + scene.method.describe().replace("\n", "\n  "))
+            print("stages:\n  " + "\n  ".join(f"{st.name:<20} {st.implementation:<40} {st.equation}"
+                                                for st in build_step(scene, scene.boundary == "box")))
+            return 0
         if a.t_end is not None and not 0 < a.t_end < float("inf"):
             raise SceneError(f"--t-end {a.t_end}: must be > 0 s and finite")
         if a.steps is not None and a.steps < 1:

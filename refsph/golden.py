@@ -2,9 +2,9 @@
 (`compare`).  See PORTING.md for the layout and the conventions, `refsph.stages` for the stage graph.
 
 The golden writer is an observer: it advances a canonical Simulation, runs ONE solver step and reads every
-stage's output from the solver itself (`Simulation.last_eval`, its `extra` dict, `Simulation.contacts`,
-`contact_diag`, `last_criteria`, the integrator's result).  It computes no physics; it only maps the solver's
-spatially sorted particle order back to the original ids and puts pair arrays in canonical (i, j) order.
+stage's output from the solver itself (`Simulation.outputs()`, by the arrays of `refsph.stages`, for the stages
+of `Simulation.stages`).  It computes no physics; it only maps the solver's spatially sorted particle order back
+to the original ids and puts pair arrays in canonical (i, j) order.
 
 Layout of a golden (or port) directory:
     manifest.json                 stage order, arrays, shapes, units, equations, tolerances, cases
@@ -26,11 +26,9 @@ import numpy as np
 
 from . import GAS, LIQUID, __version__
 from .kernel import CUTOFF_Q2
-from .scene import Scene
+from .scene import Scene, apply_overrides
 from .scenes import build, builtin_scene
-from .stages import (INPUT, STAGE_BY_NAME, STAGE_ORDER, STEP, TOLERANCE_JUSTIFICATION, TOLERANCE_RULE, Array,
-                     Stage)
-from .timestep import ACOUSTIC, CAPILLARY, VISCOUS
+from .stages import (CATALOGUE, INPUT, STAGE_BY_NAME, TOLERANCE_JUSTIFICATION, TOLERANCE_RULE, Array, Stage)
 
 FORMAT = "refsph-golden"
 FORMAT_VERSION = 1
@@ -63,40 +61,59 @@ def disk_particles(radius: float):
     return make
 
 
+# The method of the first canonical cases: Eq. 21 with the line through p (D17), h = dx, three dummy layers,
+# the renormalised curvature referred to the interface (D7, D8), KDK
+EQ21 = ("numerics.h_factor=1.0", "wall.layers=3", "contact.adjust=eq21")
+
+
+def _scene(builtin, preset_name="refsph", overrides=(), **case):
+    return apply_overrides(builtin_scene(builtin, preset_name).replace(**case), list(overrides))
+
+
 CASES: tuple[GoldenCase, ...] = (
     GoldenCase(
         "disk-periodic",
         "water disk R = 8 dx (208 particles) in air, periodic 30 x 30 box (900 particles), lattice perturbed by "
-        "0.01 dx (seed 1) so that no lattice symmetry cancels a sum, g = 0; state after 10 steps (the perturbation's "
-        "pressure noise drives the gas to about 1 m/s)",
-        Scene(kind="square-drop", name="golden-disk", boundary="periodic", box_x=3e-3, box_y=3e-3, nx=30,
-              lump_x=1.6e-3, lump_y=1.6e-3, gravity=0.0, perturbation=0.01, seed=1),
+        "0.01 dx (seed 1) so that no lattice symmetry cancels a sum, g = 0, h = dx; state after 10 steps (the "
+        "perturbation's pressure noise drives the gas to about 1 m/s)",
+        _scene("square-drop", overrides=("numerics.h_factor=1.0",), name="golden-disk", box_x=3e-3, box_y=3e-3,
+               nx=30, lump_x=1.6e-3, lump_y=1.6e-3, perturbation=0.01, seed=1),
         steps=10, particles=disk_particles(0.8e-3)),
     GoldenCase(
         "sessile-mid",
         "sessile drop relaxing from the square lump (90 deg) towards theta_eq = 60 deg: 2.6 x 1.3 mm lump in a "
-        "5 x 2.5 mm box at 40 x 20 (800 fluid particles, 3 dummy layers), gravity, contact angle on; state after "
-        "400 steps (0.35 ms): the contact line has started to move, the angle is still far from theta_eq "
-        "(contact_angle_deg: local fit, contact_angle_circle_deg: circle fit); default summation wall (D15)",
-        builtin_scene("sessile").replace(name="golden-sessile", box_x=5e-3, box_y=2.5e-3, nx=40, h_factor=1.0,
-                                         wall_layers=3),
+        "5 x 2.5 mm box at 40 x 20 (800 fluid particles, 3 dummy layers), gravity, contact model: virtual "
+        "interface through p (D17) with Eq. 21, h = dx; state after 400 steps (0.35 ms): the contact line has "
+        "started to move, the angle is still far from theta_eq; summation wall (D15)",
+        _scene("sessile", overrides=EQ21, name="golden-sessile", box_x=5e-3, box_y=2.5e-3, nx=40),
         steps=400),
     GoldenCase(
         "sessile-adami",
-        "the sessile-mid scene with the Adami wall (wall_pressure = 'adami': extrapolated dummy pressure, D10/D14) "
+        "the sessile-mid scene with the Adami wall (wall = 'adami': extrapolated dummy pressure, D10/D14) "
         "instead of the summation wall, after the same 400 steps",
-        builtin_scene("sessile").replace(name="golden-sessile-adami", box_x=5e-3, box_y=2.5e-3, nx=40,
-                                         wall_pressure="adami", h_factor=1.0, wall_layers=3),
+        _scene("sessile", overrides=EQ21 + ("wall=adami",), name="golden-sessile-adami", box_x=5e-3, box_y=2.5e-3,
+               nx=40),
         steps=400),
     GoldenCase(
         "groove-mid",
         "drop relaxing in a sinusoidal groove (Eq. 28, b = 0.3 mm, L = 3.63 mm, groove bottom at the box centre): "
         "2.0 x 1.0 mm lump in a 4 x 2 mm box at 40 x 20, theta_eq = 60 deg against the local tangent, gravity, "
-        "summation wall on the curved floor; state after 200 steps",
-        builtin_scene("groove").replace(name="golden-groove", box_x=4e-3, box_y=2e-3, nx=40, lump_x=2.0e-3,
-                                        lump_y=1.0e-3, groove_amplitude=0.3e-3, groove_wavelength=3.63e-3,
-                                        theta_eq_deg=60.0),
+        "summation wall on the curved floor, the sessile-mid method; state after 200 steps",
+        _scene("groove", overrides=EQ21, name="golden-groove", box_x=4e-3, box_y=2e-3, nx=40, lump_x=2.0e-3,
+               lump_y=1.0e-3, groove_amplitude=0.3e-3, groove_wavelength=3.63e-3, theta_eq_deg=60.0),
         steps=200),
+    GoldenCase(
+        "sessile-paper",
+        "the sessile-mid case with the `paper` preset: Eq. 13 as printed, no D7, the desired line through p' "
+        "(Eq. 27 as printed), Eq. 21, h = dx, three dummy layers; state after 400 steps",
+        _scene("sessile", "paper", name="golden-sessile-paper", box_x=5e-3, box_y=2.5e-3, nx=40),
+        steps=400),
+    GoldenCase(
+        "sessile-refsph",
+        "the sessile-mid case with the `refsph` preset (h = 1.5 dx, five dummy layers, the measured-angle force "
+        "of Eq. 19 read by the fixed-curvature sensor); state after 300 steps",
+        _scene("sessile", "refsph", name="golden-sessile-refsph", box_x=5e-3, box_y=2.5e-3, nx=40),
+        steps=300),
 )
 CASE_BY_NAME = {c.name: c for c in CASES}
 
@@ -136,30 +153,40 @@ class _PairMap:
         return dict(pair_i=self.pair_i, pair_j=self.pair_j)
 
 
+def captured_stages(sim) -> tuple:
+    """The stages a golden step of `sim` holds, in the order they run: the static dummy-dummy pairs (a contact
+    model), then the step's own stages (`Simulation.stages`, each once)."""
+    seen, out = set(), []
+    if sim.contact_on:
+        out.append(STAGE_BY_NAME["wall_pairs"])
+    for st in sim.stages:
+        if st.name not in seen and st.arrays:
+            seen.add(st.name)
+            out.append(st)
+    return tuple(out)
+
+
 def capture_step(sim) -> tuple[dict, dict]:
     """Run one `sim.step()` and return ({stage: {array: ndarray}}, info) with every stage output of that step,
-    taken from the solver (stage "input" is the state at the start of the step).
+    read from `Simulation.outputs()` by the arrays the stage catalogue declares (stage "input" is the state at
+    the start of the step), in original-id order.
 
     The spatial re-sort that a step starts with after a neighbour rebuild is done first, so that the input
     state is the one the stages see.  KDK only (the predictor-corrector evaluates twice a step).
     """
     s = sim.scene
-    if s.integrator != "kdk":
-        raise GoldenError(f"integrator = {s.integrator!r}: the golden step is captured for 'kdk' only")
+    if s.method.numerics.integrator != "kdk":
+        raise GoldenError(f"numerics.integrator = {s.method.numerics.integrator!r}: the golden step is captured "
+                          f"for 'kdk' only")
     if sim.a is None:
         raise GoldenError("capture_step: advance the simulation by at least one step first (a^n is needed)")
-    if sim._resort_pending:
-        sim._sort_and_rebuild()             # the step's own first action, done here to fix the input order
+    if sim.resort_pending:
+        sim.sort_and_rebuild()              # the step's own first action, done here to fix the input order
     nf, nw, n = sim.nf, sim.nw, sim.n
     fp = sim.fluid_props
     ids = fp["ids"].copy()
     order = np.argsort(ids)
     orig = np.concatenate([ids, np.arange(nf, n)])
-    def F(a):                                   # fluid rows, by id
-        return np.asarray(a)[:nf][order]
-
-    def P(a):                                   # all rows: fluid by id, then the dummies
-        return np.concatenate([np.asarray(a)[:nf][order], np.asarray(a)[nf:]])
     out = {"input": dict(
         positions=np.concatenate([sim.x[order], sim.wall_x]), velocities=sim.u[order], acceleration=sim.a[order],
         phase=np.concatenate([fp["phase"][order], np.full(nw, 2, np.int8)]).astype(np.int8),
@@ -178,70 +205,30 @@ def capture_step(sim) -> tuple[dict, dict]:
     if not np.array_equal(sim.fluid_props["ids"], ids):
         raise AssertionError("particles were re-sorted inside the captured step")
     ev = sim.last_eval
-    x_eval = ev.extra["x"]
-    if x_eval is not sim.x:
+    if ev.x is not sim.x:
         raise AssertionError("the last evaluation is not the integrator's evaluation at x^{n+1}")
-    if sim.contact_on:
-        out["boundary_particles"] = dict(is_interface=F(sim.contact_diag["interface"]).astype(bool))
-        cs = sim.contacts
-
-        def vec(name):
-            return np.array([getattr(c, name) for c in cs], np.float64).reshape(len(cs), 2)
-        out["triple_points"] = dict(
-            side=np.array([c.side for c in cs], np.int64), drop=np.array([c.drop for c in cs], np.int64),
-            l=np.array([ids[c.l] for c in cs], np.int64),
-            g=np.array([ids[c.g] if c.g >= 0 else -1 for c in cs], np.int64),
-            p=vec("p"), p_wall=vec("p_wall"), tangent=vec("tangent"), normal=vec("normal"))
-        out["dummy_typing"] = dict(wall_colour=sim.wall_colour.astype(np.int8).copy())
-    crit = sim.last_criteria
-    out["time_step"] = dict(dt_acoustic=np.float64(crit[ACOUSTIC]), dt_capillary=np.float64(crit[CAPILLARY]),
-                            dt_viscous=np.float64(crit[VISCOUS]), dt=np.float64(sim.last_dt))
-    out["integrator_drift"] = dict(u_half=F(ev.extra["u"]), x_new=F(x_eval))
     pg = ev.pairs
     pm = _PairMap(pg.index.i, pg.index.j, pg.F < 0, orig)          # F < 0 exactly inside the cutoff (D9)
-    out["neighbours"] = dict(pm.keys(), rx=pm(pg.rx, odd=True), ry=pm(pg.ry, odd=True), r2=pm(pg.r2))
-    out["kernel"] = dict(pm.keys(), W=pm(pg.W), F=pm(pg.F))
+    outputs = sim.outputs()
     if sim.contact_on:
         di, dj, rx, ry, r2, W, Fd = sim.dd_pairs
         wm = _PairMap(di, dj, Fd < 0, orig)
         out["wall_pairs"] = dict(wm.keys(), rx=wm(rx, odd=True), ry=wm(ry, odd=True), r2=wm(r2), W=wm(W), F=wm(Fd))
-    out["density"] = dict(number_density=F(ev.number_density), density=P(ev.density), volume=P(ev.volume))
-    out["pressure"] = dict(pressure=F(ev.pressure))
-    gh = ev.extra.get("ghost_velocity_by_phase")
-    if sim.summation_wall:
-        w = dict(wall_number_density=ev.extra["wall_number_density"], pressure=np.asarray(ev.pressure)[nf:])
-        if gh is not None:
-            w.update(ghost_liquid=gh[LIQUID], ghost_gas=gh[GAS])
-        out["wall_summation"] = {k: np.array(v, np.float64) for k, v in w.items()}
-    elif nw:
-        byp = ev.extra["wall_pressure_by_phase"]
-        w = dict(pressure_liquid=byp[LIQUID][0], pressure_gas=byp[GAS][0], weight_liquid=byp[LIQUID][1],
-                 weight_gas=byp[GAS][1], pressure=np.asarray(ev.pressure)[nf:])
-        if gh is not None:
-            w.update(ghost_liquid=gh[LIQUID], ghost_gas=gh[GAS])
-        out["wall_extrapolation"] = {k: np.array(v, np.float64) for k, v in w.items()}
-    if ev.grad_c is not None:
-        out["colour_gradient"] = dict(grad_c=P(ev.grad_c))
-        out["normals"] = dict(has_normal=P(ev.has_normal).astype(bool), normals=P(ev.normals))
-        c = dict(curvature_raw=P(ev.curvature_raw))
-        if "other_phase_fraction" in ev.extra:
-            c.update(other_phase_fraction=P(ev.extra["other_phase_fraction"]),
-                     interface_distance=P(ev.extra["interface_distance"]))
-        c["curvature"] = P(ev.curvature)
-        out["curvature"] = c
-        out["surface_tension"] = dict(f_tension=P(ev.extra["f_tension"]))
-    if ev.f_adjust is not None:
-        count = np.zeros(n, np.int64)
-        for idx in ev.extra["adjust_members"]:
-            count[idx] += 1
-        out["adjusting_force"] = dict(f_adjust=P(ev.f_adjust), adjust_count=P(count), f_surface=P(ev.f_surface))
-    pf = dict(pm.keys(), pressure_coefficient=pm(ev.extra["pressure_coefficient"]))
-    if "viscous_coefficient" in ev.extra:
-        pf["viscous_coefficient"] = pm(ev.extra["viscous_coefficient"])
-    pf["f_pair"] = F(ev.f_pair)
-    out["pair_forces"] = pf
-    out["acceleration"] = dict(acceleration=F(ev.acceleration))
-    out["integrator_kick"] = dict(u_new=F(sim.u))
+    for st in captured_stages(sim):
+        if st.name == "wall_pairs":
+            continue
+        got = outputs.get(st.name)
+        if got is None:
+            continue                            # e.g. the adjusting force of a step without contact points
+        d = {}
+        for spec in st.arrays:
+            if spec.name in ("pair_i", "pair_j"):
+                d.update(pm.keys())
+                continue
+            if spec.name not in got:
+                continue
+            d[spec.name] = _to_id_order(spec, got[spec.name], nf, order, ids, pm)
+        out[st.name] = d
     # diagnostics for the manifest
     q2 = pg.r2 * (1.0 / (sim.h * sim.h))
     info = dict(n_fluid=nf, n_dummy=nw, n_pairs=int(len(pm.pair_i)), n_contacts=len(sim.contacts),
@@ -256,6 +243,25 @@ def capture_step(sim) -> tuple[dict, dict]:
         except (ValueError, IndexError, np.linalg.LinAlgError):
             info["contact_angle_deg"] = None
     return out, info
+
+
+def _to_id_order(spec: Array, a, nf, order, ids, pm):
+    """One stage output array in the golden layout of its kind (fluid rows by id, then dummies; pairs by key)."""
+    dt = np.dtype(spec.dtype)
+    if spec.kind == "scalar":
+        return dt.type(a)
+    a = np.asarray(a)
+    if spec.kind == "fluid":
+        v = a[:nf][order]
+    elif spec.kind == "particle":
+        v = np.concatenate([a[:nf][order], a[nf:]])
+    elif spec.kind == "pair":
+        v = pm(a, odd=spec.parity == "odd")
+    else:                                       # dummy, contact: as they are
+        v = a
+    if spec.index:                              # fluid rows -> particle ids (-1 stays)
+        v = np.where(v >= 0, ids[np.maximum(v, 0)], -1)
+    return v.astype(dt, copy=False)
 
 
 def row_scales(arrays: dict, scene: Scene) -> dict:
@@ -306,8 +312,10 @@ def stage_manifest() -> dict:
             d["parity"] = a.parity
         return d
     st = {}
-    for s in (INPUT,) + STEP:
-        st[s.name] = dict(title=s.title, equation=s.equation, evaluated_at=s.at, active=s.when,
+    for s in (INPUT,) + CATALOGUE:
+        if not s.arrays:
+            continue
+        st[s.name] = dict(title=s.title, equation=s.equation, evaluated_at=s.at,
                           functions=list(s.functions), inputs=list(s.inputs), notes=s.notes,
                           rtol=s.rtol, atol_factor=s.atol_factor, arrays={a.name: arr(a) for a in s.arrays})
     return st
@@ -319,7 +327,7 @@ def write_golden(out_dir, cases=CASES, progress=None) -> dict:
     out.mkdir(parents=True, exist_ok=True)
     manifest = dict(
         format=FORMAT, format_version=FORMAT_VERSION, refsph=__version__,
-        stage_order=list(STAGE_ORDER), tolerance_rule=TOLERANCE_RULE, tolerance_justification=TOLERANCE_JUSTIFICATION,
+        stage_order=[], tolerance_rule=TOLERANCE_RULE, tolerance_justification=TOLERANCE_JUSTIFICATION,
         conventions=dict(
             units="SI; 2D, per unit depth (mass kg/m, pair force N/m); float64",
             particle_order="rows of particle arrays: fluid particles by original id 0..Nf-1, then dummies Nf..N-1",
@@ -337,12 +345,14 @@ def write_golden(out_dir, cases=CASES, progress=None) -> dict:
     for case in cases:
         sim = case_simulation(case)
         arrays, info = capture_step(sim)
+        order = [s.name for s in captured_stages(sim)]
+        manifest["stage_order"] += [s for s in order if s not in manifest["stage_order"]]
         d = out / case.name
         d.mkdir(exist_ok=True)
         files = {}
         rows = row_scales(arrays, case.scene)
         row_atol = {}
-        for sname in ("input",) + STAGE_ORDER:
+        for sname in ["input"] + order:
             if sname not in arrays:
                 continue
             stage = STAGE_BY_NAME[sname]
@@ -379,7 +389,8 @@ def write_golden(out_dir, cases=CASES, progress=None) -> dict:
         manifest["cases"][case.name] = dict(
             description=case.description, scene=case.scene.to_dict(), steps_before=case.steps,
             particle_builder=None if case.particles is None else "disk (see description)",
-            stages=[s for s in STAGE_ORDER if s in arrays], **info, files=files,
+            method=case.scene.method.describe().split("\n"), stages=[s for s in order if s in arrays], **info,
+            files=files,
             tolerance_file=f"{case.name}/tolerances.npz",
             tolerance_file_bytes=(d / "tolerances.npz").stat().st_size)
         if progress:

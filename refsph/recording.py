@@ -121,7 +121,7 @@ class FrameLog:
         d = sim.scene.to_dict()
         e("/scene", {"TextDocument:text": json.dumps({"refsph": __version__, "scene": d,
                                                       "active_stages": sim.active_stages}, indent=1)}, True)
-        e("/scene/values", dict(d), True)
+        e("/scene/values", {n: v for n, v, _, _ in sim.scene.field_table(sim.scene)}, True)
         e("/recording", dict(refsph_version=__version__, format=FORMAT, log_every=self.log_every,
                              stages=list(self.stages), n_fluid=sim.nf, n_dummy=sim.nw), True)
         fp = sim.fluid_props
@@ -181,11 +181,11 @@ class FrameLog:
     def _eq21_per_side(self):
         """Sum of f^a_i . tau_w V_i (N/m) over the particles of the contact points of each side."""
         sim = self.sim
-        ev = getattr(sim, "last_eval", None)
+        ev = sim.last_eval
         out = {"left": math.nan, "right": math.nan}
         if ev is None or ev.f_adjust is None:
             return out
-        for c, idx in zip(sim.contacts, ev.extra.get("adjust_members", [])):
+        for c, idx in zip(sim.contacts, ev.adjust_members or []):
             key = "right" if c.side > 0 else "left"
             v = float(np.sum((ev.f_adjust[idx] @ c.tangent) * ev.volume[idx]))
             out[key] = v if math.isnan(out[key]) else out[key] + v
@@ -194,7 +194,7 @@ class FrameLog:
     def log_fields(self):
         """The particle fields and stage entities of the current step (once per step)."""
         sim, e = self.sim, self._emit
-        ev = getattr(sim, "last_eval", None)
+        ev = sim.last_eval
         if ev is None or self._fields_at == sim.step_count:
             return
         self._fields_at = sim.step_count
@@ -212,7 +212,7 @@ class FrameLog:
         if self._on("interface"):
             if has is not None:
                 e("/stages/interface", _points(x[has], 0.5 * dx, phase[has], ids[has]))
-            b = sim.contact_diag.get("interface")
+            b = sim.outputs().get("boundary_particles", {}).get("is_interface")
             if sim.contact_on and b is not None:
                 e("/stages/boundary", _points(x[b], 0.55 * dx, phase[b], ids[b]))
         if has is not None and self._on("normals"):

@@ -323,7 +323,7 @@ def check(path, tol: float = 1e-9, overrides=(), out=print) -> bool:
     every stage is within `tol` (relative)."""
     rec = read_recording(path)
     scene_d, arrays, log_every, stages = recorded_inputs(rec)
-    scene = Scene(**scene_d)
+    scene = Scene.from_dict(scene_d)
     if overrides:
         scene = apply_overrides(scene, list(overrides))
     st = rec.status()

@@ -1,14 +1,7 @@
-"""The solver: one step is an ordered list of the pure stage functions of `kernel`, `fluid`, `walls`,
-`surface_tension`, `timestep` and `integrator`.  `Simulation.evaluate` is one force evaluation and returns
-every stage's output in an `Evaluation`, which observers (invariant checks, recorder) read.
-
-Stage order of one force evaluation:
-  neighbours (Verlet list, rebuilt past half the skin) -> pair geometry (r_ij, W, F: once, shared)
-  -> number density / density (Eq. 6) -> pressure (Eq. 5) -> wall pressure and ghost velocity (Adami 2012)
-  -> colour gradient (Eqs. 10, 12) -> normals (Eq. 11) -> curvature (Eqs. 13-14) -> surface tension (Eq. 9)
-  -> pressure and viscous pair forces (Eqs. 7, 8) -> gravity -> accelerations
-Stages a scene does not need are not called (no walls: no wall stage; sigma = 0: no colour/curvature;
-g = 0: no gravity term); `Simulation.active_stages` lists what runs.
+"""The solver's state and step loop.  The step itself is the ordered stage list of `refsph.pipeline.build_step`
+(built once per Simulation from the scene's method; `Simulation.stages`); `Simulation.evaluate` runs its force
+evaluation alone.  Observers read stage outputs through `Simulation.outputs()` (the last step's
+`{stage: {array: value}}`, solver order) and the `Evaluation` fields, never private attributes.
 """
 from __future__ import annotations
 
@@ -18,23 +11,15 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from . import GAS, LIQUID, WALL
-from .fluid import (equation_of_state, tait_internal_energy, harmonic_mean_viscosity, number_density, pair_velocity_difference,
-                    pressure_pair_coefficient, reference_density, scatter_pair_forces, summation_density,
-                    viscous_pair_coefficient)
-from .fluid import accelerations
+from .fluid import tait_internal_energy, harmonic_mean_viscosity, reference_density
 from .kernel import SUPPORT, kernel, kernel_pair_values, lattice_kernel_sum
 from ._perf import tune_malloc
 from .neighbours import PairIndex, VerletList, row_norm2, spatial_order
-from .scene import Scene, SceneError
+from .scene import Scene
 from .scenes import build
-from .surface_tension import (colour_gradient, colour_pairs, curvature, curvature_at_interface, curvature_renormalised,
-                              interface_distance, interface_particles, other_phase_fraction,
-                              surface_tension_force, unit_normals)
 from .timestep import select_time_step, time_step_criteria
-from .walls import dummy_pressure, dummy_static_number_density, wall_ghost_velocity, wall_pressure_by_phase
-from .integrator import kick_drift_kick_step, predictor_corrector_step
-from .contact.virtual_interface import (adjusting_force, anchor_through_p, drop_curvature_near, shifted_lines,
-                                        type_dummies, typing_offsets)
+from .walls import dummy_static_number_density
+from . import pipeline
 
 
 class InstabilityError(RuntimeError):
@@ -57,25 +42,59 @@ class PairGeometry:
 
 
 @dataclass
+class Band:
+    """The interface band of one evaluation in its own index space (pairs touching a particle with a possible
+    other-colour neighbour; `nodes` are the global ids of its particles, in global order)."""
+    nodes: np.ndarray
+    index: PairIndex
+    rx: np.ndarray
+    ry: np.ndarray
+    r2: np.ndarray
+    W: np.ndarray
+    F: np.ndarray
+    dummy: np.ndarray
+
+
+@dataclass
 class Evaluation:
-    """Every stage output of one force evaluation (arrays over all N particles unless noted)."""
-    pairs: PairGeometry
-    number_density: np.ndarray        # sum_j W_ij (1/m^2)
-    density: np.ndarray               # fluid: Eq. 6; dummies: colour density (rho_l/rho_g) or 0
-    volume: np.ndarray                # V_i = 1/n_i (m^2); dummies: 1/n_w (summation wall, D15) or 1/lattice sum (D10)
-    pressure: np.ndarray              # fluid: Eq. 5; dummies: own Tait law (D15) or Adami extrapolation
-    ghost_velocity: np.ndarray | None  # (Nw, 2) no-slip ghost velocity of dummies
-    grad_c: np.ndarray | None = None   # (N, 2) Eq. 12
+    """One force evaluation: its inputs (x, u), the per-stage outputs `out[stage][array]` (solver order), and
+    the main arrays as fields (over all N particles unless noted)."""
+    x: np.ndarray                               # (Nf, 2) fluid positions evaluated at
+    u: np.ndarray                               # (Nf, 2) fluid velocities evaluated at
+    out: dict = field(default_factory=dict)     # {stage name: {array name: value}}
+    pairs: PairGeometry | None = None
+    number_density: np.ndarray | None = None    # sum_j W_ij (1/m^2)
+    density: np.ndarray | None = None           # fluid: Eq. 6; dummies: colour density (rho_l/rho_g) or 0
+    volume: np.ndarray | None = None            # V_i = 1/n_i (m^2); dummies: 1/n_w (D15) or 1/lattice sum (D10)
+    pressure: np.ndarray | None = None          # fluid: Eq. 5; dummies: own Tait law (D15) or extrapolation
+    ghost_velocity: np.ndarray | None = None    # (Nw, 2) no-slip ghost velocity of dummies
+    grad_c: np.ndarray | None = None            # (N, 2) Eq. 12
     has_normal: np.ndarray | None = None
-    normals: np.ndarray | None = None  # (N, 2) Eq. 11
-    curvature: np.ndarray | None = None  # Eq. 13 (referred to the interface if curvature_correction)
-    curvature_raw: np.ndarray | None = None  # Eq. 13 as in the paper
-    f_surface: np.ndarray | None = None  # (N, 2) Eq. 9, force per volume
-    f_adjust: np.ndarray | None = None   # (N, 2) Eq. 21 adjusting force per volume (included in f_surface)
-    f_pair: np.ndarray | None = None     # (N, 2) pressure + viscous force (N/m) from Eqs. 7-8
-    acceleration: np.ndarray | None = None  # (Nf, 2)
-    extra: dict = field(default_factory=dict)  # x, u (the evaluation's inputs) and intermediate stage outputs kept
-    #                                             for observers (port kit: refsph.golden)
+    normals: np.ndarray | None = None           # (N, 2) Eq. 11
+    curvature: np.ndarray | None = None         # Eq. 13 (referred to the interface with D7)
+    curvature_raw: np.ndarray | None = None     # Eq. 13 before D7
+    f_surface: np.ndarray | None = None         # (N, 2) Eq. 9 (+ the adjusting force), force per volume
+    f_adjust: np.ndarray | None = None          # (N, 2) adjusting force per volume (included in f_surface)
+    f_pair: np.ndarray | None = None            # (N, 2) pressure + viscous force (N/m) from Eqs. 7-8
+    acceleration: np.ndarray | None = None      # (Nf, 2)
+    # working arrays handed from stage to stage (not an observer interface)
+    rho_f: np.ndarray | None = None
+    uall: np.ndarray | None = None
+    p_override: tuple | None = None
+    u_override: tuple | None = None
+    band: Band | None = None
+    adjust_members: list | None = None
+
+
+@dataclass
+class StepContext:
+    """What the stages of one step hand to each other: dt, the current evaluation, the step-level outputs."""
+    out: dict = field(default_factory=dict)
+    ev: Evaluation | None = None
+    dt: float | None = None
+    dt_name: str | None = None
+    dt_criteria: dict | None = None
+    old_contacts: list | None = None
 
 
 def _finite_sum(a) -> bool:
@@ -84,20 +103,14 @@ def _finite_sum(a) -> bool:
         return bool(np.isfinite(a.sum()))
 
 
-def _spread(a, nodes, n, fill=0):
-    """A band array (one row per band node) as an n-row array, `fill` off the band."""
-    out = np.full((n,) + a.shape[1:], fill, dtype=a.dtype)
-    out[nodes] = a
-    return out
-
-
 class Simulation:
-    """State + walls + neighbour list for one Scene; `step()` advances by one time step."""
+    """State + walls + neighbour list for one Scene; `step()` runs the stage list once."""
 
     def __init__(self, scene: Scene, particles=None):
         """`particles` = (fluid positions, fluid phases, Walls or None) replaces the scene builder's lattice
         (e.g. a disk instead of the square lump); None builds them from the scene."""
         self.scene = s = scene
+        num = s.method.numerics
         tune_malloc()
         pos_f, phase_f, walls = build(s) if particles is None else particles
         self.walls = walls
@@ -110,15 +123,13 @@ class Simulation:
         self.boxsize = (s.box_x, s.box_y) if self.periodic else None
         self.gravity_vec = np.array([0.0, -s.gravity]) if s.gravity > 0 else None
         self.surface_tension_on = s.sigma > 0
-        self.viscous_on = s.mu_l > 0 or s.mu_g > 0
         self.w_self = float(kernel(0.0, self.h))
         self.lattice_sum = lattice_kernel_sum(self.h, self.dx)
         liq = phase_f == LIQUID
         # per-fluid-particle constants (permuted with the particles on spatial sorts)
         rho_nom = np.where(liq, s.rho_l, s.rho_g)
-        self.c_phase = {LIQUID: s.c_l, GAS: s.c_gas}
-        c = np.where(liq, s.c_l, s.c_gas)
-        gamma = np.where(liq, s.gamma_l, s.gamma_g)
+        c = np.where(liq, num.c_l, s.c_gas)
+        gamma = np.where(liq, num.gamma_l, num.gamma_g)
         rho0 = reference_density(rho_nom, self.dx, self.lattice_sum)   # deviation D4
         self.fluid_props = dict(
             mass=rho_nom * self.dx ** 2, rho0=rho0, gamma=gamma, c=c,
@@ -137,21 +148,22 @@ class Simulation:
             self.wall_x = np.zeros((0, 2))
             self.wall_colour = np.zeros(0, np.int8)
             self.wall_rho = np.zeros(0)
-        self.summation_wall = walls is not None and s.wall_pressure == "summation"
+        from .method import SummationWall
+        self.summation_wall = walls is not None and isinstance(s.method.wall, SummationWall)
         if self.summation_wall:
             # deviation D15: dummies are fixed particles with their own number density and Tait law
             self.wall_nd_static = dummy_static_number_density(self.wall_x, self.h)
             self.wall_n0 = self._initial_dummy_number_density(pos_f)
-            self.wall_B = s.rho_g * s.c_gas ** 2 / s.gamma_g
-        self.c_max = max(s.c_l, s.c_gas)
+            self.wall_B = s.rho_g * s.c_gas ** 2 / num.gamma_g
+        self.c_max = max(num.c_l, s.c_gas)
         self.rho_min = min(s.rho_l, s.rho_g)
         mus = [(s.rho_l, s.mu_l), (s.rho_g, s.mu_g)]
         self.rho_over_mu_min = min((r / m for r, m in mus if m > 0), default=math.inf)
-        self.verlet = VerletList(SUPPORT * self.h, s.skin * self.h, self.boxsize, exclude_from=nf)
-        # contact angle (section 3): dummies are re-typed every step and carry normals, so the colour stages
+        self.verlet = VerletList(SUPPORT * self.h, num.skin * self.h, self.boxsize, exclude_from=nf)
+        # contact model (section 3): dummies are re-typed every step and carry normals, so the colour stages
         # also need the (static) dummy-dummy pairs
-        self.contact_on = bool(s.contact_angle and walls is not None)
-        self.contacts, self.contact_diag = [], {}
+        self.contact_on = bool(s.contact_on and walls is not None)
+        self.contacts, self.contact_lines = [], []
         self.young_integral = np.zeros(0)          # D23: per contact point, in units of sigma
         if self.contact_on:
             from .neighbours import find_pairs
@@ -162,12 +174,16 @@ class Simulation:
             W, F = kernel_pair_values(r2, self.h)
             self.dd_pairs = (dd.i + nf, dd.j + nf, rx, ry, r2, W, F)
             self.wall_colour[:] = GAS
-            self._set_wall_colour(self.wall_colour)
-        self._resort_pending = True
+            self.set_wall_colour(self.wall_colour)
+        self.resort_pending = True
         self.dt0 = None
         self.last_dt, self.last_criterion, self.last_criteria = None, None, None
+        self.last_eval = None
+        self.last_step = StepContext()
         self.evaluations = 0
-        self.active_stages = self._active_stages()
+        self.stages = pipeline.build_step(s, walls is not None)
+        self.evaluation_stages = pipeline.evaluation_stages(s, walls is not None)
+        self.active_stages = pipeline.describe(self.stages)
 
     def _initial_dummy_number_density(self, pos_f):
         """n0_w = sum_j W_wj over the initial fluid lattice and all dummies (the summation wall's reference)."""
@@ -178,7 +194,7 @@ class Simulation:
         W, _ = kernel_pair_values(sp.data ** 2, self.h)
         return self.wall_nd_static + self.w_self + np.bincount(sp.row, W, nw)
 
-    def _set_wall_colour(self, colour):
+    def set_wall_colour(self, colour):
         """Dummy colour types (0 gas, 1 liquid, -1 none) and their colour densities (Fig. 4)."""
         self.wall_colour = np.asarray(colour, np.int8)
         self.wall_rho = self.colour_density(self.wall_colour)
@@ -190,41 +206,9 @@ class Simulation:
 
     def typing_reach(self):
         """How far from the wetted wall segment the typing colours dummies liquid: 3h + the wall's layers."""
-        return SUPPORT * self.h + self.scene.wall_layers * self.dx
+        return SUPPORT * self.h + self.scene.method.wall.layers * self.dx
 
     # ------------------------------------------------------------------------------------------------
-    def _active_stages(self):
-        st = ["neighbours", "kernel", "density (Eq. 6)", "pressure (Eq. 5)"]
-        if self.walls is not None:
-            st.append("wall pressure (summation wall, D15)" if self.summation_wall
-                      else "wall pressure (Adami 2012, per phase D14)")
-            if self.scene.wall_slip == "no-slip":
-                st.append("wall ghost velocity (no-slip)")
-        if self.contact_on:
-            st += ["boundary particles / triple points (section 3.3, " + self.scene.contact_detection + ")",
-                   "dummy typing (virtual interface, Eq. 27)"]
-        if self.surface_tension_on:
-            st += ["colour gradient (Eqs. 10, 12)", "normals (Eq. 11)",
-                   "curvature (Eqs. 13-14" + (")" if self.scene.curvature_scheme == "paper" else ", renormalised D8)")]
-            if self.scene.curvature_correction:
-                st.append("curvature at interface (D7)")
-            st.append("surface tension (Eq. 9)")
-            if self.contact_on:
-                v = self.scene.adjust_variant
-                st.append({"paper": "adjusting force (Eq. 21)", "kink": "adjusting force (Eq. 21, kink D16)",
-                           "young": "adjusting force (Eq. 19 at the measured angle, D19"
-                                    + (" + integral D23" if self.scene.young_integral_time > 0 else "")
-                                    + (" + line friction D24" if self.scene.young_line_friction > 0 else "")
-                                    + (f", gain {self.scene.young_gain:g} D26" if self.scene.young_gain != 1 else "")
-                                    + (", fixed-curvature angle D27" if self.scene.young_sensor == "arc" else "")
-                                    + ")"}[v])
-        st += ["pressure force (Eq. 7)"]
-        if self.scene.mu_l > 0 or self.scene.mu_g > 0:
-            st.append("viscous force (Eq. 8)")
-        if self.gravity_vec is not None:
-            st.append("gravity")
-        st += ["time step (Eqs. 15-17)", f"integrator ({self.scene.integrator})"]
-        return st
 
     @property
     def phase(self):
@@ -238,14 +222,22 @@ class Simulation:
     def all_positions(self, x=None):
         return np.concatenate([self.x if x is None else x, self.wall_x])
 
+    def outputs(self) -> dict:
+        """The stage outputs of the last step: {stage name: {array name: value}} in solver order (the step-level
+        stages of the last step, then the force stages of the last evaluation)."""
+        out = dict(self.last_step.out)
+        if self.last_eval is not None:
+            out.update(self.last_eval.out)
+        return out
+
     # ------------------------------------------------------------------------------------------------
-    def _sort_and_rebuild(self):
+    def sort_and_rebuild(self):
         """Spatially sort the fluid particles (cache locality), wrap periodic positions, rebuild pairs."""
         if self.periodic:
             L = np.array(self.boxsize)
             self.x = np.mod(self.x, L)
             self.x = np.where(self.x >= L, self.x - L, self.x)
-        order = spatial_order(self.x, (SUPPORT + self.scene.skin) * self.h)
+        order = spatial_order(self.x, (SUPPORT + self.scene.method.numerics.skin) * self.h)
         self.x, self.u = self.x[order], self.u[order]
         if self.a is not None:
             self.a = self.a[order]
@@ -254,10 +246,10 @@ class Simulation:
         # the last evaluation's arrays are in the old order: drop it, so that the contact-line stage (which
         # reads its interface flags and pairs) re-evaluates in the new order instead of mixing the two
         self.last_eval = None
-        self._build_pairs(self.all_positions())
-        self._resort_pending = False
+        self.build_pairs(self.all_positions())
+        self.resort_pending = False
 
-    def _build_pairs(self, xall):
+    def build_pairs(self, xall):
         pl = self.verlet.build(xall)
         nf, n = self.nf, self.n
         i, j = pl.i, pl.j
@@ -268,11 +260,11 @@ class Simulation:
         if self.nw:                         # their index subsets by the fluid's phase, fixed until the next build
             fi, wj = i[self.fw], j[self.fw]
             lp = self.fluid_props["phase"][fi] == LIQUID
-            self._fw_sets = dict(fi=fi, wj=wj, k=wj - nf, liq=lp, liq_at=np.nonzero(lp)[0],
+            self.fw_sets = dict(fi=fi, wj=wj, k=wj - nf, liq=lp, liq_at=np.nonzero(lp)[0],
                                  fw_l=self.fw[lp], fw_g=self.fw[~lp],
                                  fi_l=fi[lp], wj_l=wj[lp], k_l=wj[lp] - nf,
                                  fi_g=fi[~lp], wj_g=wj[~lp], k_g=wj[~lp] - nf)
-            if self.scene.wall_slip == "no-slip":
+            if self.scene.method.wall.slip == "no-slip":
                 muij[self.fw] = mu[i[self.fw]]        # the fluid's own viscosity against the wall
             else:
                 muij[self.fw] = 0.0                   # free-slip: walls drop out of the viscous term
@@ -315,11 +307,12 @@ class Simulation:
             self.band_dummy = self.band_nodes >= nf
         self.pair_count = len(i)
 
-    def _pairs_for(self, x):
+    def pairs_for(self, x):
+        """The pair geometry at fluid positions x (rebuilds the Verlet list past half the skin)."""
         xall = self.all_positions(x)
         if self.verlet.needs_rebuild(xall):
-            self._build_pairs(xall)
-            self._resort_pending = True
+            self.build_pairs(xall)
+            self.resort_pending = True
         pl, pi = self.verlet.pairs, self.pair_index
         xs, ys = np.ascontiguousarray(xall[:, 0]), np.ascontiguousarray(xall[:, 1])
         rx = pi.gather_i(xs)
@@ -335,186 +328,40 @@ class Simulation:
         return PairGeometry(pi, rx, ry, r2, W, F)
 
     # ------------------------------------------------------------------------------------------------
-    def evaluate(self, x, u) -> Evaluation:
-        """One force evaluation at fluid positions x and velocities u: every stage, in order."""
-        s, nf, nw, n = self.scene, self.nf, self.nw, self.n
-        fp = self.fluid_props
-        pg = self._pairs_for(x)
-        pi = pg.index
-        i, j = pi.i, pi.j
-        # density (Eq. 6) and pressure (Eq. 5)
-        nd = number_density(pi, pg.W, self.w_self)
-        rho_f = summation_density(fp["mass"], nd[:nf])
-        V_f = 1.0 / nd[:nf]
-        P_f = equation_of_state(rho_f, fp["rho0"], fp["c"], fp["gamma"], s.p_b)      # Eq. 5, per phase
-        P = np.empty(n)
-        P[:nf] = P_f
-        V = np.empty(n)
-        V[:nf] = V_f
-        V[nf:] = 1.0 / self.lattice_sum    # V_w = the lattice volume 1/sum W (not dx^2: a 2.7e-4 mismatch of
-        #                                    P V^2 at P_b pushes near-wall gas; deviation D10)
-        rho = np.concatenate([rho_f, self.wall_rho])
-        ghost = None
-        uall = np.empty((n, 2))
-        uall[:nf] = u
-        p_override = u_override = None
-        kept = {}                            # intermediate stage outputs kept for observers (port kit)
-        if nw:
-            fw, c = self.fw, self._fw_sets
-            fi, wj, k, liq_pair = c["fi"], c["wj"], c["k"], c["liq"]
-            Wfw = pg.W[fw]
-            W_l, W_g = pg.W[c["fw_l"]], pg.W[c["fw_g"]]
-            if self.summation_wall:
-                # dummies: fixed particles with their own number density and Tait law (D15)
-                n_w = nd[nf:] + self.wall_nd_static
-                P[nf:] = dummy_pressure(n_w, self.wall_n0, self.wall_B, s.gamma_g, s.p_b)
-                V[nf:] = 1.0 / n_w
-                kept["wall_number_density"] = n_w
-                if s.wall_slip == "no-slip":
-                    swl = np.bincount(c["k_l"], W_l, nw)
-                    swg = np.bincount(c["k_g"], W_g, nw)
-            else:
-                # dummies: one pressure (and ghost velocity) per fluid phase, each fluid particle sees its own (D14)
-                byp = wall_pressure_by_phase(fi, wj, Wfw, pg.rx[fw], pg.ry[fw], P, rho, self.gravity_vec, nw, nf,
-                                             fp["phase"])
-                (Pl, swl), (Pg, swg) = byp[LIQUID], byp[GAS]
-                P[nf:] = np.where(swl > 0, Pl, Pg)                   # reported: the liquid's where it sees liquid
-                kept["wall_pressure_by_phase"] = byp
-                p_override = (fw, np.where(liq_pair, Pl[k], Pg[k]) * V[nf] ** 2)
-            if s.wall_slip == "no-slip":
-                # ghost velocity per fluid phase (D14), used in the viscous term only
-                gl = wall_ghost_velocity(c["fi_l"], c["wj_l"], W_l, uall, swl, nw, nf)
-                gg = wall_ghost_velocity(c["fi_g"], c["wj_g"], W_g, uall, swg, nw, nf)
-                ghost = np.where((swl > 0)[:, None], gl, gg)
-                kept["ghost_velocity_by_phase"] = {LIQUID: gl, GAS: gg}
-                ug = gg[k]                                           # u_j seen by i: its own phase's ghost
-                ug[c["liq_at"]] = gl[c["k_l"]]
-                u_override = (fw, ug)
-            uall[nf:] = 0.0
-        ev = Evaluation(pg, nd, rho, V, P, ghost)
-        ev.extra["x"] = x
-        ev.extra["u"] = u
-        ev.extra.update(kept)
-        # surface tension (Eqs. 9-14) on the interface band only
-        if self.surface_tension_on:
-            self._surface_tension(ev)
-        # pressure (Eq. 7) + viscous (Eq. 8) pair forces, one scatter
-        V2 = V * V
-        sp = pressure_pair_coefficient(pi, pg.F, P * V2, p_override)    # Eq. 7: g_ij = -s r_ij
-        if self.viscous_on:                                             # Eq. 8: g_ij = v u_ij
-            dux, duy = pair_velocity_difference(pi, uall, u_override)
-            vp = viscous_pair_coefficient(pi, pg.F, pg.r2, self.mu_ij, V2, s.viscosity_eta2 * self.h ** 2)
-            gx, gy = dux, duy                                           # in place: u_ij is not kept
-            gx *= vp
-            t = sp * pg.rx
-            gx -= t
-            gy *= vp
-            np.multiply(sp, pg.ry, out=t)
-            gy -= t
-            ev.extra["viscous_coefficient"] = vp
-        else:
-            gx, gy = -sp * pg.rx, -sp * pg.ry
-        ev.extra["pressure_coefficient"] = sp
-        fpair = scatter_pair_forces(pi, gx, gy)
-        acc = accelerations(fpair[:nf], fp["mass"], None if ev.f_surface is None else ev.f_surface[:nf], rho_f,
-                            self.gravity_vec)
-        ev.f_pair, ev.acceleration = fpair, acc
-        self.evaluations += 1
-        self.last_eval = ev
-        return ev
 
-    def _surface_tension(self, ev: Evaluation):
-        s, pg = self.scene, ev.pairs
-        bp, bi = self.band_pairs, self.band_index
+    def band_view(self, ev) -> Band:
+        """The interface band's pair geometry for this evaluation (the dummy-dummy part, fixed, filled once per
+        rebuild: each evaluation writes only the fluid part)."""
+        pg = ev.pairs
+        bp = self.band_pairs
         if self.contact_on:
             for a, buf in zip((pg.rx, pg.ry, pg.r2, pg.W, pg.F), self._band_geometry):
                 np.take(a, bp, out=buf[:len(bp)])
             rx, ry, r2, W, F = self._band_geometry
         else:
             rx, ry, r2, W, F = pg.rx[bp], pg.ry[bp], pg.r2[bp], pg.W[bp], pg.F[bp]
-        # Eqs. 9-14 run in the band's index space (`band_nodes`, local ids); the results are spread back to all
-        # n particles at the end (zero off the band, as the sums over band pairs give there)
-        nodes, n = self.band_nodes, self.n
-        V_b = ev.volume[nodes]
-        L = None
-        if s.colour_gradient_correction:                 # D22 (experimental): L^-1 gradC over all neighbours
-            from .surface_tension import gradient_correction_matrix
-            L = gradient_correction_matrix(pg.index, pg.F, pg.rx, pg.ry, ev.volume)[nodes]
+        return Band(self.band_nodes, self.band_index, rx, ry, r2, W, F, self.band_dummy)
 
-        def tension(col, rho_b):
-            """Eqs. 10-14 and 9 in the band for one colouring: (gradC, has, normals, raw kappa, kappa, fs, frac,
-            dist), frac and dist None without the D7 correction."""
-            cross = colour_pairs(bi, W, col)
-            cp = bi.subset(cross)
-            gradC = colour_gradient(cp, F[cross], rx[cross], ry[cross], rho_b, V_b)
-            has = interface_particles(bi, cross)
-            if L is not None:
-                from .surface_tension import corrected_colour_gradient
-                gradC = corrected_colour_gradient(gradC, L, has)
-            normals, _ = unit_normals(gradC, has)
-            use = bi.gather_i(has) & bi.gather_j(has) & (W > 0)
-            if s.curvature_scheme == "paper":
-                kappa = curvature(bi.subset(use), F[use], rx[use], ry[use], r2[use], normals, has, col, V_b)
-            else:
-                kappa = curvature_renormalised(bi.subset(use), F[use], rx[use], ry[use], normals, has, col, V_b)
-            raw, frac, dist = kappa, None, None
-            if s.curvature_correction:
-                frac = other_phase_fraction(bi, W, cross, V_b)
-                dist = interface_distance(frac, self.h)
-                kappa = curvature_at_interface(kappa, dist)
-            fs = surface_tension_force(kappa, gradC, s.sigma, has)
-            fs[self.band_dummy] = 0.0            # dummies are fixed: they carry normals, not forces
-            return gradC, has, normals, raw, kappa, fs, frac, dist
+    # ------------------------------------------------------------------------------------------------
+    def new_evaluation(self, x, u) -> Evaluation:
+        return Evaluation(x, u)
 
-        gradC, has, normals, raw, kappa, fs, frac, dist = tension(self.colour[nodes], ev.density[nodes])
-        ev.curvature_raw = _spread(raw, nodes, n)
-        if s.curvature_correction:
-            ev.extra["other_phase_fraction"] = _spread(frac, nodes, n)
-            ev.extra["interface_distance"] = _spread(dist, nodes, n, interface_distance(np.zeros(1), self.h)[0])
-        samples = self.shifted_typings() if s.typing_samples > 1 else None
-        if samples:                              # deviation D28: Eq. 9 averaged over the shifted typings
-            phase, nf = self.fluid_props["phase"], self.nf
-            rho_f = ev.density[:nf]
-            fs = np.zeros_like(fs)
-            for c in samples:
-                wr = self.colour_density(c)
-                fs += tension(np.concatenate([phase, c])[nodes], np.concatenate([rho_f, wr])[nodes])[5]
-            fs /= len(samples)
-        gradC, has, normals, kappa, fs = (_spread(a, nodes, n) for a in (gradC, has, normals, kappa, fs))
-        ev.extra["f_tension"] = fs               # Eq. 9 alone (f_surface adds the adjusting force)
-        ev.grad_c, ev.has_normal, ev.normals, ev.curvature, ev.f_surface = gradC, has, normals, kappa, fs
-        if self.contact_on and self.contacts:
-            nf = self.nf
-            liq = np.zeros(self.n, bool)
-            liq[:nf] = self.fluid_props["phase"] == LIQUID
-            xall = self.all_positions(ev.extra["x"])
-            r_v = s.adjust_radius * self.h
-            kref = None
-            if s.adjust_variant == "kink":                                  # deviation D16
-                kref = drop_curvature_near(xall, liq, has, kappa, self.contacts, r_v)
-                ev.extra["adjust_kappa_ref"] = np.array(kref)
-            if s.adjust_variant == "young":                                 # deviation D19
-                fa, members, forces = self._young_force(ev, xall, liq, has, gradC, r_v)
-            else:
-                fa, members = adjusting_force(xall, liq, has, kappa, np.sqrt(row_norm2(gradC)), self.contacts,
-                                              r_v, s.adjust_delta * s.sigma, kref)
-            ev.f_adjust = fa
-            ev.extra["adjust_members"] = members
-            ev.f_surface = fs + fa
+    def finish_evaluation(self, ev: Evaluation):
+        self.evaluations += 1
+        self.last_eval = ev
 
-    def shifted_typings(self):
-        """Deviation D28: the dummy colours of the `typing_samples` typings with the desired lines of this step
-        (`contact_lines`) shifted along the wall by `typing_offsets` (flat floor), once per step."""
-        s, lines = self.scene, getattr(self, "contact_lines", None)
-        if not lines:
-            return None
-        if getattr(self, "_shifted_for", None) is not lines:
-            theta_in = s.theta_eq_deg + s.delta_theta_deg
-            reach = self.typing_reach()
-            self._shifted = [type_dummies(self.wall_x, shifted_lines(lines, d), theta_in, reach=reach)
-                             for d in typing_offsets(s.typing_samples, self.dx)]
-            self._shifted_for = lines
-        return self._shifted
+    def evaluate(self, x, u) -> Evaluation:
+        """One force evaluation at fluid positions x and velocities u: the force stages of the step, in order."""
+        ev = self.new_evaluation(x, u)
+        ctx = StepContext(ev=ev)
+        for st in self.evaluation_stages:
+            st.run(self, ctx)
+        self.finish_evaluation(ev)
+        return ev
+
+    def current_evaluation(self) -> Evaluation:
+        """The last evaluation (at the current state between steps), evaluated now if there is none."""
+        return self.last_eval if self.last_eval is not None else self.evaluate(self.x, self.u)
 
     def young_interface_points(self, ev):
         """The interface points the measured-angle force (D19) reads its angles from: midpoints of this
@@ -528,132 +375,31 @@ class Simulation:
             self._lg_pairs = fluid[ph[pi.i[fluid]] != ph[pi.j[fluid]]]
             self._lg_pairs_of = pi
         ff = self._lg_pairs[pg.r2[self._lg_pairs] < (1.5 * self.dx) ** 2]
-        return interface_points(ev.extra["x"], self.fluid_props["phase"], pi.i[ff], pi.j[ff], self.dx)
-
-    def _young_force(self, ev, xall, liq, has, gradC, r_v):
-        """Variant 'young' (D19): the contact angles measured from this evaluation's liquid-gas pairs closer
-        than 1.5 dx (`young_interface_points`), then Eq. 19 spread over Omega_tri."""
-        from .contact.virtual_interface import contact_angles_at, contact_angles_at_curved, young_adjusting_force
-        s, nf = self.scene, self.nf
-        pts = self.young_interface_points(ev)
-        band = (s.young_band, s.young_band + 4.5)
-        kband = s.young_curvature_band if s.young_sensor == "arc" else None         # deviation D27
-        if self.walls.curve is not None:                  # against the local tangent (curved floor, Eq. 30)
-            th, cross = contact_angles_at_curved(pts, self.contacts, self.walls.curve, self.dx, band=band,
-                                                 crossings=True, curvature_band=kband)
-            ev.extra["adjust_fit_crossing"] = cross                                 # for D25's anchor
-        else:
-            th = contact_angles_at(pts, self.contacts, self.walls.fluid_region[2], self.dx, band=band,
-                                   curvature_band=kband)
-        integral = self.young_integral if s.young_integral_time > 0 else None       # deviation D23
-        uall = None
-        if s.young_line_friction > 0:                                                # deviation D24
-            uall = np.zeros((self.n, 2))
-            uall[:nf] = ev.extra["u"]
-        fa, members, forces = young_adjusting_force(xall, liq, has, np.sqrt(row_norm2(gradC)), ev.volume,
-                                                    self.contacts, r_v, s.sigma, s.theta_eq_deg, th, integral,
-                                                    uall, s.young_line_friction, s.young_gain)
-        ev.extra["adjust_theta_measured"] = np.array(th)
-        ev.extra["adjust_young_force"] = np.array(forces)
-        return fa, members, forces
+        return interface_points(ev.x, self.fluid_props["phase"], pi.i[ff], pi.j[ff], self.dx)
 
     # ------------------------------------------------------------------------------------------------
     def time_step(self):
         """Eqs. 15-17 at the current state; returns (dt, limiting criterion, all criteria)."""
-        s = self.scene
+        num = self.scene.method.numerics
         umax = float(np.sqrt(np.max(row_norm2(self.u), initial=0.0)))
         if not np.isfinite(umax):
             self.check_invariants()          # names the particles with non-finite velocities
-        crit = time_step_criteria(self.h, self.c_max, umax, self.rho_min, s.sigma, self.rho_over_mu_min,
-                                  s.cfl_c, s.cfl_s, s.cfl_mu)
+        crit = time_step_criteria(self.h, self.c_max, umax, self.rho_min, self.scene.sigma, self.rho_over_mu_min,
+                                  num.cfl_c, num.cfl_s, num.cfl_mu)
         dt, name = select_time_step(crit)
         return dt, name, crit
 
-    def update_contact_line(self):
-        """Section 3.3 + Fig. 4, once per step: triple points from the current state, then dummy typing."""
-        s = self.scene
-        ev = self.last_eval if getattr(self, "last_eval", None) is not None else self.evaluate(self.x, self.u)
-        if self.a is None and s.integrator == "kdk":
-            self.a = ev.acceleration
-        old = self.contacts
-        integral_on = s.adjust_variant == "young" and s.young_integral_time > 0         # deviation D23
-        if integral_on:
-            # the last step's integral update (at its measured angles and dt), here so that a checkpoint
-            # between steps holds the integral its last evaluation used
-            from .contact.virtual_interface import carry_young_integral, young_integral_step
-            th = ev.extra.get("adjust_theta_measured")
-            if old and th is not None and len(th) == len(self.young_integral) and self.last_dt is not None:
-                self.young_integral = young_integral_step(self.young_integral, s.theta_eq_deg, th, self.last_dt,
-                                                          s.young_integral_time, s.young_integral_window,
-                                                          s.young_integral_deadband)
-        self.contacts = self.find_contact_points(ev)
-        if integral_on:
-            self.young_integral = carry_young_integral(old, self.young_integral, self.contacts, 3.0 * self.dx)
-        theta_in = s.theta_eq_deg + s.delta_theta_deg                 # Eq. 27
-        lines = self.contacts
-        if s.virtual_line_anchor == "fit":                            # deviation D25: at the fit's crossing
-            from .contact.curved import anchor_at_fit_crossing, anchor_through_p_curved
-            cross = ev.extra.get("adjust_fit_crossing")
-            lines = []
-            for c in self.contacts:
-                at = _matching_crossing(c, old, cross, 3.0 * self.dx)
-                lines.append(anchor_at_fit_crossing(c, at, self.walls.curve) if at is not None
-                             else anchor_through_p_curved(c, theta_in, self.walls.curve))
-        elif s.virtual_line_anchor == "p":                            # deviation D17: the line passes through p
-            if self.walls.curve is not None:
-                from .contact.curved import anchor_through_p_curved
-                lines = [anchor_through_p_curved(c, theta_in, self.walls.curve) for c in self.contacts]
-            else:
-                lines = [anchor_through_p(c, theta_in) for c in self.contacts]
-        if s.typing_play > 0:                                          # deviation D29: a play on the lines
-            from .contact.virtual_interface import play_lines
-            lines = play_lines(lines, getattr(self, "contact_lines", None) or [], s.typing_play * self.dx,
-                               3.0 * self.dx)
-        self.contact_lines = lines
-        reach = self.typing_reach()
-        if self.walls.curve is not None:                              # curved floor (section 4.3)
-            from .contact.curved import type_dummies_curved
-            colour = type_dummies_curved(self.walls, lines, theta_in, reach)
-        else:
-            colour = type_dummies(self.wall_x, lines, theta_in, reach=reach)
-        self._set_wall_colour(colour)
-
-    def find_contact_points(self, ev):
-        """Section 3.3 on the floor: interface particles (the first-layer rule: an other-colour neighbour, or
-        the Dilts arc test), then l, g, p and p' for every contact point of every drop."""
-        from .contact.boundary import contact_points_flat, dilts_boundary
-        from .contact.virtual_interface import ContactPoint
-        if self.walls.curve is not None:                              # curved floor (section 4.3)
-            from .contact.curved import find_contact_points_curved
-            return find_contact_points_curved(self, ev)
-        s, nf = self.scene, self.nf
-        phase = self.fluid_props["phase"]
-        if s.contact_detection == "dilts":
-            xall = self.all_positions()
-            pi = ev.pairs.index
-            ph = np.concatenate([phase, np.full(self.nw, WALL, np.int8)])
-            is_int = np.zeros(self.n, bool)
-            y0 = self.walls.fluid_region[2]
-            for p_ in (LIQUID, GAS):   # the wall covers as a half-plane (dummies over-cover the contact corner)
-                is_int |= dilts_boundary(xall, ph == p_, ph == p_, s.dilts_radius * self.h, pi.i, pi.j,
-                                         wall_distance=xall[:, 1] - y0)
-            is_int = is_int[:nf]
-        else:
-            is_int = ev.has_normal[:nf]
-        self.contact_diag["interface"] = is_int
-        y0 = self.walls.fluid_region[2]
-        cps = contact_points_flat(self.x, phase, is_int, y0, self.dx)
-        up = np.array([0.0, 1.0])
-        out = []
-        for c in cps:
-            if c["l"] < 0 or not np.all(np.isfinite(c["p"])):
-                continue
-            out.append(ContactPoint(int(c["side"]), int(c["drop"]), int(c["l"]), int(c["g"]), np.array(c["p"]),
-                                    np.array(c["p_wall"]), np.array([float(c["side"]), 0.0]), up))
-        return out
-
-    def _acc(self, x, u):
-        return self.evaluate(x, u).acceleration
+    def check_dt_floor(self, dt, name):
+        """Stop (InstabilityError) when dt fell below dt_floor times the first dt."""
+        if dt < self.scene.dt_floor * self.dt0:
+            speed = np.sqrt(np.einsum("ij,ij->i", self.u, self.u))
+            fast = np.argsort(speed)[::-1][:3]
+            p = self.fluid_props["ids"][fast]
+            raise InstabilityError(f"step {self.step_count}: time step collapsed to {dt:.3e} s "
+                                   f"(< {self.scene.dt_floor:g} x first dt {self.dt0:.3e} s), limited by {name}; "
+                                   f"fastest particle(s) {p.tolist()} at |u| = "
+                                   f"{[float(f'{v:.4g}') for v in speed[fast]]} m/s (stage time step)",
+                                   self.step_count, "time step", p)
 
     def _rebuild_due_this_step(self) -> bool:
         """Will this step's evaluation need a neighbour rebuild?  The drift x + dt (u + dt/2 a) with the last dt
@@ -668,38 +414,26 @@ class Simulation:
         d -= self.verlet.x_build[:self.nf]
         return bool(np.max(row_norm2(d), initial=0.0) > (0.5 * self.verlet.skin) ** 2)
 
+
     def step(self):
-        """Advance one time step with the scene's integrator; check invariants."""
-        if not self._resort_pending and self._rebuild_due_this_step():
-            self._resort_pending = True
-        if self._resort_pending:
-            self._sort_and_rebuild()
-        if self.contact_on:
-            self.update_contact_line()
-        dt, name, crit = self.time_step()
-        if self.dt0 is None:
-            self.dt0 = dt
-        if dt < self.scene.dt_floor * self.dt0:
-            speed = np.sqrt(np.einsum("ij,ij->i", self.u, self.u))
-            fast = np.argsort(speed)[::-1][:3]
-            p = self.fluid_props["ids"][fast]
-            raise InstabilityError(f"step {self.step_count}: time step collapsed to {dt:.3e} s "
-                                   f"(< {self.scene.dt_floor:g} x first dt {self.dt0:.3e} s), limited by {name}; "
-                                   f"fastest particle(s) {p.tolist()} at |u| = "
-                                   f"{[float(f'{v:.4g}') for v in speed[fast]]} m/s (stage time step)",
-                                   self.step_count, "time step", p)
-        if self.scene.integrator == "kdk":
-            if self.a is None:
-                self.a = self._acc(self.x, self.u)
-            self.x, self.u, self.a = kick_drift_kick_step(self.x, self.u, self.a, dt, self._acc)
-        else:
-            self.x, self.u = predictor_corrector_step(self.x, self.u, dt, self._acc)
-        self.time += dt
+        """Advance one time step: the stages of `self.stages` in order; then the invariant checks."""
+        if not self.resort_pending and self._rebuild_due_this_step():
+            self.resort_pending = True
+        if self.resort_pending:
+            self.sort_and_rebuild()
+        if self.a is None and not self.contact_on and self.scene.method.numerics.integrator == "kdk":
+            self.evaluate(self.x, self.u)               # a^n of the first step (the contact stages evaluate at x^n)
+        ctx = StepContext()
+        for st in self.stages:
+            st.run(self, ctx)
+        self.last_step = ctx
+        self.time += ctx.dt
         self.step_count += 1
-        self.last_dt, self.last_criterion, self.last_criteria = dt, name, crit
+        self.last_dt, self.last_criterion, self.last_criteria = ctx.dt, ctx.dt_name, ctx.dt_criteria
         ce = self.scene.check_every
         if ce and self.step_count % ce == 0:
             self.check_invariants()
+
 
     # ------------------------------------------------------------------------------------------------
     def check_invariants(self):
@@ -719,7 +453,7 @@ class Simulation:
                 p = ids[bad][:5]
                 raise InstabilityError(f"step {k}: non-finite {name} (integrator update) at particle(s) "
                                        f"{p.tolist()}: {arr[bad][:3].tolist()}", k, "integrator", p)
-        ev = getattr(self, "last_eval", None)
+        ev = self.last_eval
         if ev is not None:
             for name, arr in (("density", ev.density[:self.nf]), ("pressure", ev.pressure[:self.nf])):
                 if _finite_sum(arr):
@@ -797,16 +531,16 @@ class Simulation:
         internal = float(tait_internal_energy(n_f, n0_f, B_f, fp["gamma"], s.p_b).sum())
         wall = 0.0
         if self.summation_wall:
-            wall = float(tait_internal_energy(ev.extra["wall_number_density"], self.wall_n0, self.wall_B,
-                                              s.gamma_g, s.p_b).sum())
+            wall = float(tait_internal_energy(ev.out["wall_summation"]["wall_number_density"], self.wall_n0,
+                                              self.wall_B, s.method.numerics.gamma_g, s.p_b).sum())
         ke = self.kinetic_energy()
         grav = float((fp["mass"] * s.gravity * self.x[:, 1]).sum()) if self.gravity_vec is not None else 0.0
         kin = ke["liquid"] + ke["gas"]
         return dict(kinetic=kin, internal=internal, wall=wall, gravity=grav, total=kin + internal + wall + grav)
 
     def state_arrays(self):
-        """Arrays for state.npz, ordered by particle id (see refsph.state)."""
-        ev = self.last_eval if getattr(self, "last_eval", None) is not None else self.evaluate(self.x, self.u)
+        """Arrays for state.npz, ordered by particle id (docs/formats.md)."""
+        ev = self.current_evaluation()
         fp = self.fluid_props
         order = np.argsort(fp["ids"])
         nf = self.nf
@@ -824,11 +558,3 @@ class Simulation:
         return out
 
 
-def _matching_crossing(c, old_contacts, crossings, reach):
-    """D25: the fit crossing (of the last evaluation, one per contact point of `old_contacts`) on the side of
-    contact point c whose contact point lies nearest to c's p', if nearer than `reach` and finite; else None."""
-    from .contact.virtual_interface import nearest_same_side
-    if crossings is None or not old_contacts or len(crossings) != len(old_contacts):
-        return None
-    m = nearest_same_side(c, old_contacts, reach, np.all(np.isfinite(crossings), axis=1))
-    return None if m is None else crossings[m]

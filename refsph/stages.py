@@ -1,28 +1,18 @@
-"""The stage graph of one time step (kick-drift-kick), as the port conformance kit documents and checks it.
-
-Each `Stage` names the refsph functions the solver calls for it (`Simulation.step` / `Simulation.evaluate`
-are made of exactly these), the paper equation, what it reads, the arrays it produces (shape, unit, dtype)
-and the comparison tolerance.  `refsph.golden` collects every stage's arrays from the solver's own
-evaluation (`Evaluation` fields and `Simulation` attributes) and writes them; it computes no physics.
-
-One step n -> n+1 (KDK, the default integrator), in this order:
-
-  at x^n:      boundary particles -> triple points -> dummy typing            (contact angle only)
-               time step (Eqs. 15-17) -> integrator drift (u^{n+1/2}, x^{n+1})
-  at x^{n+1}:  neighbours -> kernel -> [wall pairs] -> [summation wall (D15)] -> density (Eq. 6)
-               -> pressure (Eq. 5) -> [wall extrapolation (Adami)] -> colour gradient (Eqs. 10, 12) -> normals (Eq. 11)
-               -> curvature (Eqs. 13-14, D7/D8) -> surface tension (Eq. 9) -> [adjusting force (Eq. 21)]
-               -> pair forces (Eqs. 7-8) -> accelerations -> integrator kick (u^{n+1})
+"""The catalogue of stages: what each stage of a step is (name, paper equation, the refsph functions it calls,
+what it reads, the arrays it produces with shape, unit and dtype, and the port tolerance).  The ORDER of a step,
+and which stages a scene runs, is `refsph.pipeline.build_step`'s alone; `refsph.golden` captures each run
+stage's outputs (`Simulation.outputs()`) by the arrays declared here; it computes no physics.
 
 Array kinds (rows): "particle" N = Nf + Nw (fluid by id, then dummies), "fluid" Nf, "dummy" Nw,
 "pair" P (one row per pair (i, j), i < j, original ids; keys `pair_i`, `pair_j`), "contact" K (contact
-points, left to right), "scalar" ().  Walls: exactly one of the two wall stages runs, `wall_summation` (the
-default, wall_pressure = "summation", D15) or `wall_extrapolation` (wall_pressure = "adami", D10/D14).  Pair arrays have a parity: "odd" ones (r_ij) change sign when i and j
-swap, "even" ones do not.
+points, left to right), "scalar" ().  Exactly one of the two wall stages runs: `wall_summation` (wall model
+'summation', D15) or `wall_extrapolation` ('adami', D10/D14).  Pair arrays have a parity: "odd" ones (r_ij)
+change sign when i and j swap, "even" ones do not.
 """
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import Callable
 
 # Tolerance: |port - ref| <= atol + rtol |ref| elementwise.  Justification (float64, eps = 2.2e-16): every stage
 # output is a sum of at most ~60 terms (28 neighbours inside 3h in 2D, counted from both sides) or a few
@@ -61,6 +51,7 @@ class Array:
     cols: int = 0        # 0: one value per row; 2: (rows, 2) vectors (x, y)
     dtype: str = "float64"   # float64 | int64 | int8 | bool
     parity: str = "even"     # pair arrays only: "odd" flips sign when (i, j) -> (j, i)
+    index: bool = False      # values are fluid particle rows (solver order): written as particle ids (-1 kept)
 
     @property
     def exact(self) -> bool:
@@ -81,12 +72,13 @@ class Stage:
     functions: tuple[str, ...]     # refsph functions the solver calls for this stage
     inputs: tuple[str, ...]        # what it reads: "stage.array" or "scene.field"
     arrays: tuple[Array, ...]
-    when: str = "always"           # always | contact | walls | summation_wall | adami_wall | surface_tension
     at: str = "x^{n+1}"            # the positions it is evaluated at
     rtol: float = RTOL
     atol_factor: float = ATOL_FACTOR
     notes: str = ""
     array_names: tuple[str, ...] = field(init=False, default=())
+    run: Callable | None = field(default=None, compare=False, repr=False)   # run(sim, ctx), set by refsph.pipeline
+    implementation: str = ""       # the pipeline function (and its bound options) that runs it
 
     def __post_init__(self):
         object.__setattr__(self, "array_names", tuple(a.name for a in self.arrays))
@@ -127,9 +119,8 @@ INPUT = Stage(
 STEP: tuple[Stage, ...] = (
     Stage("boundary_particles", "boundary (interface) particles near the wall", "section 3.3 step 1",
           ("Simulation.find_contact_points", "contact.boundary.dilts_boundary"),
-          ("input.positions", "input.phase", "input.wall_colour", "scene.contact_detection"),
-          (Array("is_interface", "fluid", "-", "fluid particles taken as interface particles", dtype="bool"),),
-          when="contact", at="x^n",
+          ("input.positions", "input.phase", "input.wall_colour", "contact.detection"),
+          (Array("is_interface", "fluid", "-", "fluid particles taken as interface particles", dtype="bool"),), at="x^n",
           notes="contact_detection = 'first-layer' (default): fluid particles with an other-colour neighbour "
                 "(W > 0; dummies coloured by input.wall_colour), i.e. has_normal of an evaluation at x^n; "
                 "'dilts': the arc-coverage test"),
@@ -138,22 +129,21 @@ STEP: tuple[Stage, ...] = (
           ("input.positions", "input.phase", "boundary_particles.is_interface"),
           (Array("side", "contact", "-", "+1 right contact point (liquid on its -x side), -1 left", dtype="int64"),
            Array("drop", "contact", "-", "drop index (runs of first-layer liquid, left to right)", dtype="int64"),
-           Array("l", "contact", "-", "id of the lowest liquid interface particle near the wall", dtype="int64"),
+           Array("l", "contact", "-", "id of the lowest liquid interface particle near the wall", dtype="int64",
+                 index=True),
            Array("g", "contact", "-", "id of the lowest gas interface particle near the wall (-1: none)",
-                 dtype="int64"),
+                 dtype="int64", index=True),
            Array("p", "contact", "m", "p = (x_l + x_g)/2", cols=2),
            Array("p_wall", "contact", "m", "p' = projection of p on the wall", cols=2),
            Array("tangent", "contact", "-", "wall tangent tau_w at p', from the liquid to the gas", cols=2),
-           Array("normal", "contact", "-", "wall normal at p', into the fluid", cols=2)),
-          when="contact", at="x^n"),
+           Array("normal", "contact", "-", "wall normal at p', into the fluid", cols=2)), at="x^n"),
     Stage("dummy_typing", "virtual-interface typing of the dummies", "Eq. 27, Fig. 4",
           ("contact.virtual_interface.type_dummies", "contact.virtual_interface.desired_line_direction"),
-          ("input.positions", "triple_points.*", "scene.theta_eq_deg", "scene.delta_theta_deg"),
-          (Array("wall_colour", "dummy", "-", "dummy colour types used by this step's evaluation", dtype="int8"),),
-          when="contact", at="x^n"),
+          ("input.positions", "triple_points.*", "scene.theta_eq_deg", "contact.delta_theta_deg"),
+          (Array("wall_colour", "dummy", "-", "dummy colour types used by this step's evaluation", dtype="int8"),), at="x^n"),
     Stage("time_step", "time-step criteria", "Eqs. 15-17",
           ("timestep.time_step_criteria", "timestep.select_time_step"),
-          ("input.velocities", "scene.cfl_c", "scene.cfl_s", "scene.cfl_mu"),
+          ("input.velocities", "numerics.cfl_c", "numerics.cfl_s", "numerics.cfl_mu"),
           (Array("dt_acoustic", "scalar", "s", "Eq. 15, c = the largest phase sound speed, u_max = max |u^n|"),
            Array("dt_capillary", "scalar", "s", "Eq. 16 with rho = the smallest (gas) density, beta = sigma (D5); "
                  "inf without surface tension"),
@@ -168,7 +158,7 @@ STEP: tuple[Stage, ...] = (
           at="x^n"),
     Stage("neighbours", "neighbour pairs and pair geometry", "section 2.2 (support 3h, D9)",
           ("neighbours.VerletList", "neighbours.find_pairs", "Simulation._pairs_for"),
-          ("integrator_drift.x_new", "input.positions (dummies)", "scene.h_factor"),
+          ("integrator_drift.x_new", "input.positions (dummies)", "numerics.h_factor"),
           P_KEYS + (Array("rx", "pair", "m", "x component of r_ij = r_i - r_j (periodic: minimum image)",
                           parity="odd"),
                     Array("ry", "pair", "m", "y component of r_ij", parity="odd"),
@@ -177,7 +167,7 @@ STEP: tuple[Stage, ...] = (
                 "are in stage wall_pairs"),
     Stage("kernel", "kernel values", "section 2.2, deviation D12",
           ("kernel.kernel_pair_values", "kernel.kernel"),
-          ("neighbours.r2", "scene.h_factor"),
+          ("neighbours.r2", "numerics.h_factor"),
           P_KEYS + (Array("W", "pair", "1/m^2", "W_ij = A (exp(-q^2) - e^-9 (10 - q^2)), A = 1/(pi h^2 (1 - 50.5 e^-9))"),
                     Array("F", "pair", "1/m^4", "F_ij with grad_i W_ij = F_ij r_ij: -(2/h^2) A (exp(-q^2) - e^-9)"))),
     Stage("wall_pairs", "dummy-dummy pairs (static)", "section 2.2",
@@ -185,22 +175,20 @@ STEP: tuple[Stage, ...] = (
           ("input.positions (dummies)",),
           P_KEYS + (Array("rx", "pair", "m", "r_ij x", parity="odd"), Array("ry", "pair", "m", "r_ij y", parity="odd"),
                     Array("r2", "pair", "m^2", "|r_ij|^2"), Array("W", "pair", "1/m^2", "W_ij"),
-                    Array("F", "pair", "1/m^4", "F_ij")),
-          when="contact", at="static", notes="only the colour stages use them (re-typed dummies carry colour and "
+                    Array("F", "pair", "1/m^4", "F_ij")), at="static", notes="only the colour stages use them (re-typed dummies carry colour and "
                                              "normals)"),
     Stage("wall_summation", "summation wall: dummy number density, pressure and ghost velocity",
           "D15 (dummy Tait law of the Eq. 5 form); ghost velocity Adami, Hu & Adams 2012, per phase (D14)",
           ("fluid.number_density", "walls.dummy_static_number_density", "walls.dummy_pressure",
            "walls.wall_ghost_velocity"),
-          ("kernel.W", "input.wall_static_number_density", "input.wall_n0", "input.wall_B", "scene.gamma_g",
-           "scene.background_pressure", "integrator_drift.u_half", "input.phase"),
+          ("kernel.W", "input.wall_static_number_density", "input.wall_n0", "input.wall_B", "numerics.gamma_g",
+           "numerics.background_pressure", "integrator_drift.u_half", "input.phase"),
           (Array("wall_number_density", "dummy", "1/m^2", "n_w = W(0) + sum_f W_wf + sum_{w' != w} W_ww': over the "
                  "fluid neighbours (at x^{n+1}) and the other dummies, self term included"),
            Array("pressure", "dummy", "Pa", "P_w = B_w ((n_w/n0_w)^gamma_g - 1) + P_b (D15; both phases see it)"),
            Array("ghost_liquid", "dummy", "m/s", "no-slip ghost velocity -sum_f u_f W_wf/sum_f W_wf over liquid f "
                  "(0 without liquid neighbour)", cols=2),
            Array("ghost_gas", "dummy", "m/s", "the same over gas f", cols=2)),
-          when="summation_wall",
           notes="the dummy volume V_w = 1/n_w is in stage density; ghost_* only with wall_slip = 'no-slip'; no "
                 "extrapolation and no gravity term"),
     Stage("density", "number density, density, volume", "Eq. 6",
@@ -213,7 +201,7 @@ STEP: tuple[Stage, ...] = (
                  "n_w = wall_summation.wall_number_density) or 1/lattice sum of W (Adami wall, D10)"))),
     Stage("pressure", "equation of state", "Eq. 5",
           ("fluid.equation_of_state", "fluid.reference_density"),
-          ("density.density", "input.rho0", "input.sound_speed", "input.gamma", "scene.background_pressure"),
+          ("density.density", "input.rho0", "input.sound_speed", "input.gamma", "numerics.background_pressure"),
           (Array("pressure", "fluid", "Pa", "P = c^2 rho0/gamma ((rho/rho0)^gamma - 1) + P_b"),)),
     Stage("wall_extrapolation", "Adami wall: extrapolated wall pressure and ghost velocity",
           "Adami, Hu & Adams 2012; D10, D14",
@@ -228,56 +216,50 @@ STEP: tuple[Stage, ...] = (
                  "else the gas value (a fluid particle sees its own phase's value)"),
            Array("ghost_liquid", "dummy", "m/s", "no-slip ghost velocity -sum_f u_f W_wf/sum_f W_wf over liquid f",
                  cols=2),
-           Array("ghost_gas", "dummy", "m/s", "the same over gas f", cols=2)),
-          when="adami_wall", notes="wall_pressure = 'adami' only; ghost_* only with wall_slip = 'no-slip'"),
+           Array("ghost_gas", "dummy", "m/s", "the same over gas f", cols=2)), notes="wall_pressure = 'adami' only; ghost_* only with wall_slip = 'no-slip'"),
     Stage("colour_gradient", "colour gradient", "Eqs. 10, 12",
           ("surface_tension.colour_pairs", "surface_tension.colour_gradient"),
           ("kernel.F", "neighbours.rx", "neighbours.ry", "density.density", "density.volume",
            "dummy_typing.wall_colour", "wall_pairs.*"),
           (Array("grad_c", "particle", "1/m", "gradC_i = (1/V_i) sum_{j other colour} (V_i^2 + V_j^2) "
-                 "rho_i/(rho_i + rho_j) grad_i W_ij", cols=2),),
-          when="surface_tension"),
+                 "rho_i/(rho_i + rho_j) grad_i W_ij", cols=2),)),
     Stage("normals", "interface particles and unit normals", "Eq. 11, deviation D11",
           ("surface_tension.interface_particles", "surface_tension.unit_normals"),
           ("colour_gradient.grad_c", "kernel.W"),
           (Array("has_normal", "particle", "-", "particles with an other-colour neighbour (W > 0)", dtype="bool"),
-           Array("normals", "particle", "-", "n_i = gradC_i/|gradC_i| (0 without normal)", cols=2)),
-          when="surface_tension"),
+           Array("normals", "particle", "-", "n_i = gradC_i/|gradC_i| (0 without normal)", cols=2))),
     Stage("curvature", "curvature", "Eqs. 13-14; deviations D8 (tensor normalisation), D7 (referred to the interface)",
           ("surface_tension.curvature_renormalised", "surface_tension.curvature",
            "surface_tension.other_phase_fraction", "surface_tension.interface_distance",
            "surface_tension.curvature_at_interface"),
           ("normals.*", "kernel.F", "kernel.W", "neighbours.rx", "neighbours.ry", "density.volume",
-           "scene.curvature_scheme", "scene.curvature_correction"),
-          (Array("curvature_raw", "particle", "1/m", "div n over neighbours with normals: scheme 'renormalised' "
+           "numerics.curvature", "numerics.interface_curvature"),
+          (Array("curvature_raw", "particle", "1/m", "div n over neighbours with normals: numerics.curvature 'renormalised' "
                  "sum_j V_j (phi_ij n_j - n_i) . (M_i^-1 grad_i W_ij), M_i = sum_j V_j r_ji (x) grad_i W_ij; "
-                 "'paper': Eq. 13 as printed"),
-           Array("other_phase_fraction", "particle", "-", "sum_{j other colour} W_ij V_j (curvature_correction only)"),
+                 "'printed': Eq. 13 as printed"),
+           Array("other_phase_fraction", "particle", "-", "sum_{j other colour} W_ij V_j (numerics.interface_curvature only)"),
            Array("interface_distance", "particle", "m", "h erfcinv(2 fraction), clipped to [1e-12, 1] "
-                 "(curvature_correction only)"),
+                 "(numerics.interface_curvature only)"),
            Array("curvature", "particle", "1/m", "kappa/(1 + kappa d) where 1 + kappa d > 0.2, else kappa (D7); "
-                 "= curvature_raw without the correction")),
-          when="surface_tension"),
+                 "= curvature_raw without the correction"))),
     Stage("surface_tension", "surface tension force", "Eq. 9",
           ("surface_tension.surface_tension_force",),
           ("curvature.curvature", "colour_gradient.grad_c", "normals.has_normal", "scene.sigma"),
           (Array("f_tension", "particle", "N/m^3", "f^S_i = -sigma kappa_i |gradC_i| n_i (0 on dummies), per volume "
-                 "(D2)", cols=2),),
-          when="surface_tension"),
-    Stage("adjusting_force", "adjusting force", "Eq. 21",
-          ("contact.virtual_interface.adjusting_force",),
+                 "(D2)", cols=2),)),
+    Stage("adjusting_force", "adjusting force", "Eq. 21 (or Eq. 19 at the measured angle, D19)",
+          ("contact.virtual_interface.adjusting_force", "contact.virtual_interface.young_adjusting_force"),
           ("curvature.curvature", "colour_gradient.grad_c", "normals.has_normal", "triple_points.*",
-           "integrator_drift.x_new", "scene.adjust_radius", "scene.adjust_delta"),
+           "integrator_drift.x_new", "contact.adjust.radius", "contact.adjust.delta"),
           (Array("f_adjust", "particle", "N/m^3", "f^a_i = -delta kappa_i |gradC_i| tau_w on liquid particles with "
                  "normals within r_v of p' (one term per contact point)", cols=2),
            Array("adjust_count", "particle", "-", "number of contact points acting on the particle", dtype="int64"),
-           Array("f_surface", "particle", "N/m^3", "f^S + f^a: the interfacial force of the accelerations", cols=2)),
-          when="contact"),
+           Array("f_surface", "particle", "N/m^3", "f^S + f^a: the interfacial force of the accelerations", cols=2))),
     Stage("pair_forces", "pressure and viscous pair forces", "Eqs. 7-8 (D1, D3)",
           ("fluid.pressure_pair_coefficient", "fluid.viscous_pair_coefficient", "fluid.pair_velocity_difference",
            "fluid.harmonic_mean_viscosity", "fluid.scatter_pair_forces"),
           ("pressure.pressure", "wall_summation.* or wall_extrapolation.*", "density.volume", "kernel.F", "neighbours.*",
-           "integrator_drift.u_half", "input.viscosity", "scene.viscosity_eta2", "scene.wall_slip"),
+           "integrator_drift.u_half", "input.viscosity", "numerics.viscosity_eta2", "wall.slip"),
           P_KEYS + (Array("pressure_coefficient", "pair", "N m^-3", "s_ij = (P_i V_i^2 + P_j V_j^2) F_ij; the "
                           "pressure force on i is -s_ij r_ij (a fluid-dummy pair: P_j = the "
                           "summation wall's P_w, or the Adami value for i's phase)"),
@@ -296,23 +278,25 @@ STEP: tuple[Stage, ...] = (
           (Array("u_new", "fluid", "m/s", "u^{n+1} = u^{n+1/2} + dt/2 a^{n+1}", cols=2),)),
 )
 
-STAGE_BY_NAME = {s.name: s for s in (INPUT,) + STEP}
-STAGE_ORDER = tuple(s.name for s in STEP)
+# stages of the other step variants (the measured-angle force's integral, the predictor-corrector)
+EXTRA = (
+    Stage("integral_update", "integral of the measured-angle force", "D23",
+          ("contact.virtual_interface.young_integral_step",),
+          ("adjusting_force.theta_measured", "time_step.dt (of the last step)"), (), at="x^n"),
+    Stage("integral_carry", "integral carried to the new contact points", "D23",
+          ("contact.virtual_interface.carry_young_integral",), ("triple_points.*",), (), at="x^n"),
+    Stage("pc_begin", "predictor-corrector: evaluation at x^n", "section 2.4 (method notes 5)", (), (), (),
+          at="x^n"),
+    Stage("pc_predict", "predictor half step", "section 2.4 (method notes 5)", (),
+          ("acceleration.acceleration", "time_step.dt"),
+          (Array("u_star", "fluid", "m/s", "u* = u^n + dt/2 a^n", cols=2),
+           Array("x_star", "fluid", "m", "r* = r^n + dt/2 u^n", cols=2))),
+    Stage("pc_correct", "corrector step", "section 2.4 (method notes 5)", (),
+          ("acceleration.acceleration", "time_step.dt"),
+          (Array("u_new", "fluid", "m/s", "u^{n+1} = u^n + dt a*", cols=2),
+           Array("x_new", "fluid", "m", "r^{n+1} = r^n + dt (u^n + u^{n+1})/2", cols=2))),
+)
 
-
-def stage_active(stage: Stage, sim) -> bool:
-    """Whether the solver runs `stage` for this Simulation (stages a scene does not need are not called)."""
-    w = stage.when
-    if w == "always":
-        return True
-    if w == "contact":
-        return bool(sim.contact_on)
-    if w == "walls":
-        return sim.nw > 0
-    if w == "summation_wall":
-        return sim.nw > 0 and bool(sim.summation_wall)
-    if w == "adami_wall":
-        return sim.nw > 0 and not sim.summation_wall
-    if w == "surface_tension":
-        return bool(sim.surface_tension_on)
-    raise ValueError(f"stage {stage.name}: unknown condition {w!r}")
+# The catalogue of every stage a step can hold (the order of a step is refsph.pipeline.build_step's)
+CATALOGUE = STEP + EXTRA
+STAGE_BY_NAME = {s.name: s for s in (INPUT,) + CATALOGUE}

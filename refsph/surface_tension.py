@@ -49,29 +49,15 @@ def interface_particles(pairs, cross):
 
 
 def gradient_correction_matrix(pairs, F, rx, ry, V):
-    """L_i = sum_j V_j r_ji (x) grad_i W_ij = -sum_j V_j F_ij r_ij (x) r_ij over all neighbours (the identity in the
-    continuum; its normal part falls where the neighbours thin out, e.g. at a gap between the phases).
-    Returns (n, 2, 2).  Used by the experimental option D22 (`colour_gradient_correction`) over all neighbours, and
-    by `curvature_renormalised` (D8) over the neighbours with normals."""
+    """M_i = sum_j V_j r_ji (x) grad_i W_ij = -sum_j V_j F_ij r_ij (x) r_ij (the identity in the continuum; its
+    normal part falls where the neighbours thin out).  Returns (n, 2, 2).  Used by `curvature_renormalised`
+    (D8) over the neighbours with normals."""
     Vi, Vj = pairs.gather_i(V), pairs.gather_j(V)
     L = np.empty((pairs.n, 2, 2))
     for (a, b), w in (((0, 0), F * rx * rx), ((0, 1), F * rx * ry), ((1, 1), F * ry * ry)):
         L[:, a, b] = -(pairs.sum_i(Vj * w) + pairs.sum_j(Vi * w))
     L[:, 1, 0] = L[:, 0, 1]
     return L
-
-
-def corrected_colour_gradient(gradC, L, has_normal):
-    """D22 (experimental, not the paper's): gradC_i <- L_i^-1 gradC_i on particles with normals."""
-    out = gradC.copy()
-    k = np.nonzero(has_normal)[0]
-    det = L[k, 0, 0] * L[k, 1, 1] - L[k, 0, 1] ** 2
-    ok = np.abs(det) > 1e-3
-    k, det = k[ok], det[ok]
-    gx, gy = gradC[k, 0], gradC[k, 1]
-    out[k, 0] = (L[k, 1, 1] * gx - L[k, 0, 1] * gy) / det
-    out[k, 1] = (L[k, 0, 0] * gy - L[k, 0, 1] * gx) / det
-    return out
 
 
 def unit_normals(gradC, has_normal):

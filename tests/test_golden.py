@@ -480,9 +480,9 @@ def test_contact_stage_reads_interface_flags_in_the_current_order():
     sim = Simulation(sc)
     checked = 0
     for _ in range(80):
-        if (sim._resort_pending or sim._rebuild_due_this_step()) and sim.step_count > 0:
+        if (sim.resort_pending or sim._rebuild_due_this_step()) and sim.step_count > 0:
             ref = copy.deepcopy(sim)
-            ref._sort_and_rebuild()
+            ref.sort_and_rebuild()
             expected = ref.evaluate(ref.x, ref.u).has_normal[:sim.nf]
             stale = sim.last_eval.has_normal[:sim.nf]
             sim.step()

@@ -72,7 +72,7 @@ def test_resume_from_every_kind_of_step_is_bit_identical(name, tmp_path):
     while ref.step_count < n_end:
         ref.step()
         if 20 <= ref.step_count <= 45:
-            due = ref._resort_pending or ref._rebuild_due_this_step()
+            due = ref.resort_pending or ref._rebuild_due_this_step()
             kind = "resort pending" if due else "no resort pending"
             if kind not in saved:
                 ev = ref.last_eval

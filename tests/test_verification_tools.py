@@ -551,7 +551,7 @@ def test_sessile_flips_reports_typing_changes_and_their_kicks_without_touching_t
     undone = copy.deepcopy(a)                    # undoing the change on the same state gives minus the kick
     col = undone.wall_colour.copy()
     col[e["dummies"]] = e["old"]
-    undone._set_wall_colour(col)
+    undone.set_wall_colour(col)
     back = typing_kick(undone, np.array(e["dummies"]), np.array(e["colours"]))
     assert all(back[key] == -v for key, v in k.items())
     scale = sc.sigma

@@ -23,7 +23,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .. import GAS, LIQUID, WALL
+from .. import GAS, LIQUID
 from ..walls import CurvedSurface, project_on_curve
 from .boundary import CONTACT_DTYPE, LEFT, RIGHT, first_layer_runs, lowest_interface_particles
 from .virtual_interface import (ContactPoint, contacts_by_drop, desired_line_direction, liquid_side_of_line,
@@ -93,38 +93,6 @@ def merge_bridged_runs(lo, hi, s_bridge, gap):
     return np.array(lo), np.array(hi)
 
 
-def find_contact_points_curved(sim, ev):
-    """Simulation hook (Simulation.find_contact_points on a curved floor): interface particles (first-layer
-    rule, or the Dilts arc test with the curve as a half-plane neighbour along its local normal), then
-    `contact_points_curved`; returns ContactPoint objects with tau_w and n of the local wall."""
-    from .boundary import dilts_boundary
-    s, nf, curve = sim.scene, sim.nf, sim.walls.curve
-    phase = sim.fluid_props["phase"]
-    if s.contact_detection == "dilts":
-        xall = sim.all_positions()
-        pi = ev.pairs.index
-        ph = np.concatenate([phase, np.full(sim.nw, WALL, np.int8)])
-        pr = project_on_curve(sim.x, curve)
-        dist = np.concatenate([pr["distance"], np.full(sim.nw, np.inf)])
-        nrm = np.concatenate([pr["normal"], np.zeros((sim.nw, 2))])
-        is_int = np.zeros(sim.n, bool)
-        for p_ in (LIQUID, GAS):
-            is_int |= dilts_boundary(xall, ph == p_, ph == p_, s.dilts_radius * sim.h, pi.i, pi.j,
-                                     wall_distance=dist, wall_normal=nrm)
-        is_int = is_int[:nf]
-    else:
-        is_int = ev.has_normal[:nf]
-    sim.contact_diag["interface"] = is_int
-    cps = contact_points_curved(sim.x, phase, is_int, curve, sim.dx)
-    out = []
-    for c in cps:
-        if c["l"] < 0 or not np.all(np.isfinite(c["p"])):
-            continue
-        out.append(ContactPoint(int(c["side"]), int(c["drop"]), int(c["l"]), int(c["g"]), np.array(c["p"]),
-                                np.array(c["p_wall"]), np.array(c["tangent"]), np.array(c["normal"])))
-    return out
-
-
 def anchor_through_p_curved(c: ContactPoint, theta_input_deg: float, curve: CurvedSurface) -> ContactPoint:
     """Deviation D17 on a curved floor: as `virtual_interface.anchor_through_p`, the point p' + tau_w |p - p'|
     cot(theta'_eq) projected back onto the curve, with the local tau_w (liquid -> gas) and n there."""
@@ -132,18 +100,6 @@ def anchor_through_p_curved(c: ContactPoint, theta_input_deg: float, curve: Curv
     from .virtual_interface import anchor_through_p
     moved = anchor_through_p(c, theta_input_deg)
     pr = project_on_curve(moved.p_wall[None], curve)
-    return replace(c, p_wall=pr["foot"][0], tangent=c.side * pr["tangent"][0], normal=pr["normal"][0])
-
-
-def anchor_at_fit_crossing(c: ContactPoint, crossing, curve: CurvedSurface) -> ContactPoint:
-    """Deviation D25 (option `virtual_line_anchor = 'fit'`, curved floor, variant 'young'): the desired line
-    starts at the crossing of the measured-angle fit (D19) with the wall, with the local tau_w (liquid -> gas)
-    and n there, instead of at p' (as printed) or through p (D17); c unchanged where the crossing is nan."""
-    from dataclasses import replace
-    crossing = np.asarray(crossing, dtype=np.float64)
-    if not np.all(np.isfinite(crossing)):
-        return c
-    pr = project_on_curve(crossing[None], curve)
     return replace(c, p_wall=pr["foot"][0], tangent=c.side * pr["tangent"][0], normal=pr["normal"][0])
 
 

@@ -63,44 +63,6 @@ def anchor_through_p(c: ContactPoint, theta_input_deg: float) -> ContactPoint:
     return replace(c, p_wall=np.asarray(c.p_wall) + shift * np.asarray(c.tangent))
 
 
-def typing_offsets(n: int, dx: float) -> np.ndarray:
-    """Deviation D28: the n shifts (m) of the desired lines for the shifted typings, spread evenly over one dx
-    and centred on 0: (k - (n - 1)/2) dx / n, k = 0..n-1 (n odd: 0 is one of them)."""
-    return (np.arange(n) - 0.5 * (n - 1)) * (dx / n)
-
-
-def shifted_lines(lines: list[ContactPoint], d: float) -> list[ContactPoint]:
-    """Deviation D28: copies of the desired lines with their wall points moved by d along their own wall tangents
-    tau_w (the lines keep their directions)."""
-    from dataclasses import replace
-    return [replace(c, p_wall=np.asarray(c.p_wall) + d * np.asarray(c.tangent)) for c in lines]
-
-
-def play_lines(lines: list[ContactPoint], anchors: list[ContactPoint], width: float,
-               match: float) -> list[ContactPoint]:
-    """Deviation D29: the desired lines held by a play (backlash) of half-width `width` (m) along the wall.  Each
-    line's wall point stays at its last anchor (the same side's line of the last step within `match` of it) while
-    it lies within `width` of it, and is dragged at `width` behind it otherwise:
-
-        a_new = a                          if |s| <= width,   s = (p_wall - a) . tau_w
-        a_new = p_wall - sign(s) width tau_w   otherwise
-
-    So the typing does not change while the line jitters or creeps by less than 2 width, and it follows a moving
-    line continuously, `width` behind.  A line with no anchor keeps its own wall point.  Returns copies of the
-    lines with a_new as p_wall (the anchors of the next step)."""
-    from dataclasses import replace
-    out = []
-    for c in lines:
-        m = nearest_same_side(c, anchors, match)
-        if m is None:
-            out.append(c)
-            continue
-        a, t = np.asarray(anchors[m].p_wall), np.asarray(c.tangent)
-        s = float(np.dot(np.asarray(c.p_wall) - a, t))
-        out.append(replace(c, p_wall=a.copy() if abs(s) <= width else np.asarray(c.p_wall) - np.sign(s) * width * t))
-    return out
-
-
 def contacts_by_drop(contacts: list[ContactPoint]) -> list[list[ContactPoint]]:
     """The contact points grouped by drop (in order of first appearance): one list per drop."""
     drops: dict[int, list[ContactPoint]] = {}
@@ -132,34 +94,21 @@ def type_dummies(dummy_positions, contacts: list[ContactPoint], theta_input_deg:
 
 
 def adjusting_force(positions, is_liquid, has_normal, kappa, grad_c_mag, contacts: list[ContactPoint],
-                    r_v: float, delta: float, kappa_ref=None):
+                    r_v: float, delta: float):
     """Eq. (21): f^a_i = -delta kappa_i |gradC_i| tau_w on liquid particles with normals within r_v of p'.
 
     Force per volume (N/m^3), shape (n, 2); also returns, per contact point, the indices it acts on.
     A particle within r_v of two contact points receives both contributions.
-    kappa_ref (one value per contact point, or None): use kappa_i - kappa_ref instead of kappa_i (variant
-    'kink', deviation D16: only the kink at p' drives the contact line, not the drop's own curvature).
     """
     f = np.zeros((len(positions), 2))
     members = []
-    for k, c in enumerate(contacts):
+    for c in contacts:
         near = is_liquid & has_normal & (row_norm2(positions - c.p_wall) < r_v * r_v)
         idx = np.nonzero(near)[0]
-        kap = kappa[idx] if kappa_ref is None else kappa[idx] - kappa_ref[k]
+        kap = kappa[idx]
         f[idx] += (-delta * kap * grad_c_mag[idx])[:, None] * c.tangent[None, :]
         members.append(idx)
     return f, members
-
-
-def drop_curvature_near(positions, is_liquid, has_normal, kappa, contacts: list[ContactPoint], r_v: float):
-    """Deviation D16 (variant 'kink'): the drop's own interface curvature next to each contact region, the median
-    kappa of the liquid particles with normals at r_v <= |r - p'| < 2 r_v (0 if there are none)."""
-    out = []
-    for c in contacts:
-        d = np.linalg.norm(positions - c.p_wall, axis=1)
-        ring = is_liquid & has_normal & (d >= r_v) & (d < 2.0 * r_v)
-        out.append(float(np.median(kappa[ring])) if ring.any() else 0.0)
-    return out
 
 
 def young_force_eq19(sigma: float, theta_eq_deg: float, theta_deg: float) -> float:
@@ -240,8 +189,7 @@ def contact_angles_at_curved(points, contacts: list[ContactPoint], curve, dx: fl
 
 
 def young_adjusting_force(positions, is_liquid, has_normal, grad_c_mag, volume, contacts: list[ContactPoint],
-                          r_v: float, sigma: float, theta_eq_deg: float, theta_deg, integral=None,
-                          velocities=None, friction: float = 0.0, gain: float = 1.0):
+                          r_v: float, sigma: float, theta_eq_deg: float, theta_deg, integral=None):
     """Variant 'young' (deviation D19): Eq. (19) made the force that acts.  Per contact point the unbalanced
     Young force F = sigma (cos theta_eq - cos theta) (N/m, theta the measured angle) is spread along tau_w over
     the liquid particles with normals within r_v of p', weighted by |gradC_i|:
@@ -251,24 +199,17 @@ def young_adjusting_force(positions, is_liquid, has_normal, grad_c_mag, volume, 
     F > 0 (theta > theta_eq) spreads the drop, F < 0 retracts it; the Eq. 19 part is 0 where theta is nan.  It
     needs no correction angle: the force vanishes when the measured angle equals theta_eq.  `integral` (per
     contact point, in units of sigma; deviation D23, `young_integral_step`) adds sigma I to F, nan theta or not.
-    `friction` zeta (Pa s, deviation D24) with `velocities` (n, 2) subtracts zeta U from F, U = sum_i w_i V_i
-    u_i . tau_w / sum_i w_i V_i the members' mean velocity along tau_w (contact-line friction, as in the linear
-    molecular-kinetic law zeta U = sigma (cos theta_eq - cos theta)); that part's power sum_i f_i . u_i V_i is
-    -zeta U^2 <= 0.  `gain` k (deviation D26) scales the Eq. 19 part: F = sigma (k (cos theta_eq - cos theta) +
-    I) - zeta U.  Returns (force per volume (n, 2), member indices per contact point, F per contact point)."""
+    Returns (force per volume (n, 2), member indices per contact point, F per contact point)."""
     f = np.zeros((len(positions), 2))
     members, forces = [], []
     for k, (c, th) in enumerate(zip(contacts, theta_deg)):
         near = is_liquid & has_normal & (row_norm2(positions - c.p_wall) < r_v * r_v)
         idx = np.nonzero(near)[0]
-        F = gain * young_force_eq19(sigma, theta_eq_deg, th) if np.isfinite(th) else 0.0      # D26: gain
+        F = young_force_eq19(sigma, theta_eq_deg, th) if np.isfinite(th) else 0.0
         if integral is not None:
             F += sigma * float(integral[k])
         w = grad_c_mag[idx]
         norm = float(np.sum(w * volume[idx]))
-        if friction > 0 and velocities is not None and len(idx) and norm > 0:      # deviation D24
-            U = float(np.sum(w * volume[idx] * (velocities[idx] @ c.tangent))) / norm
-            F -= friction * U
         if len(idx) and norm > 0 and F != 0.0:
             f[idx] += (F * w / norm)[:, None] * c.tangent[None, :]
         members.append(idx)
@@ -311,7 +252,7 @@ def carry_young_integral(old_contacts: list[ContactPoint], old_integral, new_con
 
 def nearest_same_side(c: ContactPoint, candidates: list[ContactPoint], reach: float, usable=None):
     """Index of the contact point in `candidates` on c's side whose p' is nearest to c's, if nearer than
-    `reach` (m) and `usable[m]` (all usable by default); else None (D23's carried integral, D25's crossing)."""
+    `reach` (m) and `usable[m]` (all usable by default); else None (D23's carried integral)."""
     best, d_best = None, reach
     for m, o in enumerate(candidates):
         if o.side != c.side or (usable is not None and not usable[m]):

@@ -1,0 +1,543 @@
+"""The step as one ordered list of stages, built once from the scene's method (`build_step`).
+
+This file is the one place the order of a step is written.  Each entry is a `refsph.stages.Stage` (name, paper
+equation, output arrays with units, port tolerance) with its `run(sim, ctx)`: the stage reads the state and the
+outputs of earlier stages and writes its own outputs to `ctx.out[stage.name]` (a dict of arrays; the one
+documented observer interface, `Simulation.outputs`).  Which stages a scene needs, and which implementation
+of a stage its method uses (Eq. 13 printed or renormalised, summation or Adami wall, Eq. 21 or the measured-angle
+force, KDK or predictor-corrector), is decided here, once; no stage branches on an option again.
+
+One KDK step n -> n+1:
+
+  at x^n:      boundary_particles -> triple_points -> dummy_typing              (a contact model only)
+               time_step (Eqs. 15-17) -> integrator_drift (u^{n+1/2}, x^{n+1})
+  at x^{n+1}:  neighbours -> kernel -> density (Eq. 6) -> pressure (Eq. 5) -> wall_summation | wall_extrapolation
+               -> colour_gradient (Eqs. 10, 12) -> normals (Eq. 11) -> curvature (Eqs. 13-14, D7/D8)
+               -> surface_tension (Eq. 9) -> adjusting_force (Eq. 21 | Eq. 19) -> pair_forces (Eqs. 7-8)
+               -> acceleration
+               -> integrator_kick (u^{n+1})
+
+The predictor-corrector runs the force stages twice: at x^n (predictor) and at the midpoint (corrector).
+`evaluation_stages(stages)` is the force evaluation alone (`Simulation.evaluate`).
+"""
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+
+from . import GAS, LIQUID, WALL
+from .fluid import (accelerations, equation_of_state, number_density, pair_velocity_difference,
+                    pressure_pair_coefficient, scatter_pair_forces, summation_density, viscous_pair_coefficient)
+from .method import AdamiWall, Eq21, MeasuredAngleForce, SummationWall
+from .neighbours import row_norm2
+from .stages import INPUT, STAGE_BY_NAME
+from .surface_tension import (colour_gradient, colour_pairs, curvature, curvature_at_interface, curvature_renormalised,
+                              interface_distance, interface_particles, other_phase_fraction, surface_tension_force,
+                              unit_normals)
+from .timestep import ACOUSTIC, CAPILLARY, VISCOUS
+from .walls import dummy_pressure, wall_ghost_velocity, wall_pressure_by_phase
+
+
+def _spread(a, nodes, n, fill=0):
+    """A band array (one row per band node) as an n-row array, `fill` off the band."""
+    out = np.full((n,) + a.shape[1:], fill, dtype=a.dtype)
+    out[nodes] = a
+    return out
+
+
+# ---------------------------------------------------------------------------------------------------------------
+# contact line, once per step at x^n (section 3.3, Fig. 4)
+def run_boundary_particles(sim, ctx):
+    """Section 3.3 step 1: the interface particles near the wall: an other-colour neighbour (the first-layer
+    rule: has_normal of the last evaluation at x^n)."""
+    ev = sim.current_evaluation()
+    ctx.out["boundary_particles"] = dict(is_interface=ev.has_normal[:sim.nf])
+
+
+def run_boundary_particles_dilts(sim, ctx):
+    """Section 3.3 step 1 by the Dilts arc-coverage test (radius contact.dilts_radius h); the wall covers as a
+    half-plane along its local normal."""
+    from .contact.boundary import dilts_boundary
+    from .walls import project_on_curve
+    ev = sim.current_evaluation()
+    c, nf = sim.scene.method.contact, sim.nf
+    xall = sim.all_positions()
+    pi = ev.pairs.index
+    ph = np.concatenate([sim.fluid_props["phase"], np.full(sim.nw, WALL, np.int8)])
+    if sim.walls.curve is not None:
+        pr = project_on_curve(sim.x, sim.walls.curve)
+        dist = np.concatenate([pr["distance"], np.full(sim.nw, np.inf)])
+        kw = dict(wall_distance=dist, wall_normal=np.concatenate([pr["normal"], np.zeros((sim.nw, 2))]))
+    else:
+        kw = dict(wall_distance=xall[:, 1] - sim.walls.fluid_region[2])
+    is_int = np.zeros(sim.n, bool)
+    for p_ in (LIQUID, GAS):
+        is_int |= dilts_boundary(xall, ph == p_, ph == p_, c.dilts_radius * sim.h, pi.i, pi.j, **kw)
+    ctx.out["boundary_particles"] = dict(is_interface=is_int[:nf])
+
+
+def run_triple_points(sim, ctx):
+    """Section 3.3 steps 2-3: l, g, p = (x_l + x_g)/2 and p' (its foot on the wall) of every contact point."""
+    from .contact.boundary import contact_points_flat
+    from .contact.curved import contact_points_curved
+    from .contact.virtual_interface import ContactPoint
+    is_int = ctx.out["boundary_particles"]["is_interface"]
+    phase = sim.fluid_props["phase"]
+    if sim.walls.curve is not None:
+        cps = contact_points_curved(sim.x, phase, is_int, sim.walls.curve, sim.dx)
+    else:
+        cps = contact_points_flat(sim.x, phase, is_int, sim.walls.fluid_region[2], sim.dx)
+    up = np.array([0.0, 1.0])
+    out = []
+    for c in cps:
+        if c["l"] < 0 or not np.all(np.isfinite(c["p"])):
+            continue
+        if sim.walls.curve is not None:
+            tangent, normal = np.array(c["tangent"]), np.array(c["normal"])
+        else:
+            tangent, normal = np.array([float(c["side"]), 0.0]), up
+        out.append(ContactPoint(int(c["side"]), int(c["drop"]), int(c["l"]), int(c["g"]), np.array(c["p"]),
+                                np.array(c["p_wall"]), tangent, normal))
+    sim.contacts = out
+
+    def vec(name):
+        return np.array([getattr(c, name) for c in out], np.float64).reshape(len(out), 2)
+    ctx.out["triple_points"] = dict(side=np.array([c.side for c in out], np.int64),
+                                    drop=np.array([c.drop for c in out], np.int64),
+                                    l=np.array([c.l for c in out], np.int64), g=np.array([c.g for c in out], np.int64),
+                                    p=vec("p"), p_wall=vec("p_wall"), tangent=vec("tangent"), normal=vec("normal"))
+
+
+def run_dummy_typing(sim, ctx):
+    """Eq. 27 and Fig. 4: the dummies typed liquid or gas by the desired line at theta_eq + delta_theta from
+    each contact point (through p', as printed, or through p, D17)."""
+    from .contact.curved import anchor_through_p_curved, type_dummies_curved
+    from .contact.virtual_interface import anchor_through_p, type_dummies
+    s = sim.scene
+    c = s.method.contact
+    theta_in = s.theta_eq_deg + c.delta_theta_deg                 # Eq. 27
+    lines = sim.contacts
+    curve = sim.walls.curve
+    if c.anchor == "p":                                           # deviation D17: the line passes through p
+        lines = ([anchor_through_p_curved(k, theta_in, curve) for k in sim.contacts] if curve is not None
+                 else [anchor_through_p(k, theta_in) for k in sim.contacts])
+    sim.contact_lines = lines
+    reach = sim.typing_reach()
+    if curve is not None:                                         # curved floor (section 4.3)
+        colour = type_dummies_curved(sim.walls, lines, theta_in, reach)
+    else:
+        colour = type_dummies(sim.wall_x, lines, theta_in, reach=reach)
+    sim.set_wall_colour(colour)
+    ctx.out["dummy_typing"] = dict(wall_colour=sim.wall_colour)
+
+
+def run_integral_update(sim, ctx):
+    """D23: the measured-angle force's integral I, advanced with the last step's measured angles and dt, then
+    carried to this step's contact points (before the triple points are replaced: it runs first)."""
+    from .contact.virtual_interface import young_integral_step
+    a = sim.scene.method.contact.adjust
+    ev = sim.current_evaluation()
+    th = ev.out.get("adjusting_force", {}).get("theta_measured")
+    if sim.contacts and th is not None and len(th) == len(sim.young_integral) and sim.last_dt is not None:
+        sim.young_integral = young_integral_step(sim.young_integral, sim.scene.theta_eq_deg, th, sim.last_dt,
+                                                 a.integral_time, a.integral_window, a.integral_deadband)
+    ctx.old_contacts = sim.contacts
+
+
+def run_integral_carry(sim, ctx):
+    """D23: the integral of each old contact point carried to the nearest new one on the same side."""
+    from .contact.virtual_interface import carry_young_integral
+    sim.young_integral = carry_young_integral(ctx.old_contacts, sim.young_integral, sim.contacts, 3.0 * sim.dx)
+
+
+# ---------------------------------------------------------------------------------------------------------------
+# time step and integrators
+def run_time_step(sim, ctx):
+    """Eqs. 15-17 at the state of step n; checks the dt floor."""
+    dt, name, crit = sim.time_step()
+    if sim.dt0 is None:
+        sim.dt0 = dt
+    sim.check_dt_floor(dt, name)
+    ctx.dt, ctx.dt_name, ctx.dt_criteria = dt, name, crit
+    ctx.out["time_step"] = dict(dt_acoustic=crit[ACOUSTIC], dt_capillary=crit[CAPILLARY], dt_viscous=crit[VISCOUS],
+                                dt=dt)
+
+
+def run_integrator_drift(sim, ctx):
+    """KDK (D6): u^{n+1/2} = u^n + dt/2 a^n; x^{n+1} = x^n + dt u^{n+1/2}; the evaluation at (x^{n+1}, u^{n+1/2})."""
+    if sim.a is None:
+        sim.a = sim.current_evaluation().acceleration     # the first step: a^n of the evaluation at x^n
+    dt = ctx.dt
+    uh = sim.u + 0.5 * dt * sim.a
+    xn = sim.x + dt * uh
+    ctx.out["integrator_drift"] = dict(u_half=uh, x_new=xn)
+    ctx.ev = sim.new_evaluation(xn, uh)
+
+
+def run_integrator_kick(sim, ctx):
+    """KDK: u^{n+1} = u^{n+1/2} + dt/2 a^{n+1}."""
+    ev, dt = ctx.ev, ctx.dt
+    an = ev.acceleration
+    sim.x, sim.u, sim.a = ev.x, ev.u + 0.5 * dt * an, an
+    ctx.out["integrator_kick"] = dict(u_new=sim.u)
+    sim.finish_evaluation(ev)
+
+
+def run_pc_begin(sim, ctx):
+    """Predictor-corrector: the evaluation at (x^n, u^n)."""
+    ctx.ev = sim.new_evaluation(sim.x, sim.u)
+
+
+def run_pc_predict(sim, ctx):
+    """Predictor: u* = u^n + dt/2 a^n, r* = r^n + dt/2 u^n; the evaluation at (r*, u*)."""
+    a0, dt = ctx.ev.acceleration, ctx.dt
+    sim.finish_evaluation(ctx.ev)
+    us = sim.u + 0.5 * dt * a0
+    xs = sim.x + 0.5 * dt * sim.u
+    ctx.out["pc_predict"] = dict(u_star=us, x_star=xs)
+    ctx.ev = sim.new_evaluation(xs, us)
+
+
+def run_pc_correct(sim, ctx):
+    """Corrector: u^{n+1} = u^n + dt a*; r^{n+1} = r^n + dt (u^n + u^{n+1})/2."""
+    a1, dt = ctx.ev.acceleration, ctx.dt
+    sim.finish_evaluation(ctx.ev)
+    un = sim.u + dt * a1
+    xn = sim.x + 0.5 * dt * (sim.u + un)
+    sim.x, sim.u = xn, un
+    ctx.out["pc_correct"] = dict(u_new=un, x_new=xn)
+
+
+# ---------------------------------------------------------------------------------------------------------------
+# one force evaluation
+def run_neighbours(sim, ev):
+    """Neighbour pairs (Verlet list, rebuilt past half the skin) and their geometry r_ij, |r_ij|^2."""
+    pg = sim.pairs_for(ev.x)
+    ev.pairs = pg
+    ev.out["neighbours"] = dict(rx=pg.rx, ry=pg.ry, r2=pg.r2)
+
+
+def run_kernel(sim, ev):
+    """Kernel values W_ij and F_ij (grad_i W_ij = F_ij r_ij), computed with the pairs, shared by every stage."""
+    ev.out["kernel"] = dict(W=ev.pairs.W, F=ev.pairs.F)
+
+
+def run_density(sim, ev):
+    """Eq. 6: number density n_i = sum_j W_ij (self term included), rho_i = m_i n_i, V_i = 1/n_i; dummies
+    V_w = 1/(lattice sum) (D10) unless the wall stage sets its own."""
+    nf, n = sim.nf, sim.n
+    nd = number_density(ev.pairs.index, ev.pairs.W, sim.w_self)
+    rho_f = summation_density(sim.fluid_props["mass"], nd[:nf])
+    V = np.empty(n)
+    V[:nf] = 1.0 / nd[:nf]
+    V[nf:] = 1.0 / sim.lattice_sum   # V_w = the lattice volume 1/sum W (not dx^2: a 2.7e-4 mismatch of P V^2 at
+    #                                  P_b pushes near-wall gas; deviation D10)
+    ev.number_density, ev.volume = nd, V
+    ev.density = np.concatenate([rho_f, sim.wall_rho])
+    ev.rho_f = rho_f
+    ev.out["density"] = dict(number_density=nd[:nf], density=ev.density, volume=V)
+
+
+def run_pressure(sim, ev):
+    """Eq. 5 per phase: P = (c^2 rho0/gamma)((rho/rho0)^gamma - 1) + P_b (dummies: set by the wall stage)."""
+    fp, nf = sim.fluid_props, sim.nf
+    P = np.empty(sim.n)
+    P[:nf] = equation_of_state(ev.rho_f, fp["rho0"], fp["c"], fp["gamma"], sim.scene.p_b)
+    ev.pressure = P
+    uall = np.empty((sim.n, 2))
+    uall[:nf] = ev.u
+    uall[nf:] = 0.0
+    ev.uall = uall
+    ev.out["pressure"] = dict(pressure=P[:nf])
+
+
+def _ghost(sim, ev, swl, swg, out):
+    """No-slip ghost velocity per fluid phase (Adami 2012, D14), used in the viscous term only."""
+    c = sim.fw_sets
+    W_l, W_g = ev.pairs.W[c["fw_l"]], ev.pairs.W[c["fw_g"]]
+    nf, nw = sim.nf, sim.nw
+    gl = wall_ghost_velocity(c["fi_l"], c["wj_l"], W_l, ev.uall, swl, nw, nf)
+    gg = wall_ghost_velocity(c["fi_g"], c["wj_g"], W_g, ev.uall, swg, nw, nf)
+    ev.ghost_velocity = np.where((swl > 0)[:, None], gl, gg)
+    ug = gg[c["k"]]                                              # u_j seen by i: its own phase's ghost
+    ug[c["liq_at"]] = gl[c["k_l"]]
+    ev.u_override = (sim.fw, ug)
+    out.update(ghost_liquid=gl, ghost_gas=gg)
+
+
+def run_wall_summation(sim, ev, no_slip):
+    """D15: dummies are fixed particles with their own number density n_w and Tait law
+    P_w = B_w ((n_w/n0_w)^gamma_g - 1) + P_b; V_w = 1/n_w; plus the no-slip ghost velocity (D14)."""
+    s, nf, nw = sim.scene, sim.nf, sim.nw
+    n_w = ev.number_density[nf:] + sim.wall_nd_static
+    ev.pressure[nf:] = dummy_pressure(n_w, sim.wall_n0, sim.wall_B, s.method.numerics.gamma_g, s.p_b)
+    ev.volume[nf:] = 1.0 / n_w
+    out = dict(wall_number_density=n_w, pressure=ev.pressure[nf:])
+    if no_slip:
+        c = sim.fw_sets
+        swl = np.bincount(c["k_l"], ev.pairs.W[c["fw_l"]], nw)
+        swg = np.bincount(c["k_g"], ev.pairs.W[c["fw_g"]], nw)
+        _ghost(sim, ev, swl, swg, out)
+    ev.out["wall_summation"] = out
+
+
+def run_wall_extrapolation(sim, ev, no_slip):
+    """Adami, Hu & Adams 2012: the dummy pressure extrapolated from the fluid with the gravity term, one per fluid
+    phase (D14; each fluid particle sees its own phase's); plus the no-slip ghost velocity."""
+    nf, nw = sim.nf, sim.nw
+    c, pg = sim.fw_sets, ev.pairs
+    fw = sim.fw
+    byp = wall_pressure_by_phase(c["fi"], c["wj"], pg.W[fw], pg.rx[fw], pg.ry[fw], ev.pressure, ev.density,
+                                 sim.gravity_vec, nw, nf, sim.fluid_props["phase"])
+    (Pl, swl), (Pg, swg) = byp[LIQUID], byp[GAS]
+    ev.pressure[nf:] = np.where(swl > 0, Pl, Pg)                 # reported: the liquid's where it sees liquid
+    ev.p_override = (fw, np.where(c["liq"], Pl[c["k"]], Pg[c["k"]]) * ev.volume[nf] ** 2)
+    out = dict(pressure_liquid=Pl, pressure_gas=Pg, weight_liquid=swl, weight_gas=swg, pressure=ev.pressure[nf:])
+    if no_slip:
+        _ghost(sim, ev, swl, swg, out)
+    ev.out["wall_extrapolation"] = out
+
+
+def run_colour_gradient(sim, ev):
+    """Eqs. 10, 12 on the interface band: C_i^j = 2 rho_i/(rho_i + rho_j) across colours,
+    grad C_i = (1/V_i) sum_j (V_i^2 + V_j^2) (C_i^i + C_i^j)/2 grad_i W_ij."""
+    b = sim.band_view(ev)
+    col, rho_b, V_b = sim.colour[b.nodes], ev.density[b.nodes], ev.volume[b.nodes]
+    cross = colour_pairs(b.index, b.W, col)
+    cp = b.index.subset(cross)
+    gradC = colour_gradient(cp, b.F[cross], b.rx[cross], b.ry[cross], rho_b, V_b)
+    b.col, b.V, b.cross, b.gradC = col, V_b, cross, gradC
+    ev.band = b
+    ev.grad_c = _spread(gradC, b.nodes, sim.n)
+    ev.out["colour_gradient"] = dict(grad_c=ev.grad_c)
+
+
+def run_normals(sim, ev):
+    """Eq. 11: n_i = grad C_i/|grad C_i| on the particles with an other-colour neighbour (D11)."""
+    b = ev.band
+    b.has = interface_particles(b.index, b.cross)
+    b.normals, _ = unit_normals(b.gradC, b.has)
+    ev.has_normal = _spread(b.has, b.nodes, sim.n)
+    ev.normals = _spread(b.normals, b.nodes, sim.n)
+    ev.out["normals"] = dict(has_normal=ev.has_normal, normals=ev.normals)
+
+
+def _curvature_common(sim, ev, fn):
+    b = ev.band
+    use = b.index.gather_i(b.has) & b.index.gather_j(b.has) & (b.W > 0)
+    return b, use
+
+
+def run_curvature_printed(sim, ev, at_interface):
+    """Eq. 13 as printed: kappa_i = -dim sum_j (n_i - phi_ij n_j).grad_i W_ij V_j / sum_j |r_ij||grad_i W_ij| V_j."""
+    b, use = _curvature_common(sim, ev, curvature)
+    kappa = curvature(b.index.subset(use), b.F[use], b.rx[use], b.ry[use], b.r2[use], b.normals, b.has, b.col, b.V)
+    _finish_curvature(sim, ev, kappa, at_interface)
+
+
+def run_curvature_renormalised(sim, ev, at_interface):
+    """Eqs. 13-14 with the tensor normalisation of the divergence (D8)."""
+    b, use = _curvature_common(sim, ev, curvature_renormalised)
+    kappa = curvature_renormalised(b.index.subset(use), b.F[use], b.rx[use], b.ry[use], b.normals, b.has, b.col, b.V)
+    _finish_curvature(sim, ev, kappa, at_interface)
+
+
+def _finish_curvature(sim, ev, kappa, at_interface):
+    """D7 (at_interface): the curvature referred to the interface by the other-phase fraction's distance."""
+    b, n = ev.band, sim.n
+    out = dict(curvature_raw=_spread(kappa, b.nodes, n))
+    ev.curvature_raw = out["curvature_raw"]
+    if at_interface:
+        frac = other_phase_fraction(b.index, b.W, b.cross, b.V)
+        dist = interface_distance(frac, sim.h)
+        kappa = curvature_at_interface(kappa, dist)
+        out.update(other_phase_fraction=_spread(frac, b.nodes, n),
+                   interface_distance=_spread(dist, b.nodes, n, interface_distance(np.zeros(1), sim.h)[0]))
+    b.kappa = kappa
+    ev.curvature = out["curvature"] = _spread(kappa, b.nodes, n)
+    ev.out["curvature"] = out
+
+
+def run_surface_tension(sim, ev):
+    """Eq. 9: f^S_i = -sigma kappa_i |grad C_i| n_i (force per volume); dummies carry normals, not forces."""
+    b = ev.band
+    fs = surface_tension_force(b.kappa, b.gradC, sim.scene.sigma, b.has)
+    fs[b.dummy] = 0.0
+    ev.f_surface = _spread(fs, b.nodes, sim.n)
+    ev.out["surface_tension"] = dict(f_tension=ev.f_surface)
+
+
+def _adjust_inputs(sim, ev):
+    nf = sim.nf
+    liq = np.zeros(sim.n, bool)
+    liq[:nf] = sim.fluid_props["phase"] == LIQUID
+    return sim.all_positions(ev.x), liq
+
+
+def _members_count(members, n):
+    count = np.zeros(n, np.int64)
+    for idx in members:
+        count[idx] += 1
+    return count
+
+
+def run_adjusting_force_eq21(sim, ev):
+    """Eq. 21: f^a_i = -delta kappa_i |grad C_i| tau_w on the liquid particles with normals within r_v of p'."""
+    from .contact.virtual_interface import adjusting_force
+    if not sim.contacts:
+        return
+    a, s = sim.scene.method.contact.adjust, sim.scene
+    xall, liq = _adjust_inputs(sim, ev)
+    fa, members = adjusting_force(xall, liq, ev.has_normal, ev.curvature, np.sqrt(row_norm2(ev.grad_c)),
+                                  sim.contacts, a.radius * sim.h, a.delta * s.sigma)
+    _finish_adjust(sim, ev, fa, members, {})
+
+
+def run_adjusting_force_measured(sim, ev):
+    """Eq. 19 at the measured angle as the force (D19): F = sigma (cos theta_eq - cos theta) (+ sigma I, D23)
+    spread over Omega_tri by |grad C|; the angle from the fit band (D19) or the fixed-curvature sensor (D27)."""
+    from .contact.virtual_interface import contact_angles_at, contact_angles_at_curved, young_adjusting_force
+    if not sim.contacts:
+        return
+    a, s = sim.scene.method.contact.adjust, sim.scene
+    xall, liq = _adjust_inputs(sim, ev)
+    pts = sim.young_interface_points(ev)
+    band = (a.band, a.band + 4.5)
+    kband = a.curvature_band if a.sensor == "arc" else None         # deviation D27
+    if sim.walls.curve is not None:                  # against the local tangent (curved floor, Eq. 30)
+        th = contact_angles_at_curved(pts, sim.contacts, sim.walls.curve, sim.dx, band=band, curvature_band=kband)
+    else:
+        th = contact_angles_at(pts, sim.contacts, sim.walls.fluid_region[2], sim.dx, band=band,
+                               curvature_band=kband)
+    integral = sim.young_integral if a.integral_time > 0 else None  # deviation D23
+    fa, members, forces = young_adjusting_force(xall, liq, ev.has_normal, np.sqrt(row_norm2(ev.grad_c)),
+                                                ev.volume, sim.contacts, a.radius * sim.h, s.sigma,
+                                                s.theta_eq_deg, th, integral)
+    _finish_adjust(sim, ev, fa, members, dict(theta_measured=np.array(th), young_force=np.array(forces)))
+
+
+def _finish_adjust(sim, ev, fa, members, extra):
+    ev.f_adjust = fa
+    ev.adjust_members = members
+    ev.f_surface = ev.f_surface + fa
+    ev.out["adjusting_force"] = dict(f_adjust=fa, adjust_count=_members_count(members, sim.n),
+                                     f_surface=ev.f_surface, **extra)
+
+
+def run_pair_forces(sim, ev, viscous):
+    """Eqs. 7-8: pressure and viscous pair forces, one scatter (action = -reaction):
+    g_ij = -(P_i V_i^2 + P_j V_j^2) F_ij r_ij + mu_ij (V_i^2 + V_j^2) F_ij/(r^2 + eta^2) r^2 u_ij."""
+    pg = ev.pairs
+    pi = pg.index
+    V2 = ev.volume * ev.volume
+    sp = pressure_pair_coefficient(pi, pg.F, ev.pressure * V2, ev.p_override)    # Eq. 7: g_ij = -s r_ij
+    out = dict(pressure_coefficient=sp)
+    if viscous:                                                         # Eq. 8: g_ij = v u_ij
+        dux, duy = pair_velocity_difference(pi, ev.uall, ev.u_override)
+        vp = viscous_pair_coefficient(pi, pg.F, pg.r2, sim.mu_ij, V2,
+                                      sim.scene.method.numerics.viscosity_eta2 * sim.h ** 2)
+        gx, gy = dux, duy                                               # in place: u_ij is not kept
+        gx *= vp
+        t = sp * pg.rx
+        gx -= t
+        gy *= vp
+        np.multiply(sp, pg.ry, out=t)
+        gy -= t
+        out["viscous_coefficient"] = vp
+    else:
+        gx, gy = -sp * pg.rx, -sp * pg.ry
+    ev.f_pair = scatter_pair_forces(pi, gx, gy)
+    out["f_pair"] = ev.f_pair[:sim.nf]
+    ev.out["pair_forces"] = out
+
+
+def run_acceleration(sim, ev):
+    """Eq. 7 solved for du/dt: a_i = f_pair_i/m_i + f^S_i/rho_i + g."""
+    nf = sim.nf
+    ev.acceleration = accelerations(ev.f_pair[:nf], sim.fluid_props["mass"],
+                                    None if ev.f_surface is None else ev.f_surface[:nf], ev.rho_f, sim.gravity_vec)
+    ev.out["acceleration"] = dict(acceleration=ev.acceleration)
+
+
+# ---------------------------------------------------------------------------------------------------------------
+def _stage(name, run, **kw):
+    """The stage `name` of refsph.stages with its run function (keyword arguments bound now)."""
+    spec = STAGE_BY_NAME[name]
+    fn = (lambda sim, ctx, _r=run, _k=kw: _r(sim, ctx, **_k)) if kw else run
+    return dataclasses.replace(spec, run=fn, implementation=_implementation(run, kw))
+
+
+def _eval_stage(name, run, **kw):
+    """A force-evaluation stage: its function works on the step's current evaluation (ctx.ev)."""
+    spec = STAGE_BY_NAME[name]
+    fn = (lambda sim, ctx, _r=run, _k=kw: _r(sim, ctx.ev, **_k)) if kw else (lambda sim, ctx, _r=run: _r(sim, ctx.ev))
+    return dataclasses.replace(spec, run=fn, implementation=_implementation(run, kw))
+
+
+def _implementation(run, kw):
+    name = run.__name__.removeprefix("run_")
+    return name + ("(" + ", ".join(f"{k}={v}" for k, v in kw.items()) + ")" if kw else "")
+
+
+def evaluation_stages(scene, has_walls: bool) -> tuple:
+    """The stages of one force evaluation for this scene and method, in order."""
+    m = scene.method
+    st = [_eval_stage("neighbours", run_neighbours), _eval_stage("kernel", run_kernel), _eval_stage("density", run_density),
+          _eval_stage("pressure", run_pressure)]
+    if has_walls:
+        no_slip = m.wall.slip == "no-slip"
+        if isinstance(m.wall, SummationWall):
+            st.append(_eval_stage("wall_summation", run_wall_summation, no_slip=no_slip))
+        elif isinstance(m.wall, AdamiWall):
+            st.append(_eval_stage("wall_extrapolation", run_wall_extrapolation, no_slip=no_slip))
+    if scene.sigma > 0:
+        curv = run_curvature_printed if m.numerics.curvature == "printed" else run_curvature_renormalised
+        st += [_eval_stage("colour_gradient", run_colour_gradient), _eval_stage("normals", run_normals),
+               _eval_stage("curvature", curv, at_interface=m.numerics.interface_curvature),
+               _eval_stage("surface_tension", run_surface_tension)]
+        if has_walls and scene.contact_on and m.contact.adjust is not None:
+            adj = m.contact.adjust
+            if isinstance(adj, Eq21):
+                st.append(_eval_stage("adjusting_force", run_adjusting_force_eq21))
+            elif isinstance(adj, MeasuredAngleForce):
+                st.append(_eval_stage("adjusting_force", run_adjusting_force_measured))
+    st += [_eval_stage("pair_forces", run_pair_forces, viscous=scene.mu_l > 0 or scene.mu_g > 0),
+           _eval_stage("acceleration", run_acceleration)]
+    return tuple(st)
+
+
+def build_step(scene, has_walls: bool) -> tuple:
+    """The ordered stages of one time step for this scene and method (built once per Simulation)."""
+    m = scene.method
+    st = []
+    if has_walls and scene.contact_on:
+        integral = isinstance(m.contact.adjust, MeasuredAngleForce) and m.contact.adjust.integral_time > 0
+        if integral:
+            st.append(_stage("integral_update", run_integral_update))
+        st.append(_stage("boundary_particles", run_boundary_particles_dilts if m.contact.detection == "dilts"
+                         else run_boundary_particles))
+        st.append(_stage("triple_points", run_triple_points))
+        if integral:
+            st.append(_stage("integral_carry", run_integral_carry))
+        st.append(_stage("dummy_typing", run_dummy_typing))
+    st.append(_stage("time_step", run_time_step))
+    ev = evaluation_stages(scene, has_walls)
+    if m.numerics.integrator == "kdk":
+        st += [_stage("integrator_drift", run_integrator_drift), *ev, _stage("integrator_kick", run_integrator_kick)]
+    else:
+        st += [_stage("pc_begin", run_pc_begin), *ev, _stage("pc_predict", run_pc_predict), *ev,
+               _stage("pc_correct", run_pc_correct)]
+    return tuple(st)
+
+
+def is_evaluation_stage(stage) -> bool:
+    return stage.at == "x^{n+1}"
+
+
+def describe(stages) -> list[str]:
+    """One entry per stage: name [implementation] (equation)."""
+    return [f"{s.name} [{s.implementation}] ({s.equation})" for s in stages]
+
+
+__all__ = ["build_step", "evaluation_stages", "describe", "INPUT"]
