@@ -1,34 +1,44 @@
 import pytest
 
-from refsph.scene import Scene, SceneError, apply_overrides, load_toml
-from refsph.scenes import builtin_scene
+from refsph.scene import Scene, SceneError, apply_overrides
+from refsph.scenes import builtin_scene, dump_toml, load_toml
 
 
 @pytest.mark.parametrize("changes, field", [
     (dict(nx=-5), "nx"), (dict(nx=3), "nx"), (dict(box_x=-1.0), "box_x"), (dict(rho_g=0.0), "rho_g"),
     (dict(rho_l=-1.0), "rho_l"), (dict(sigma=-0.1), "sigma"), (dict(lump_x=1e-4), "lump_x"),
-    (dict(lump_offset_x=5e-3), "lump_offset_x"), (dict(lump_y=6e-3), "lump_y"), (dict(cfl_c=0.0), "cfl_c"),
-    (dict(integrator="euler"), "integrator"), (dict(wall_layers=2), "wall_layers"), (dict(box_y=5.05e-3), "box_y"),
-    (dict(gamma_l=0.5), "gamma_l"), (dict(mu_l=float("nan")), "mu_l"), (dict(nx=50.5), "nx"),
-    (dict(boundary="periodic"), "boundary"), (dict(curvature_correction="yes"), "curvature_correction"),
+    (dict(lump_offset_x=5e-3), "lump_offset_x"), (dict(lump_y=6e-3), "lump_y"),
+    ({"numerics.cfl_c": 0.0}, "numerics.cfl_c"), ({"numerics.integrator": "euler"}, "numerics.integrator"),
+    ({"wall.layers": 2}, "wall.layers"), (dict(box_y=5.05e-3), "box_y"),
+    ({"numerics.gamma_l": 0.5}, "numerics.gamma_l"), (dict(mu_l=float("nan")), "mu_l"), (dict(nx=50.5), "nx"),
+    (dict(boundary="periodic"), "boundary"), ({"numerics.interface_curvature": 1}, "numerics.interface_curvature"),
+    ({"numerics.interface_curvature": "maybe"}, "numerics.interface_curvature"),
+    # h = 1.5 dx needs five dummy layers to cover 3h
+    ({"wall.layers": 4}, "wall.layers"), ({"contact.adjust.sensor": "x"}, "contact.adjust.sensor"),
 ])
 def test_validation_names_field(changes, field):
     with pytest.raises(SceneError) as e:
-        builtin_scene("sessile").replace(**changes)
+        builtin_scene("sessile").override(changes)
     assert field in str(e.value)
+
+
+def test_replace_rejects_method_fields():
+    with pytest.raises(SceneError, match="h_factor"):
+        builtin_scene("sessile").replace(h_factor=1.5)
 
 
 def test_defaults_are_paper_values():
     s = Scene()
-    assert (s.rho_l, s.rho_g, s.mu_l, s.mu_g, s.sigma, s.gravity, s.gamma_l, s.gamma_g) == \
+    assert (s.rho_l, s.rho_g, s.mu_l, s.mu_g, s.sigma, s.gravity, s.numerics.gamma_l, s.numerics.gamma_g) == \
         (1000.0, 1.0, 1e-3, 1e-4, 0.072, 9.81, 7.0, 1.4)
     assert abs(s.c_gas - 10 * (1000 * 1.4 / 7) ** 0.5) < 1e-12
     assert abs(s.p_b - 0.1 * 1000 * 100 / 7) < 1e-9
 
 
 def test_overrides_and_resolution():
-    s = apply_overrides(builtin_scene("sessile"), ["resolution=100x50", "sigma=0.05", "integrator=pc"])
+    s = apply_overrides(builtin_scene("sessile"), ["resolution=100x50", "sigma=0.05", "numerics.integrator=pc"])
     assert s.nx == 100 and s.ny == 50 and s.dx == pytest.approx(1e-4) and s.sigma == 0.05
+    assert s.numerics.integrator == "pc"
     with pytest.raises(SceneError, match="resolution"):
         apply_overrides(builtin_scene("sessile"), ["resolution=100x40"])
     with pytest.raises(SceneError, match="unknown scene field 'sigmaa'"):
@@ -53,3 +63,31 @@ def test_toml(tmp_path):
         load_toml(p)
     with pytest.raises(SceneError, match="cannot be read"):
         load_toml(tmp_path / "missing.toml")
+
+
+def test_default_preset_and_old_method_by_overrides():
+    s = Scene()
+    assert s.h == pytest.approx(1.5 * s.dx) and s.method.wall.layers == 5
+    assert s.method.contact.adjust.kind == "measured-angle" and s.method.contact.adjust.sensor == "arc"
+    old = apply_overrides(builtin_scene("sessile"), ["numerics.h_factor=1.0", "wall.layers=3",
+                                                     "contact.adjust=eq21"])
+    assert old.h == pytest.approx(old.dx) and old.method.wall.layers == 3
+    assert old.method.contact.adjust.kind == "eq21" and old.method.contact.anchor == "p"
+    assert builtin_scene("square-drop").method.contact is None and not builtin_scene("square-drop").contact_on
+    paper = builtin_scene("sessile", "paper")
+    assert paper.numerics.curvature == "printed" and not paper.numerics.interface_curvature
+    assert paper.method.contact.anchor == "p_wall"
+
+
+def test_dict_and_toml_round_trip(tmp_path):
+    s = builtin_scene("sessile").override({"numerics.h_factor": 1.0, "wall.layers": 3, "contact.adjust": "eq21",
+                                          "contact.adjust.radius": 2.5, "sigma": 0.05})
+    assert Scene.from_dict(s.to_dict()) == s
+    p = tmp_path / "s.toml"
+    p.write_text(dump_toml(s))
+    assert load_toml(p) == s
+    p.write_text(dump_toml(builtin_scene("square-drop")))
+    assert load_toml(p) == builtin_scene("square-drop")
+    p.write_text('base = "sessile"\npreset = "paper"\n[method.contact.adjust]\nkind = "eq21"\nradius = 2.0\n')
+    t = load_toml(p)
+    assert t.method.contact.anchor == "p_wall" and t.method.contact.adjust.radius == 2.0
