@@ -52,7 +52,7 @@ def run(scene: Scene, out_dir: str | Path, t_end: float | None = None, steps: in
     if progress:
         print(f"refsph {__version__}: scene {scene.name!r} ({scene.kind}), {sim.nf} fluid + {sim.nw} dummy "
               f"particles, dx = {scene.dx:g} m", flush=True)
-        print("active stages: " + ", ".join(sim.active_stages), flush=True)
+        print("stages: " + " -> ".join(st.name for st in sim.stages), flush=True)
     status, reason = "completed", "reached t_end" if max_steps is None else "reached the step count"
     interrupted = {"flag": False}
 
@@ -127,13 +127,24 @@ def run(scene: Scene, out_dir: str | Path, t_end: float | None = None, steps: in
         summary["resumed_from"] = dict(checkpoint=str(resume), step=step0)
     if ckpt_path.exists():
         summary["checkpoint"] = str(ckpt_path)     # the last one written (or the one resumed from)
+    if sim.walls is not None and sim.walls.curve is None and (sim.fluid_props["phase"] == 1).any():
+        # the headline angle: the Young angle of the whole drop (same-area Young-Laplace fit with gravity)
+        from .contact.measure import young_angle
+        ya = young_angle(sim.x, sim.fluid_props["phase"], sim.walls.fluid_region[2], sim.dx, scene.sigma,
+                         scene.rho_l, scene.gravity)
+        summary["contact_angle_deg"] = ya["theta_deg"]
+        summary["contact_angle_method"] = ("Young angle: theta_eq of the same-area Young-Laplace drop with gravity "
+                                           "closest to the interface points")
+        summary["young_fit_rms_dx"] = ya["rms_dx"]
+        if ya["reason"]:
+            summary["contact_angle_reason"] = ya["reason"]
     if sim.contact_on:
         from .contact.measure import measure_contact_angles
         try:
             m = measure_contact_angles(sim.x, sim.fluid_props["phase"], sim.walls.fluid_region[2], sim.h, sim.dx)
             fin = lambda v: float(v) if np.isfinite(v) else None
             summary["contact_angle_left_deg"], summary["contact_angle_right_deg"] = fin(m["left_deg"]), fin(m["right_deg"])
-            summary["contact_angle_method"] = m.get("method", "local") + " fit of the interface 1.5-6 dx above the wall"
+            summary["contact_angle_local_method"] = m.get("method", "local") + " fit of the interface 1.5-6 dx above the wall"
             c = measure_contact_angles(sim.x, sim.fluid_props["phase"], sim.walls.fluid_region[2], sim.h, sim.dx,
                                        method="circle")
             summary["contact_angle_circle_left_deg"] = fin(c["left_deg"])    # circle fit: small Bond number
@@ -146,7 +157,7 @@ def run(scene: Scene, out_dir: str | Path, t_end: float | None = None, steps: in
             m = measure_contact_angles_curved(sim.x, sim.fluid_props["phase"], sim.walls.curve, sim.h, sim.dx)
             fin_ = lambda v: float(v) if np.isfinite(v) else None
             summary["contact_angle_left_deg"], summary["contact_angle_right_deg"] = fin_(m["left_deg"]), fin_(m["right_deg"])
-            summary["contact_angle_method"] = "local fit of the interface 1.5-6 dx from the curved wall, local tangent"
+            summary["contact_angle_local_method"] = "local fit of the interface 1.5-6 dx from the curved wall, local tangent"
             summary["contact_angle_circle_left_deg"] = summary["contact_angle_circle_right_deg"] = None
             summary["contact_points_measured"] = [m["p_left"], m["p_right"]]
             summary.pop("contact_angle_error", None)
@@ -156,6 +167,9 @@ def run(scene: Scene, out_dir: str | Path, t_end: float | None = None, steps: in
     if rec is not None:
         rec.close(f"{status}: {reason}")
     if progress:
+        if summary.get("contact_angle_deg") is not None:
+            print(f"contact angle (Young angle of the drop): {summary['contact_angle_deg']:.2f} deg"
+                  + (f" (theta_eq {scene.theta_eq_deg:g})" if sim.contact_on else ""), flush=True)
         print(f"{status}: {reason}; {sim.step_count} steps, t = {sim.time:.5f} s, wall {wall:.1f} s; "
               f"wrote {out}/summary.json, state.npz" + (f", {rec_name}" if rec else ""), flush=True)
     summary["simulation"] = sim

@@ -514,3 +514,62 @@ def measure_contact_angles_curved(positions, phase, curve, h, dx, dmin=None, dma
     (tl, pl_), (tr, pr_) = res[LEFT], res[RIGHT]
     return dict(left_deg=tl, right_deg=tr, p_left=pl_.tolist(), p_right=pr_.tolist(), x_left=float(pl_[0]),
                 x_right=float(pr_[0]), method="local-curved" if curvature_band is None else "arc-curved")
+
+
+# ------------------------------------------------------------------------------------------------------------
+# the Young angle: the whole drop's angle (issue: a trustworthy angle)
+def liquid_bodies(positions, phase, dx, link=1.5):
+    """Connected bodies of liquid: components of the graph of liquid particles closer than `link` dx.
+    Returns (n_bodies, label per liquid particle, indices of the liquid particles)."""
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import connected_components
+    liq = np.nonzero(np.asarray(phase) == LIQUID)[0]
+    if len(liq) == 0:
+        return 0, np.zeros(0, np.int64), liq
+    pl = find_pairs(np.asarray(positions, dtype=np.float64)[liq], link * dx)
+    g = coo_matrix((np.ones(len(pl.i)), (pl.i, pl.j)), shape=(len(liq), len(liq)))
+    n, lab = connected_components(g, directed=False)
+    return int(n), lab, liq
+
+
+def young_angle(positions, phase, y_wall: float, dx: float, sigma: float, rho: float, g: float,
+                bounds=(1.0, 179.0)):
+    """The Young angle of a sessile drop on the flat floor y = y_wall: the theta_eq of the Young-Laplace drop
+    (`refsph.analytic.sessile_drop`) with the same liquid area (N_liquid dx^2) and gravity, centred at the
+    liquid's mean x, whose profile lies closest (RMS distance, `profile_distance`, points more than 1.5 dx
+    above the floor) to the interface points (midpoints of liquid-gas pairs closer than 1.5 dx).
+
+    Never a number for a state it does not describe: theta_deg is None, with `reason`, when the liquid is not
+    one connected body touching the floor, or the best fit lies on a bound of (0, 180).  Returns dict(theta_deg,
+    rms_dx (the shape's RMS distance to that drop, in dx), n_points, reason)."""
+    from scipy.optimize import minimize_scalar
+    from ..analytic import sessile_drop
+    x = np.asarray(positions, dtype=np.float64)
+    phase = np.asarray(phase)
+    n_bodies, _, liq = liquid_bodies(x, phase, dx)
+    out = dict(theta_deg=None, rms_dx=None, n_points=0, reason=None)
+    if n_bodies != 1:
+        out["reason"] = f"the liquid is {n_bodies} bodies, not one drop"
+        return out
+    if float(x[liq, 1].min()) - y_wall > 1.5 * dx:
+        out["reason"] = "the liquid does not touch the floor"
+        return out
+    pts = state_interface_points(x, phase, dx)
+    pts = pts[pts[:, 1] - y_wall > 1.5 * dx]
+    if len(pts) < 5:
+        out["reason"] = f"{len(pts)} interface points above the floor: too few to fit"
+        return out
+    area = len(liq) * dx * dx
+    xc = float(x[liq, 0].mean())
+
+    def rms(theta):
+        d = sessile_drop(area, float(theta), sigma, rho, g, n=200)
+        return profile_distance(pts, d["x"] + xc, d["y"] + y_wall, dx, y_wall)["rms_dx"]
+    res = minimize_scalar(rms, bounds=bounds, method="bounded", options=dict(xatol=1e-3))
+    th = float(res.x)
+    out.update(n_points=int(len(pts)), rms_dx=float(res.fun))
+    if not (bounds[0] + 0.01 < th < bounds[1] - 0.01):
+        out["reason"] = f"the best Young-Laplace fit lies on the bound {th:.2f} deg: not a sessile drop"
+        return out
+    out["theta_deg"] = th
+    return out
