@@ -103,6 +103,12 @@ def main(argv=None):
                         "default --out: the checkpoint's folder, default end: the saved run's")
     sub.add_parser("scenes", help="list the built-in scenes and the scene fields")
     sub.add_parser("presets", help="show the method presets (paper, refsph) and what each resolves to")
+    sp = sub.add_parser("stages", help="the stage list of a step for a scene (the one the solver runs), as text or "
+                        "a Markdown table (docs/porting.md)")
+    sp.add_argument("scene", nargs="?", default=None, help="built-in scene or .toml (default: fig9)")
+    sp.add_argument("--preset", metavar="NAME", help="method preset (paper, refsph)")
+    sp.add_argument("--set", action="append", default=[], metavar="FIELD=VALUE", help="override a field")
+    sp.add_argument("--markdown", action="store_true", help="a Markdown table with each stage's output arrays")
     from .golden import add_subcommands, compare_main, golden_main
     add_subcommands(sub)                      # refsph golden / refsph compare (port conformance kit)
     rp = sub.add_parser("replay", help="open a recording (run.rrd) in the rerun viewer (web viewer without a display)")
@@ -131,6 +137,16 @@ def main(argv=None):
             return 0
         if a.cmd == "presets":
             print(_presets_text())
+            return 0
+        if a.cmd == "stages":
+            from .scenes import builtin_scene
+            name = a.scene or DEFAULT_SCENE
+            scene = load_toml(name) if name.endswith(".toml") else builtin_scene(name, a.preset)
+            if a.preset and name.endswith(".toml"):
+                scene = apply_overrides(scene, [f"preset={a.preset}"])
+            scene = apply_overrides(scene, a.set)
+            from .pipeline import stage_table
+            print(stage_table(scene, markdown=a.markdown))
             return 0
         from .scenes import builtin_scene
         if a.resume is not None:

@@ -540,4 +540,18 @@ def describe(stages) -> list[str]:
     return [f"{s.name} [{s.implementation}] ({s.equation})" for s in stages]
 
 
-__all__ = ["build_step", "evaluation_stages", "describe", "INPUT"]
+def stage_table(scene, markdown: bool = False) -> str:
+    """The step of `scene` as the solver runs it (`build_step`): one row per stage with its equation, the
+    function that runs it and its output arrays (shape, unit)."""
+    stages = build_step(scene, scene.boundary == "box")
+    if not markdown:
+        return "\n".join(f"{k + 1:>2}. {s.name:<20} {s.implementation:<42} {s.equation}" for k, s in enumerate(stages))
+    rows = ["| # | stage | equation | runs | outputs |", "|---|---|---|---|---|"]
+    for k, s in enumerate(stages):
+        outs = ", ".join(f"`{a.name}` {a.shape_text()} [{a.unit}]" for a in s.arrays
+                         if a.name not in ("pair_i", "pair_j")) or "-"
+        rows.append(f"| {k + 1} | `{s.name}` | {s.equation} | `pipeline.run_{s.implementation.split("(")[0]}` | {outs} |")
+    return "\n".join(rows)
+
+
+__all__ = ["build_step", "evaluation_stages", "describe", "stage_table", "INPUT"]
