@@ -550,7 +550,8 @@ def stage_table(scene, markdown: bool = False) -> str:
     for k, s in enumerate(stages):
         outs = ", ".join(f"`{a.name}` {a.shape_text()} [{a.unit}]" for a in s.arrays
                          if a.name not in ("pair_i", "pair_j")) or "-"
-        rows.append(f"| {k + 1} | `{s.name}` | {s.equation} | `pipeline.run_{s.implementation.split("(")[0]}` | {outs} |")
+        fn = s.implementation.split("(")[0]
+        rows.append(f"| {k + 1} | `{s.name}` | {s.equation} | `pipeline.run_{fn}` | {outs} |")
     return "\n".join(rows)
 
 

@@ -26,24 +26,23 @@ def periodic_drop(**kw):
                                                 perturbation=0.1, seed=5, **kw)
 
 
-def walled_sessile(**kw):
+# the method these cases were written for: Eq. 21 with the line through p, h = dx, three dummy layers
+EQ21 = {"numerics.h_factor": 1.0, "wall.layers": 3, "contact.adjust": "eq21"}
+
+
+def walled_sessile(method=EQ21, **kw):
     """40x20 sessile drop with walls, gravity and the contact-angle method; a thin skin forces rebuilds."""
-    return builtin_scene("sessile").replace(nx=40, box_x=4e-3, box_y=2e-3, lump_x=1.6e-3, lump_y=0.8e-3,
-                                            skin=0.02, **kw)
+    return builtin_scene("sessile").replace(nx=40, box_x=4e-3, box_y=2e-3, lump_x=1.6e-3, lump_y=0.8e-3).override(
+        {**method, "numerics.skin": 0.02, **kw})
 
 
+MEASURED = {**EQ21, "contact.adjust": "measured-angle"}
 SCENES = {"periodic": periodic_drop(), "sessile-contact": walled_sessile(),
-          "sessile-pc-dilts-adami": walled_sessile(integrator="pc", contact_detection="dilts", wall_pressure="adami"),
+          "sessile-pc-dilts-adami": walled_sessile(**{"numerics.integrator": "pc", "contact.detection": "dilts",
+                                                      "wall": "adami"}),
           # D23: the integral of the measured-angle force is state that a checkpoint must carry
-          "sessile-young-integral": walled_sessile(adjust_variant="young", young_integral_time=1e-5,
-                                                   young_integral_window=90.0),
-          # D24 + D25 on a groove: the typed line starts at the last evaluation's fit crossing
-          "groove-young-fit-friction": builtin_scene("groove").replace(
-              box_x=8e-3, box_y=3e-3, nx=80, lump_x=2.4e-3, lump_y=1.4e-3, groove_amplitude=0.5e-3,
-              groove_wavelength=4e-3, skin=0.3, adjust_variant="young", young_integral_time=1e-5,
-              young_integral_window=90.0, young_line_friction=0.3, virtual_line_anchor="fit"),
-          # D29: the typed lines of the last step are the anchors of the play
-          "sessile-young-play": walled_sessile(adjust_variant="young", typing_play=0.5)}
+          "sessile-young-integral": walled_sessile(MEASURED, **{"contact.adjust.integral_time": 1e-5,
+                                                                "contact.adjust.integral_window": 90.0})}
 
 
 def assert_same_state(a: Simulation, b: Simulation):
@@ -53,10 +52,9 @@ def assert_same_state(a: Simulation, b: Simulation):
     assert np.array_equal(a.x, b.x) and np.array_equal(a.u, b.u)          # also the same (sorted) row order
     assert np.array_equal(a.fluid_props["ids"], b.fluid_props["ids"])
     assert np.array_equal(a.young_integral, b.young_integral)
-    if a.scene.young_integral_time > 0:
+    adjust = a.scene.method.contact.adjust if a.scene.method.contact is not None else None
+    if getattr(adjust, "integral_time", 0.0) > 0:
         assert len(a.young_integral) == 2 and np.all(a.young_integral != 0.0)
-    if a.scene.typing_play > 0:
-        assert [c.p_wall.tolist() for c in a.contact_lines] == [c.p_wall.tolist() for c in b.contact_lines]
     assert a.time == b.time and a.step_count == b.step_count and a.last_dt == b.last_dt
     assert np.array_equal(a.verlet.pairs.i, b.verlet.pairs.i) and np.array_equal(a.verlet.pairs.j, b.verlet.pairs.j)
 

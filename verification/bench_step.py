@@ -201,14 +201,14 @@ def profile_table(a, top=14):
     t_eval = (time.perf_counter() - t) / a.steps
     t = time.perf_counter()
     for _ in range(10):
-        sim._build_pairs(xall)
+        sim.build_pairs(xall)
     t_build = (time.perf_counter() - t) / 10
     print(f"periodic square droplet 80x80: {sim.n} particles, {sim.pair_count} pairs (half list, 3h + skin), "
           f"{len(sim.band_pairs)} surface-tension band pairs; one evaluation {t_eval * 1e3:.2f} ms "
           f"({t_eval / sim.n * 1e6:.2f} us/particle), one rebuild {t_build * 1e3:.2f} ms "
           f"({t_build / t_eval:.1f} evaluations)")
     for what, fn, reps in (("force evaluation (no rebuild)", lambda: sim.evaluate(x, u), a.steps),
-                           ("pair-list rebuild", lambda: sim._build_pairs(xall), 10)):
+                           ("pair-list rebuild", lambda: sim.build_pairs(xall), 10)):
         pr = cProfile.Profile()
         pr.enable()
         for _ in range(reps):

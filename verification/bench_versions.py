@@ -25,9 +25,9 @@ import numpy as np
 from refsph.simulation import Simulation
 from refsph.scenes import builtin_scene
 case, steps, warmup = sys.argv[1], int(sys.argv[2]), int(sys.argv[3])
-try:                                    # this API: case + method
+import refsph.scene
+if "method" in refsph.scene.Scene.__dataclass_fields__:      # this API: case + method
     from refsph.scene import apply_overrides
-    from refsph.method import PRESETS
     if case == "droplet":
         s = builtin_scene("square-drop").replace(name="bench", box_x=1.0, box_y=1.0, nx=80, lump_x=0.3, lump_y=0.3,
                                                  rho_l=1.0, rho_g=1.0, mu_l=0.05, mu_g=0.05, sigma=1.0, gravity=0.0)
@@ -35,7 +35,7 @@ try:                                    # this API: case + method
     else:
         s = apply_overrides(builtin_scene("sessile").replace(nx=int(case)),
                             ["numerics.h_factor=1.0", "wall.layers=3", "contact.adjust=eq21"])
-except ImportError:                     # the flat scene of older revisions
+else:                                   # the flat scene of older revisions
     from refsph.scene import Scene
     if case == "droplet":
         s = Scene(kind="square-drop", name="bench", boundary="periodic", box_x=1.0, box_y=1.0, nx=80, lump_x=0.3,
@@ -50,12 +50,13 @@ for _ in range(steps):
     t = time.perf_counter()
     sim.step()
     ts.append(time.perf_counter() - t)
-print(json.dumps(dict(n=sim.n, us=float(np.median(ts)) / sim.n * 1e6)))
+print(json.dumps(dict(n=sim.n, us=float(np.median(ts)) / sim.n * 1e6, src=refsph.scene.__file__)))
 '''
 
 
 def time_case(tree: Path, case: str, steps: int, warmup: int) -> dict:
     env = dict(os.environ, PYTHONPATH=str(tree), OMP_NUM_THREADS="1", OPENBLAS_NUM_THREADS="1")
+    env["PYTHONNOUSERSITE"] = "1"
     r = subprocess.run([sys.executable, "-c", HARNESS, case, str(steps), str(warmup)], cwd=tree, env=env,
                        capture_output=True, text=True)
     if r.returncode != 0:

@@ -55,7 +55,7 @@ def typing_kick(sim, dummies, old_colours):
     before[dummies] = old_colours
     f = {}
     for key, colour in (("old", before), ("new", new)):
-        twin._set_wall_colour(colour)
+        twin.set_wall_colour(colour)
         f[key] = side_forces(twin, twin.evaluate(twin.x, twin.u))
     return {k: f["new"][k] - f["old"][k] for k in f["new"]}
 
