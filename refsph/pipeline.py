@@ -65,12 +65,9 @@ def run_boundary_particles_dilts(sim, ctx):
     xall = sim.all_positions()
     pi = ev.pairs.index
     ph = np.concatenate([sim.fluid_props["phase"], np.full(sim.nw, WALL, np.int8)])
-    if sim.walls.curve is not None:
-        pr = project_on_curve(sim.x, sim.walls.curve)
-        dist = np.concatenate([pr["distance"], np.full(sim.nw, np.inf)])
-        kw = dict(wall_distance=dist, wall_normal=np.concatenate([pr["normal"], np.zeros((sim.nw, 2))]))
-    else:
-        kw = dict(wall_distance=xall[:, 1] - sim.walls.fluid_region[2])
+    pr = project_on_curve(sim.x, sim.walls.curve)
+    dist = np.concatenate([pr["distance"], np.full(sim.nw, np.inf)])
+    kw = dict(wall_distance=dist, wall_normal=np.concatenate([pr["normal"], np.zeros((sim.nw, 2))]))
     is_int = np.zeros(sim.n, bool)
     for p_ in (LIQUID, GAS):
         is_int |= dilts_boundary(xall, ph == p_, ph == p_, c.dilts_radius * sim.h, pi.i, pi.j, **kw)
@@ -78,25 +75,18 @@ def run_boundary_particles_dilts(sim, ctx):
 
 
 def run_triple_points(sim, ctx):
-    """Section 3.3 steps 2-3: l, g, p = (x_l + x_g)/2 and p' (its foot on the wall) of every contact point."""
-    from .contact.boundary import contact_points_flat
+    """Section 3.3 steps 2-3: l, g, p = (x_l + x_g)/2 and p' (its foot on the floor curve; a flat floor is the
+    straight curve) of every contact point, with the wall tangent tau_w (liquid -> gas) and normal at p'."""
     from .contact.curved import contact_points_curved
     from .contact.virtual_interface import ContactPoint
     is_int = ctx.out["boundary_particles"]["is_interface"]
     phase = sim.fluid_props["phase"]
-    if sim.walls.curve is not None:
-        cps = contact_points_curved(sim.x, phase, is_int, sim.walls.curve, sim.dx)
-    else:
-        cps = contact_points_flat(sim.x, phase, is_int, sim.walls.fluid_region[2], sim.dx)
-    up = np.array([0.0, 1.0])
+    cps = contact_points_curved(sim.x, phase, is_int, sim.walls.curve, sim.dx)
     out = []
     for c in cps:
         if c["l"] < 0 or not np.all(np.isfinite(c["p"])):
             continue
-        if sim.walls.curve is not None:
-            tangent, normal = np.array(c["tangent"]), np.array(c["normal"])
-        else:
-            tangent, normal = np.array([float(c["side"]), 0.0]), up
+        tangent, normal = np.array(c["tangent"]), np.array(c["normal"])
         out.append(ContactPoint(int(c["side"]), int(c["drop"]), int(c["l"]), int(c["g"]), np.array(c["p"]),
                                 np.array(c["p_wall"]), tangent, normal))
     sim.contacts = out
@@ -113,22 +103,15 @@ def run_dummy_typing(sim, ctx):
     """Eq. 27 and Fig. 4: the dummies typed liquid or gas by the desired line at theta_eq + delta_theta from
     each contact point (through p', as printed, or through p, D17)."""
     from .contact.curved import anchor_through_p_curved, type_dummies_curved
-    from .contact.virtual_interface import anchor_through_p, type_dummies
     s = sim.scene
     c = s.method.contact
     theta_in = s.theta_eq_deg + c.delta_theta_deg                 # Eq. 27
     lines = sim.contacts
     curve = sim.walls.curve
     if c.anchor == "p":                                           # deviation D17: the line passes through p
-        lines = ([anchor_through_p_curved(k, theta_in, curve) for k in sim.contacts] if curve is not None
-                 else [anchor_through_p(k, theta_in) for k in sim.contacts])
+        lines = [anchor_through_p_curved(k, theta_in, curve) for k in sim.contacts]
     sim.contact_lines = lines
-    reach = sim.typing_reach()
-    if curve is not None:                                         # curved floor (section 4.3)
-        colour = type_dummies_curved(sim.walls, lines, theta_in, reach)
-    else:
-        colour = type_dummies(sim.wall_x, lines, theta_in, reach=reach)
-    sim.set_wall_colour(colour)
+    sim.set_wall_colour(type_dummies_curved(sim.walls, lines, theta_in, sim.typing_reach()))
     ctx.out["dummy_typing"] = dict(wall_colour=sim.wall_colour)
 
 
@@ -397,7 +380,7 @@ def run_adjusting_force_eq21(sim, ev):
 def run_adjusting_force_measured(sim, ev):
     """Eq. 19 at the measured angle as the force (D19): F = sigma (cos theta_eq - cos theta) (+ sigma I, D23)
     spread over Omega_tri by |grad C|; the angle from the fit band (D19) or the fixed-curvature sensor (D27)."""
-    from .contact.virtual_interface import contact_angles_at, contact_angles_at_curved, young_adjusting_force
+    from .contact.virtual_interface import contact_angles_at_curved, young_adjusting_force
     if not sim.contacts:
         return
     a, s = sim.scene.method.contact.adjust, sim.scene
@@ -405,11 +388,7 @@ def run_adjusting_force_measured(sim, ev):
     pts = sim.young_interface_points(ev)
     band = (a.band, a.band + 4.5)
     kband = a.curvature_band if a.sensor == "arc" else None         # deviation D27
-    if sim.walls.curve is not None:                  # against the local tangent (curved floor, Eq. 30)
-        th = contact_angles_at_curved(pts, sim.contacts, sim.walls.curve, sim.dx, band=band, curvature_band=kband)
-    else:
-        th = contact_angles_at(pts, sim.contacts, sim.walls.fluid_region[2], sim.dx, band=band,
-                               curvature_band=kband)
+    th = contact_angles_at_curved(pts, sim.contacts, sim.walls.curve, sim.dx, band=band, curvature_band=kband)
     integral = sim.young_integral if a.integral_time > 0 else None  # deviation D23
     fa, members, forces = young_adjusting_force(xall, liq, ev.has_normal, np.sqrt(row_norm2(ev.grad_c)),
                                                 ev.volume, sim.contacts, a.radius * sim.h, s.sigma,

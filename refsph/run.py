@@ -127,7 +127,7 @@ def run(scene: Scene, out_dir: str | Path, t_end: float | None = None, steps: in
         summary["resumed_from"] = dict(checkpoint=str(resume), step=step0)
     if ckpt_path.exists():
         summary["checkpoint"] = str(ckpt_path)     # the last one written (or the one resumed from)
-    if sim.walls is not None and sim.walls.curve is None and (sim.fluid_props["phase"] == 1).any():
+    if sim.walls is not None and sim.walls.curve.straight and (sim.fluid_props["phase"] == 1).any():
         # the headline angle: the Young angle of the whole drop (same-area Young-Laplace fit with gravity)
         from .contact.measure import young_angle
         ya = young_angle(sim.x, sim.fluid_props["phase"], sim.walls.fluid_region[2], sim.dx, scene.sigma,
@@ -139,28 +139,7 @@ def run(scene: Scene, out_dir: str | Path, t_end: float | None = None, steps: in
         if ya["reason"]:
             summary["contact_angle_reason"] = ya["reason"]
     if sim.contact_on:
-        from .contact.measure import measure_contact_angles
-        try:
-            m = measure_contact_angles(sim.x, sim.fluid_props["phase"], sim.walls.fluid_region[2], sim.h, sim.dx)
-            fin = lambda v: float(v) if np.isfinite(v) else None
-            summary["contact_angle_left_deg"], summary["contact_angle_right_deg"] = fin(m["left_deg"]), fin(m["right_deg"])
-            summary["contact_angle_local_method"] = m.get("method", "local") + " fit of the interface 1.5-6 dx above the wall"
-            c = measure_contact_angles(sim.x, sim.fluid_props["phase"], sim.walls.fluid_region[2], sim.h, sim.dx,
-                                       method="circle")
-            summary["contact_angle_circle_left_deg"] = fin(c["left_deg"])    # circle fit: small Bond number
-            summary["contact_angle_circle_right_deg"] = fin(c["right_deg"])
-        except (ValueError, IndexError, np.linalg.LinAlgError) as e:   # no drop on the floor any more
-            summary["contact_angle_left_deg"] = summary["contact_angle_right_deg"] = None
-            summary["contact_angle_error"] = str(e)
-        if sim.walls.curve is not None:       # curved floor: angles against the local wall tangent (section 4.3)
-            from .contact.measure import measure_contact_angles_curved
-            m = measure_contact_angles_curved(sim.x, sim.fluid_props["phase"], sim.walls.curve, sim.h, sim.dx)
-            fin_ = lambda v: float(v) if np.isfinite(v) else None
-            summary["contact_angle_left_deg"], summary["contact_angle_right_deg"] = fin_(m["left_deg"]), fin_(m["right_deg"])
-            summary["contact_angle_local_method"] = "local fit of the interface 1.5-6 dx from the curved wall, local tangent"
-            summary["contact_angle_circle_left_deg"] = summary["contact_angle_circle_right_deg"] = None
-            summary["contact_points_measured"] = [m["p_left"], m["p_right"]]
-            summary.pop("contact_angle_error", None)
+        summary.update(_local_angles(sim))
         summary["contact_points"] = [dict(side=c.side, drop=c.drop, p_wall=c.p_wall.tolist()) for c in sim.contacts]
     np.savez(out / "state.npz", **sim.state_arrays())
     (out / "summary.json").write_text(json.dumps(summary, indent=1, default=float))
@@ -174,6 +153,29 @@ def run(scene: Scene, out_dir: str | Path, t_end: float | None = None, steps: in
               f"wrote {out}/summary.json, state.npz" + (f", {rec_name}" if rec else ""), flush=True)
     summary["simulation"] = sim
     return summary
+
+
+def _local_angles(sim) -> dict:
+    """Diagnostics: the local fits of the interface 1.5-6 dx from the floor against the local wall tangent (and,
+    on a flat floor, the circle fit); an angle outside (0, 180) deg is written as null."""
+    from .contact.measure import measure_contact_angles, measure_contact_angles_curved
+
+    def fin(v):
+        return float(v) if np.isfinite(v) and 0.0 < v < 180.0 else None
+    out = {}
+    phase = sim.fluid_props["phase"]
+    try:
+        m = measure_contact_angles_curved(sim.x, phase, sim.walls.curve, sim.h, sim.dx)
+        out.update(contact_angle_local_left_deg=fin(m["left_deg"]), contact_angle_local_right_deg=fin(m["right_deg"]),
+                   contact_angle_local_method="local fit of the interface 1.5-6 dx from the floor, local tangent",
+                   contact_points_measured=[m["p_left"], m["p_right"]])
+        if sim.walls.curve.straight:
+            c = measure_contact_angles(sim.x, phase, sim.walls.fluid_region[2], sim.h, sim.dx, method="circle")
+            out.update(contact_angle_circle_left_deg=fin(c["left_deg"]), contact_angle_circle_right_deg=fin(c["right_deg"]))
+    except (ValueError, IndexError, np.linalg.LinAlgError) as e:   # no drop on the floor any more
+        out.update(contact_angle_local_left_deg=None, contact_angle_local_right_deg=None,
+                   contact_angle_local_error=str(e))
+    return out
 
 
 def _main_thread():

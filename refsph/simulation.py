@@ -489,7 +489,7 @@ class Simulation:
                 raise InstabilityError(f"step {k}: fluid particle(s) {p.tolist()} left the periodic box "
                                        f"[0,{L[0]:g}]x[0,{L[1]:g}] m by more than 3h at {self.x[bad][:3].tolist()} "
                                        f"(integrator update / periodic wrap)", k, "integrator", p)
-        if self.walls is not None and self.walls.curve is not None:
+        if self.walls is not None and not self.walls.curve.straight:
             # curved floor: through the wall = more than dx/2 on the solid side of the surface
             from .contact.curved import fluid_through_curve
             bad, d = fluid_through_curve(self.x, self.walls.curve, self.dx)

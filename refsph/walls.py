@@ -66,34 +66,18 @@ def surface_normals_tangents(points: np.ndarray, closed: bool = False):
 
 
 def box_walls(box_x: float, box_y: float, dx: float, layers: int, colour: int = -1) -> Walls:
-    """Dummy layers around the closed box [0, box_x] x [0, box_y] (fluid inside), on a lattice continuing
-    the fluid's (cell centres at (k + 1/2) dx), corners filled."""
-    nx, ny = int(round(box_x / dx)), int(round(box_y / dx))
-    # surface points: floor (left->right), right wall (bottom->top), ceiling (right->left), left (top->bottom)
-    xs = (np.arange(nx) + 0.5) * dx
-    ys = (np.arange(ny) + 0.5) * dx
-    segs = [
-        (np.stack([xs, np.zeros(nx)], 1), np.array([0.0, 1.0])),
-        (np.stack([np.full(ny, box_x), ys], 1), np.array([-1.0, 0.0])),
-        (np.stack([xs[::-1], np.full(nx, box_y)], 1), np.array([0.0, -1.0])),
-        (np.stack([np.zeros(ny), ys[::-1]], 1), np.array([1.0, 0.0])),
-    ]
-    sp = np.concatenate([s for s, _ in segs])
-    sn = np.concatenate([np.repeat(n[None], len(s), 0) for s, n in segs])
-    st = np.stack([sn[:, 1], -sn[:, 0]], 1)   # tangent = normal rotated by -90 deg (left->right on the floor)
-    # dummy lattice: every cell centre in the frame of `layers` cells outside the box
-    gx = (np.arange(-layers, nx + layers) + 0.5) * dx
-    gy = (np.arange(-layers, ny + layers) + 0.5) * dx
-    X, Y = np.meshgrid(gx, gy, indexing="xy")
-    pos = np.stack([X.ravel(), Y.ravel()], 1)
-    outside = (pos[:, 0] < 0) | (pos[:, 0] > box_x) | (pos[:, 1] < 0) | (pos[:, 1] > box_y)
-    pos = pos[outside]
-    # anchor: nearest surface point; depth: distance outside the box (Chebyshev at corners)
-    from scipy.spatial import cKDTree
-    _, anchor = cKDTree(sp).query(pos)
-    depth = np.maximum.reduce([-pos[:, 0], pos[:, 0] - box_x, -pos[:, 1], pos[:, 1] - box_y])
-    return Walls(sp, sn, st, pos, anchor.astype(np.intp), depth, np.full(len(pos), colour, np.int8),
-                 (0.0, box_x, 0.0, box_y))
+    """Dummy layers around the closed box [0, box_x] x [0, box_y] (fluid inside), on a lattice continuing the
+    fluid's (cell centres at (k + 1/2) dx), corners filled: the box whose floor is the straight curve y = 0
+    (`curved_floor_walls`; a flat floor is the straight case of the curved floor, one implementation)."""
+    return curved_floor_walls(box_x, box_y, dx, layers, flat_floor(), colour)
+
+
+def flat_floor(y0: float = 0.0):
+    """The flat floor y = y0 as a curve y = f(x)."""
+    def f(x):
+        return np.full(np.shape(x), y0, dtype=np.float64)
+    f.straight = True
+    return f
 
 
 def wall_pressure(fluid_idx, wall_idx, W, rx, ry, P, rho, gravity_vec, n_wall, wall_offset):
@@ -185,6 +169,11 @@ class CurvedSurface:
     first: int                # index of points[0] in Walls.surface_points
     dummy_s: np.ndarray       # (Nw,) arc length of each dummy's foot, nan if not hung from the curve
     function: object = None   # y = f(x) if the curve was given as a function
+
+    @property
+    def straight(self) -> bool:
+        """A straight horizontal floor (`flat_floor`): its projection is exact and cheap."""
+        return bool(getattr(self.function, "straight", False))
 
 
 def sinusoid(b: float, L: float, x_centre: float = 0.0, y_base: float = 0.0):
@@ -371,6 +360,11 @@ def project_on_curve(points, curve: CurvedSurface):
     normalised (tangent left -> right, normal into the fluid))."""
     from scipy.spatial import cKDTree
     q = np.atleast_2d(np.asarray(points, dtype=np.float64))
+    if curve.straight:                        # the flat floor y = y0: the foot is (x, y0)
+        y0, x0 = float(curve.points[0, 1]), float(curve.points[0, 0])
+        m = len(q)
+        return dict(foot=np.stack([q[:, 0], np.full(m, y0)], 1), s=curve.arc[0] + (q[:, 0] - x0),
+                    distance=q[:, 1] - y0, tangent=np.tile([1.0, 0.0], (m, 1)), normal=np.tile([0.0, 1.0], (m, 1)))
     last = getattr(curve, "_last", None)      # a step projects the same fluid positions twice (invariant check,
     if last is not None and last[0].shape == q.shape and np.array_equal(last[0], q):   # then contact points)
         return dict(last[1])
