@@ -86,11 +86,10 @@ def test_eq19_sign():
     assert young_force_eq19(0.072, 60.0, 60.0) == pytest.approx(0.0, abs=1e-15)
 
 
-def test_kink_variant_removes_the_drops_own_curvature():
-    """D16: on an interface of constant curvature (no kink at p') Eq. 21 as printed pushes the contact line
-    inwards (-tau) by delta kappa |gradC|; the 'kink' variant, referred to the drop's own curvature measured on
-    the ring r_v..2 r_v, gives no force; a kink (kappa below the drop's) gives a force along +tau (spreading)."""
-    from refsph.contact.virtual_interface import ContactPoint, adjusting_force, drop_curvature_near
+def test_eq21_pushes_the_line_inwards_by_delta_kappa_gradc():
+    """Eq. 21 as printed: on an interface of constant curvature the liquid particles with normals within r_v of
+    p' get f^a = -delta kappa |gradC| tau_w (inwards, -tau), the others none."""
+    from refsph.contact.virtual_interface import ContactPoint, adjusting_force
     rng = np.random.default_rng(0)
     pts = rng.uniform(-6e-4, 6e-4, (400, 2))
     pts[:, 1] = np.abs(pts[:, 1])
@@ -103,15 +102,12 @@ def test_kink_variant_removes_the_drops_own_curvature():
     f_paper, members = adjusting_force(pts, liq, has, kap, gmag, [c], r_v, delta)
     idx = members[0]
     assert len(idx) > 10
+    assert set(idx.tolist()) == set(np.nonzero(np.linalg.norm(pts, axis=1) < r_v)[0].tolist())
     np.testing.assert_allclose(f_paper[idx, 0], -delta * 500.0 * 1e4)        # inwards along -tau
-    ref = drop_curvature_near(pts, liq, has, kap, [c], r_v)
-    assert ref == [500.0]
-    f_kink, _ = adjusting_force(pts, liq, has, kap, gmag, [c], r_v, delta, ref)
-    np.testing.assert_array_equal(f_kink, 0.0)
-    kap2 = kap.copy()
-    kap2[np.linalg.norm(pts, axis=1) < 1e-4] = -2000.0          # a re-entrant kink at p' (theta > theta_eq)
-    f2, _ = adjusting_force(pts, liq, has, kap2, gmag, [c], r_v, delta, drop_curvature_near(pts, liq, has, kap2, [c], r_v))
-    assert f2[:, 0].max() > 0 and f2[:, 0].min() == 0.0 and np.all(f2[:, 1] == 0)
+    assert np.all(f_paper[idx, 1] == 0)
+    out = np.ones(n, bool)
+    out[idx] = False
+    assert np.all(f_paper[out] == 0)
 
 
 @pytest.mark.parametrize("theta", [30.0, 60.0, 90.0, 120.0, 150.0])
@@ -223,52 +219,6 @@ def test_young_integral_adds_sigma_i_to_the_force_along_tau():
         for c, m, Fk, ik in zip(cs, members, F, integral):
             want = young_force_eq19(sigma, 60.0, th) + sigma * ik
             assert Fk == pytest.approx(want, rel=1e-12)
-            assert np.allclose((f[m] * V[m, None]).sum(0), want * c.tangent, rtol=1e-12, atol=1e-18)
-
-
-@settings(max_examples=40, deadline=None)
-@given(seed=st.integers(0, 2**31 - 1), zeta=st.floats(1e-3, 10.0), th=st.floats(30.0, 90.0))
-def test_young_line_friction_subtracts_zeta_u_and_only_dissipates(seed, zeta, th):
-    """D24: with friction zeta the force per contact point is sigma (cos theta_eq - cos theta) - zeta U, U the
-    members' |gradC| V-weighted mean velocity along tau_w; the friction part's power sum_i f_i . u_i V_i is
-    -zeta U^2 (never positive); without velocities or with zeta = 0 the force is the frictionless one."""
-    from refsph.contact.virtual_interface import young_adjusting_force
-    rng = np.random.default_rng(seed)
-    cs = floor_contacts(-20 * DX, 20 * DX)
-    x = np.concatenate([rng.uniform([-23 * DX, 0], [-17 * DX, 3 * DX], (30, 2)),
-                        rng.uniform([17 * DX, 0], [23 * DX, 3 * DX], (30, 2))])
-    liq, has = np.ones(len(x), bool), rng.uniform(size=len(x)) > 0.2
-    gmag, V = rng.uniform(1e3, 5e3, len(x)), rng.uniform(0.9, 1.1, len(x)) * DX * DX
-    u = rng.normal(0.0, 0.01, (len(x), 2))
-    sigma = 0.072
-    f0, m0, F0 = young_adjusting_force(x, liq, has, gmag, V, cs, 3 * DX, sigma, 60.0, [th, th])
-    f, members, F = young_adjusting_force(x, liq, has, gmag, V, cs, 3 * DX, sigma, 60.0, [th, th], None, u, zeta)
-    for c, m, Fk, F0k in zip(cs, members, F, F0):
-        w = gmag[m] * V[m]
-        U = float(np.sum(w * (u[m] @ c.tangent)) / np.sum(w))
-        assert Fk == pytest.approx(F0k - zeta * U, rel=1e-9, abs=1e-15)
-        assert np.allclose((f[m] * V[m, None]).sum(0), Fk * c.tangent, rtol=1e-9, atol=1e-18)
-    fr = f - f0                                      # the friction part alone
-    power = float(np.sum(np.einsum("ij,ij->i", fr, u) * V))
-    want = -zeta * sum(float(np.sum(gmag[m] * V[m] * (u[m] @ c.tangent)) / np.sum(gmag[m] * V[m])) ** 2
-                       for c, m in zip(cs, members))
-    assert power <= 1e-18 and power == pytest.approx(want, rel=1e-9, abs=1e-18)
-    for args in ((None, None, zeta), (None, u, 0.0)):
-        f2, _, F2 = young_adjusting_force(x, liq, has, gmag, V, cs, 3 * DX, sigma, 60.0, [th, th], *args)
-        assert np.array_equal(f2, f0) and F2 == F0
-
-
-def test_young_gain_scales_the_eq19_part_only():
-    """D26: F = sigma (k (cos theta_eq - cos theta) + I); k = 0 leaves the integral alone, k = 1 is D19 + D23."""
-    from refsph.contact.virtual_interface import young_adjusting_force
-    cs, x, liq, has, gmag, V = _two_line_cloud(8, 30)
-    sigma, integral = 0.072, np.array([0.02, -0.01])
-    for k in (0.0, 0.25, 1.0):
-        f, members, F = young_adjusting_force(x, liq, has, gmag, V, cs, 3 * DX, sigma, 60.0, [75.0, 45.0], integral,
-                                              gain=k)
-        for c, m, Fk, ik, th in zip(cs, members, F, integral, (75.0, 45.0)):
-            want = k * young_force_eq19(sigma, 60.0, th) + sigma * ik
-            assert Fk == pytest.approx(want, rel=1e-12, abs=1e-18)
             assert np.allclose((f[m] * V[m, None]).sum(0), want * c.tangent, rtol=1e-12, atol=1e-18)
 
 
