@@ -533,9 +533,9 @@ def liquid_bodies(positions, phase, dx, link=1.5):
 
 
 def young_angle(positions, phase, y_wall: float, dx: float, sigma: float, rho: float, g: float,
-                bounds=(1.0, 179.0)):
+                bounds=(1.0, 179.0), area: float | None = None):
     """The Young angle of a sessile drop on the flat floor y = y_wall: the theta_eq of the Young-Laplace drop
-    (`refsph.analytic.sessile_drop`) with the same liquid area (N_liquid dx^2) and gravity, centred at the
+    (`refsph.analytic.sessile_drop`) with the same liquid area (`area`, default N_liquid dx^2) and gravity, centred at the
     liquid's mean x, whose profile lies closest (RMS distance, `profile_distance`, points more than 1.5 dx
     above the floor) to the interface points (midpoints of liquid-gas pairs closer than 1.5 dx).
 
@@ -559,7 +559,7 @@ def young_angle(positions, phase, y_wall: float, dx: float, sigma: float, rho: f
     if len(pts) < 5:
         out["reason"] = f"{len(pts)} interface points above the floor: too few to fit"
         return out
-    area = len(liq) * dx * dx
+    area = len(liq) * dx * dx if area is None else float(area)
     xc = float(x[liq, 0].mean())
 
     def rms(theta):
