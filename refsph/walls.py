@@ -363,8 +363,10 @@ def project_on_curve(points, curve: CurvedSurface):
     if curve.straight:                        # the flat floor y = y0: the foot is (x, y0)
         y0, x0 = float(curve.points[0, 1]), float(curve.points[0, 0])
         m = len(q)
-        return dict(foot=np.stack([q[:, 0], np.full(m, y0)], 1), s=curve.arc[0] + (q[:, 0] - x0),
-                    distance=q[:, 1] - y0, tangent=np.tile([1.0, 0.0], (m, 1)), normal=np.tile([0.0, 1.0], (m, 1)))
+        foot, tan, nrm = np.empty((m, 2)), np.zeros((m, 2)), np.zeros((m, 2))
+        foot[:, 0], foot[:, 1] = q[:, 0], y0
+        tan[:, 0] = nrm[:, 1] = 1.0
+        return dict(foot=foot, s=curve.arc[0] + (q[:, 0] - x0), distance=q[:, 1] - y0, tangent=tan, normal=nrm)
     last = getattr(curve, "_last", None)      # a step projects the same fluid positions twice (invariant check,
     if last is not None and last[0].shape == q.shape and np.array_equal(last[0], q):   # then contact points)
         return dict(last[1])
