@@ -76,3 +76,38 @@ class RestMonitor:
             if np.any(np.linalg.norm(p - p[0], axis=1) >= self.tol) or np.any(np.ptp(p, axis=0) >= self.tol):
                 return None
         return float(win[0][0])
+
+
+def releasable_energy(sim, margin: float = 2.0) -> float:
+    """An upper bound (J/m) of the kinetic energy a run can reach from its initial state, times `margin`: the
+    whole initial surface energy sigma L (L from the liquid-gas lattice neighbours one dx apart), the whole
+    gravitational energy of the fluid above the floor, and the initial kinetic energy.  A run whose kinetic
+    energy grows past it creates energy: it is unstable, whatever its invariants say."""
+    from scipy.spatial import cKDTree
+    from . import LIQUID
+    s, x = sim.scene, sim.x
+    ph = sim.fluid_props["phase"]
+    liq = ph == LIQUID
+    L = 0.0
+    if s.sigma > 0 and liq.any() and not liq.all():
+        d = cKDTree(x[~liq]).query(x[liq], distance_upper_bound=1.01 * sim.dx, k=4)[0]
+        L = float(np.isfinite(d).sum()) * sim.dx
+    y0 = sim.walls.fluid_region[2] if sim.walls is not None else float(x[:, 1].min())
+    grav = float((sim.fluid_props["mass"] * s.gravity * np.maximum(x[:, 1] - y0, 0.0)).sum())
+    ke = sim.kinetic_energy()
+    return margin * (s.sigma * L + grav + ke["liquid"] + ke["gas"]) + 1e-30
+
+
+def check_energy(sim, budget: float):
+    """InstabilityError when the kinetic energy exceeds `budget` (`releasable_energy` of the initial state)."""
+    from .simulation import InstabilityError
+    ke = sim.kinetic_energy()
+    e = ke["liquid"] + ke["gas"]
+    if not e <= budget:
+        speed = np.sqrt(np.einsum("ij,ij->i", sim.u, sim.u))
+        fast = np.argsort(speed)[::-1][:3]
+        p = sim.fluid_props["ids"][fast]
+        raise InstabilityError(f"step {sim.step_count}: kinetic energy {e:.3e} J/m exceeds what the initial state "
+                               f"can release ({budget:.3e} J/m, twice its surface, gravitational and kinetic "
+                               f"energy): energy is being created; fastest particle(s) {p.tolist()} at |u| = "
+                               f"{[float(f'{v:.4g}') for v in speed[fast]]} m/s", sim.step_count, "energy", p)

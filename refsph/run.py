@@ -65,7 +65,9 @@ def run(scene: Scene, out_dir: str | Path, t_end: float | None = None, steps: in
 
     def checkpoint():
         save_checkpoint(ckpt_path, sim, dict(t_end=t_end, max_steps=max_steps, limiting_dt_counts=crit_count,
-                                             wall_time=wall0 + time.perf_counter() - t0))
+                                             wall_time=wall0 + time.perf_counter() - t0, energy_budget=budget))
+    from .rest import check_energy, releasable_energy
+    budget = (resumed or {}).get("energy_budget") or releasable_energy(sim)
     rest = t_rest = None
     if scene.stop_at_rest:
         from .rest import RestMonitor
@@ -74,6 +76,8 @@ def run(scene: Scene, out_dir: str | Path, t_end: float | None = None, steps: in
         while sim.time < t_end * (1 - 1e-12) and (max_steps is None or sim.step_count < max_steps):
             sim.step()
             crit_count[sim.last_criterion] = crit_count.get(sim.last_criterion, 0) + 1
+            if sim.step_count % 10 == 0:
+                check_energy(sim, budget)
             if rec is not None:
                 rec.log_step()
             for ob in observers:
