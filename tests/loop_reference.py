@@ -79,11 +79,42 @@ def lattice_sum(kern, dx):
     return s
 
 
+def flat_scene(scene):
+    """The scene fields the loops read, from a manifest scene (case fields plus the nested `method` table:
+    numerics, wall, contact with its adjust) as one flat dict; a flat dict is returned as it is.  The loops
+    implement Eq. 21 only (no measured-angle force): NotImplementedError for another adjusting force."""
+    if "method" not in scene:
+        return dict(scene)
+    sc = {k: v for k, v in scene.items() if k != "method"}
+    m = scene["method"]
+    num, wall, con = m["numerics"], m["wall"], m["contact"]
+    sc.update({k: num[k] for k in ("h_factor", "integrator", "cfl_c", "cfl_s", "cfl_mu", "c_l", "c_g", "gamma_l",
+                                   "gamma_g", "background_pressure", "viscosity_eta2")})
+    sc["curvature_scheme"] = {"printed": "paper", "renormalised": "renormalised"}[num["curvature"]]
+    sc["curvature_correction"] = bool(num["interface_curvature"])
+    sc["wall_pressure"], sc["wall_slip"], sc["wall_layers"] = wall["kind"], wall["slip"], wall["layers"]
+    adj = None if con == "none" else con.get("adjust", "none")
+    if adj is not None and adj != "none":
+        if adj["kind"] != "eq21":
+            raise NotImplementedError(f"adjusting force {adj['kind']!r}: the loops implement Eq. 21 only")
+        sc["adjust_radius"], sc["adjust_delta"] = adj["radius"], adj["delta"]
+    return sc
+
+
+def covers(scene) -> bool:
+    """Whether the loops implement the scene's method (every adjusting force but Eq. 21 is out of scope)."""
+    try:
+        flat_scene(scene)
+    except NotImplementedError:
+        return False
+    return True
+
+
 def run_step(inp, scene, contact=None):
     """One KDK step from the input state `inp` (dict of numpy arrays, as in input.npz).  `contact`: golden
     outputs of the contact-line stages {'wall_colour': ..., 'triple_points': {...}} when the scene has them.
     Returns {stage: {array: value}} in the port layout (lists converted to numpy by `write_port`)."""
-    sc = scene
+    sc = flat_scene(scene)
     X = inp["positions"].tolist()
     phase = inp["phase"].tolist()
     n = len(X)

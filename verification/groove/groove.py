@@ -45,7 +45,8 @@ from refsph import GAS, LIQUID, WALL  # noqa: E402
 from refsph.contact.measure import (distance_to_polyline, interface_points, measure_contact_angles_curved,  # noqa: E402
                                     points_in_polygon)
 from refsph.neighbours import find_pairs  # noqa: E402
-from refsph.scene import apply_overrides, load_toml  # noqa: E402
+from refsph.scene import apply_overrides  # noqa: E402
+from refsph.scenes import load_toml  # noqa: E402
 from refsph.scenes import builtin_scene, groove_walls  # noqa: E402
 from refsph.walls import project_on_curve  # noqa: E402
 from verification.analytic.young_laplace import groove_drop  # noqa: E402
