@@ -16,8 +16,10 @@ from refsph.simulation import Simulation
 def _scene(**kw):
     base = dict(boundary="box", nx=16, box_x=1.6e-3, box_y=1.6e-3, lump_x=0.8e-3, lump_y=0.8e-3, sigma=0.0,
                 mu_l=0.0, mu_g=0.0, rho_g=100.0, gravity=0.0, perturbation=0.1, seed=3, check_every=0)
+    method = {"numerics.h_factor": 1.0, "wall.layers": 3}          # h = dx, three dummy layers
+    method.update({k: kw.pop(k) for k in list(kw) if "." in k or k == "wall"})
     base.update(kw)
-    return builtin_scene("square-drop").replace(**base)
+    return builtin_scene("square-drop").replace(**base).override(method)
 
 
 def _drift(scene, t_end):
@@ -43,7 +45,9 @@ def test_internal_energy_derivative_is_p_over_n2():
 
 
 def _half(s):
-    return s.replace(cfl_c=0.5 * s.cfl_c, cfl_s=0.5 * s.cfl_s, cfl_mu=0.5 * s.cfl_mu)
+    n = s.numerics
+    return s.override({"numerics.cfl_c": 0.5 * n.cfl_c, "numerics.cfl_s": 0.5 * n.cfl_s,
+                       "numerics.cfl_mu": 0.5 * n.cfl_mu})
 
 
 @pytest.mark.parametrize("gravity", [0.0, 9.81])
@@ -59,7 +63,8 @@ def test_summation_wall_conserves_energy_second_order(gravity):
 def test_adami_wall_drift_does_not_converge():
     """The measured reason for D15: with the extrapolated wall pressure the energy error stays when dt is halved
     (a semi-discrete energy source), and it exceeds the summation wall's."""
-    s1 = _scene(wall_pressure="adami")
+    s1 = _scene(wall="adami")
+    assert s1.method.wall.kind == "adami" and _scene().method.wall.kind == "summation"
     d1, ke = _drift(s1, 2.0e-4)
     d2, _ = _drift(_half(s1), 2.0e-4)
     ds, _ = _drift(_half(_scene()), 2.0e-4)

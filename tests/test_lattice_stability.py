@@ -12,10 +12,11 @@ from refsph.simulation import Simulation
 
 def max_growth_rate(h_factor, **kw):
     base = dict(kind="square-drop", name="j", boundary="periodic", box_x=1.2e-3, box_y=1.2e-3, nx=12,
-                lump_x=0.6e-3, lump_y=0.6e-3, gravity=0.0, sigma=0.0, mu_l=0.0, mu_g=0.0, rho_l=1.0, gamma_l=1.4,
-                c_l=141.42, h_factor=h_factor)
-    base.update(kw)
-    sim = Simulation(Scene(**base))
+                lump_x=0.6e-3, lump_y=0.6e-3, gravity=0.0, sigma=0.0, mu_l=0.0, mu_g=0.0, rho_l=1.0)
+    method = {"numerics.gamma_l": 1.4, "numerics.c_l": 141.42, "numerics.h_factor": h_factor}
+    method.update(kw)
+    sim = Simulation(Scene(**base).override(method))
+    assert sim.h == h_factor * sim.dx
     x0, u0 = sim.x.copy(), np.zeros_like(sim.x)
     a0 = sim.evaluate(x0, u0).acceleration.ravel()
     eps = 1e-6 * sim.dx
@@ -40,5 +41,6 @@ def test_gas_lattice_stable_at_h_1p5_dx():
 
 
 def test_without_background_pressure_marginal():
-    rate, sim = max_growth_rate(1.0, background_pressure=0.0)
+    rate, sim = max_growth_rate(1.0, **{"numerics.background_pressure": 0.0})
+    assert sim.scene.p_b == 0.0
     assert rate < 10.0

@@ -10,16 +10,19 @@ from refsph.integrator import kick_drift_kick_step, predictor_corrector_step
 
 
 def small_drop(**kw):
+    """A periodic square drop at h = dx; case fields and dotted method fields (numerics.integrator) by name."""
     base = dict(kind="square-drop", name="t", boundary="periodic", box_x=2.4e-3, box_y=2.4e-3, nx=24,
                 lump_x=1.2e-3, lump_y=1.0e-3, gravity=0.0)
+    method = {k: kw.pop(k) for k in list(kw) if "." in k}
     base.update(kw)
-    return Scene(**base)
+    return Scene(**base).override({"numerics.h_factor": 1.0, **method})
 
 
 @pytest.mark.parametrize("integrator", ["kdk", "pc"])
 def test_periodic_run_conserves_momentum(integrator):
     """Pressure and viscous forces are pairwise antisymmetric (sigma = 0: CSF surface tension is not)."""
-    sim = Simulation(small_drop(integrator=integrator, perturbation=0.1, seed=3, sigma=0.0))
+    sim = Simulation(small_drop(**{"numerics.integrator": integrator}, perturbation=0.1, seed=3, sigma=0.0))
+    assert sim.scene.numerics.integrator == integrator
     for _ in range(60):
         sim.step()
     m = sim.fluid_props["mass"][:, None]
@@ -31,12 +34,18 @@ def test_periodic_run_conserves_momentum(integrator):
 
 def test_zero_sigma_skips_surface_tension_and_gravity_stage_listing():
     sim = Simulation(small_drop(sigma=0.0))
-    assert not any("surface tension" in s for s in sim.active_stages)
-    assert "gravity" not in sim.active_stages
+    interface = {"colour_gradient", "normals", "curvature", "surface_tension", "adjusting_force"}
+    assert not interface & {s.name for s in sim.stages}
+    assert not any(s.split()[0] in interface for s in sim.active_stages)
+    assert sim.gravity_vec is None                         # g = 0: no gravity term in the acceleration stage
     ev = sim.evaluate(sim.x, sim.u)
     assert ev.curvature is None and ev.f_surface is None
+    assert np.all(ev.acceleration == ev.f_pair[:sim.nf] / sim.fluid_props["mass"][:, None])
     wall = Simulation(builtin_scene("sessile"))
-    assert "gravity" in wall.active_stages and any("wall" in s for s in wall.active_stages)
+    names = [s.name for s in wall.stages]
+    assert interface <= set(names) and "wall_summation" in names
+    assert any(s.startswith("wall_summation") for s in wall.active_stages)
+    assert np.array_equal(wall.gravity_vec, [0.0, -9.81])
 
 
 def test_lattice_at_rest_stays_at_rest_single_phase():

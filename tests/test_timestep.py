@@ -23,7 +23,8 @@ def test_select_reports_limiting_criterion():
 
 def test_simulation_uses_gas_density_in_eq16():
     sim = Simulation(Scene(kind="square-drop", boundary="periodic", box_x=4e-3, box_y=4e-3, nx=40, lump_x=2e-3,
-                           lump_y=2e-3, gravity=0.0))
+                           lump_y=2e-3, gravity=0.0).override({"numerics.h_factor": 1.0}))
+    assert sim.h == 1e-4
     dt, name, crit = sim.time_step()
     assert math.isclose(crit[ts.CAPILLARY], 0.5 * math.sqrt(1.0 * 1e-12 / (2 * math.pi * 0.072)))
     assert math.isclose(crit[ts.VISCOUS], 0.125 * (1.0 / 1e-4) * 1e-8)      # gas rho/mu is the smaller
