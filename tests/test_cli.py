@@ -45,7 +45,8 @@ def test_bad_input_clear_error(args, text, capsys):
 def test_help_lists_scene_fields():
     r = subprocess.run([sys.executable, "-m", "refsph.cli", "run", "--help"], capture_output=True, text=True)
     assert r.returncode == 0
-    for f in ("--t-end", "--steps", "--set", "--out", "sigma", "theta_eq_deg", "wall_slip", "integrator"):
+    for f in ("--t-end", "--steps", "--set", "--preset", "--out", "sigma", "theta_eq_deg", "wall.slip",
+              "numerics.integrator", "numerics.h_factor", "contact.adjust"):
         assert f in r.stdout
 
 
@@ -55,7 +56,7 @@ def test_sessile_summary_has_contact_angles_and_typing(tmp_path):
     assert rc == 0
     s = json.loads((out / "summary.json").read_text())
     # the initial square lump meets the floor at 90 degrees on both sides
-    assert abs(s["contact_angle_left_deg"] - 90) < 3 and abs(s["contact_angle_right_deg"] - 90) < 3
+    assert abs(s["contact_angle_local_left_deg"] - 90) < 3 and abs(s["contact_angle_local_right_deg"] - 90) < 3
     assert len(s["contact_points"]) == 2
     st = np.load(out / "state.npz")
     dummy = st["phase"] == 2
@@ -104,9 +105,10 @@ def test_default_run_is_the_fig9_case_run_to_rest(tmp_path):
     from refsph.scenes import builtin_scene
     f, s = builtin_scene("fig9"), builtin_scene("sessile")
     assert f.stop_at_rest and f.mu_l == 0.1 and f.t_end >= 0.05
-    for k in ("kind", "box_x", "box_y", "nx", "lump_x", "lump_y", "theta_eq_deg", "contact_angle", "h_factor",
-              "gravity", "sigma", "rho_l", "rho_g", "mu_g", "delta_theta_deg"):
+    for k in ("kind", "box_x", "box_y", "nx", "lump_x", "lump_y", "theta_eq_deg", "gravity", "sigma", "rho_l",
+              "rho_g", "mu_g"):
         assert getattr(f, k) == getattr(s, k), k
+    assert f.method == s.method and f.contact_on            # the same method (numerics, wall, contact model)
     out = tmp_path / "d"
     assert main(["run", "--steps", "2", "--out", str(out), "--no-record", "--quiet"]) == 0
     summ = json.loads((out / "summary.json").read_text())
