@@ -26,6 +26,8 @@ from refsph.simulation import InstabilityError, Simulation
 
 DX = 1e-4
 KE_FACTOR = 2.0
+# the method the fuzzing was set up for: h = dx, three dummy layers, Eq. 21 with the line through p
+METHOD = {"numerics.h_factor": 1.0, "wall.layers": 3, "contact.adjust": "eq21"}
 
 
 @st.composite
@@ -47,9 +49,9 @@ def scenes(draw, max_cells=36):
               rho_l=1000.0, rho_g=1000.0 / ratio, mu_l=1e-3, mu_g=1e-3 / visc_ratio,
               sigma=draw(st.floats(0.01, 0.1)), gravity=gravity,
               perturbation=draw(st.sampled_from([0.0, 0.02, 0.05, 0.1])), seed=draw(st.integers(0, 2 ** 16)))
+    contact = layout in ("sessile", "groove") and draw(st.sampled_from([True, True, True, False]))  # mostly on
     if layout in ("sessile", "groove"):
-        kw.update(contact_angle=draw(st.sampled_from([True, True, True, False])),   # mostly with the method
-                  theta_eq_deg=draw(st.floats(20.0, 160.0)))
+        kw.update(theta_eq_deg=draw(st.floats(20.0, 160.0)))
     if layout == "groove":           # sinusoidal floor (Eq. 28): wavelength 12 dx to the box width, amplitude up
         wl = draw(st.integers(12, max(12, nx))) * DX      # to the box's and the dummy layers' limits
         bmax = min(0.25 * ny * DX, 0.9 * wl * wl / (4.0 * math.pi ** 2 * 2.5 * DX))
@@ -57,7 +59,7 @@ def scenes(draw, max_cells=36):
         kw.update(kind="groove", groove_amplitude=b, groove_wavelength=wl,
                   lump_y=min(ny * DX, ly * DX + 2.0 * b))     # the lump top above the crests it may cover
     try:
-        return Scene(**kw)
+        return Scene(**kw).override(METHOD if contact else {**METHOD, "contact": "none"})
     except SceneError as e:                   # the strategy only builds valid scenes: a rejection is a bug here
         raise AssertionError(f"strategy built an invalid scene: {e}") from None
 
@@ -73,7 +75,7 @@ def releasable_energy(sim: Simulation) -> float:
     s, fp = sim.scene, sim.fluid_props
     e = s.sigma * interface_length(s)
     if sim.contact_on:       # wetting (Young): spreading over the floor (theta < 90) or dewetting it (theta > 90)
-        cos_t = math.cos(math.radians(s.theta_eq_deg + s.delta_theta_deg))
+        cos_t = math.cos(math.radians(s.theta_eq_deg + s.method.contact.delta_theta_deg))
         arc = math.hypot(1.0, 2 * math.pi * s.groove_amplitude / s.groove_wavelength) if s.kind == "groove" else 1.0
         e += s.sigma * abs(cos_t) * ((s.box_x - s.lump_x) if cos_t > 0 else s.lump_x) * arc   # arc: max slope
     if sim.gravity_vec is not None:
@@ -114,17 +116,18 @@ def describe(s: Scene) -> str:
     layout = "periodic drop" if s.boundary == "periodic" else ("box drop" if s.kind == "square-drop" else s.kind)
     if s.kind == "groove":
         layout += f" b {s.groove_amplitude / s.dx:.1f}dx L {s.groove_wavelength / s.dx:.0f}dx"
-    ca = f", theta_eq {s.theta_eq_deg:.0f}" if s.contact_angle else ""
+    ca = f", theta_eq {s.theta_eq_deg:.0f}" if s.method.contact is not None else ""
     return (f"{layout} {s.nx}x{s.ny} lump {s.lump_x / s.dx:.0f}x{s.lump_y / s.dx:.0f}, rho {s.rho_l / s.rho_g:.3g}:1, "
             f"mu {s.mu_l / s.mu_g:.3g}:1, sigma {s.sigma:.3g}, g {s.gravity:g}{ca}, pert {s.perturbation:g}")
 
 
-def test_closed_box_drop_under_gravity_away_from_the_walls():
+@pytest.mark.parametrize("wall", ["summation", "adami"])
+def test_closed_box_drop_under_gravity_away_from_the_walls(wall):
     """Found by the fuzzer (a tall column pulled off the floor and ceiling by surface tension): a phase without
     any fluid-wall pair made np.bincount return int64 and the gravity term of the wall pressure (Adami 2012)
     raised a NumPy casting error inside the step."""
     sc = Scene(kind="square-drop", name="fuzz", boundary="box", box_x=32 * DX, box_y=32 * DX, nx=32,
-               lump_x=8 * DX, lump_y=8 * DX, gravity=9.81)
+               lump_x=8 * DX, lump_y=8 * DX, gravity=9.81).override({**METHOD, "wall": wall})
     sim = Simulation(sc)
     ev = sim.evaluate(sim.x, sim.u)
     fluid_rows = ev.pairs.index.i[sim.fw]
