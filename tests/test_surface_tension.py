@@ -134,9 +134,10 @@ def _lattice_pairs(x, L, h):
 
 
 def test_gradient_correction_matrix_is_the_identity_on_a_lattice_and_sees_a_gap():
-    """D22: L_i = sum_j V_j r_ji (x) grad W_ij is the lattice's second-moment sum (0.99754 I at h = dx: the
-    aliasing error of r^2 F, 10x that of sum W), and its normal part drops next to a gap."""
-    from refsph.surface_tension import corrected_colour_gradient, gradient_correction_matrix
+    """L_i = sum_j V_j r_ji (x) grad W_ij (the tensor of the renormalised curvature, D8) is the lattice's
+    second-moment sum (0.99754 I at h = dx: the aliasing error of r^2 F, 10x that of sum W), and its normal part
+    drops next to a gap."""
+    from refsph.surface_tension import gradient_correction_matrix
     dx, n = 1e-4, 30
     x = lattice(n, dx)
     pi, F, rx, ry, V = _lattice_pairs(x, n * dx, dx)
@@ -150,17 +151,11 @@ def test_gradient_correction_matrix_is_the_identity_on_a_lattice_and_sees_a_gap(
     Lg = gradient_correction_matrix(pi, F, rx, ry, V)
     edge = np.abs(y[:, 1] - 0.5 * n * dx) < dx           # the row just below the gap
     assert np.all(Lg[edge, 1, 1] < Lg[edge, 0, 0] - 0.02)
-    # the correction solves L g' = g on the particles with normals and leaves the others
-    g = np.random.default_rng(0).normal(size=(len(y), 2))
-    has = edge.copy()
-    gc = corrected_colour_gradient(g, Lg, has)
-    assert np.allclose(np.einsum("kab,kb->ka", Lg[has], gc[has]), g[has], rtol=1e-10)
-    assert np.array_equal(gc[~has], g[~has])
 
 
 @pytest.mark.parametrize("scene_name", ["square-drop", "sessile"])
 def test_band_index_space_equals_the_full_index_computation(scene_name):
-    """Simulation._surface_tension runs Eqs. 9-14 in the band's own index space (band-sized arrays) and spreads
+    """The interface stages (refsph.pipeline) run Eqs. 9-14 in the band's own index space (band-sized arrays) and spreads
     the results back.  The same stage functions over the band pairs in the full index space (n-sized arrays)
     give the same arrays to the last bit, and zero off the band."""
     from refsph.scenes import builtin_scene
@@ -171,6 +166,7 @@ def test_band_index_space_equals_the_full_index_computation(scene_name):
     from refsph.neighbours import PairIndex
     sc = builtin_scene(scene_name).replace(nx=40, box_x=4e-3, box_y=2e-3 if scene_name == "sessile" else 4e-3,
                                            lump_x=1.6e-3, lump_y=0.8e-3 if scene_name == "sessile" else 1.6e-3)
+    assert sc.numerics.curvature == "renormalised" and sc.numerics.interface_curvature
     sim = Simulation(sc)
     for _ in range(20):
         sim.step()
@@ -195,7 +191,7 @@ def test_band_index_space_equals_the_full_index_computation(scene_name):
     fs = surface_tension_force(kappa, gradC, sc.sigma, has)
     fs[sim.nf:] = 0.0
     for name, full, band in (("grad_c", gradC, ev.grad_c), ("has_normal", has, ev.has_normal),
-                             ("normals", normals, ev.normals), ("f_tension", fs, ev.extra["f_tension"])):
+                             ("normals", normals, ev.normals), ("f_tension", fs, ev.out["surface_tension"]["f_tension"])):
         assert np.array_equal(full, band), name
     assert np.array_equal(kappa, ev.curvature)
     off = np.ones(n, bool)
