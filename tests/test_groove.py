@@ -25,12 +25,17 @@ def groove_walls(box_x=4e-3, box_y=3e-3, b=B, wl=L, layers=3):
     return f, curved_floor_walls(box_x, box_y, DX, layers, f)
 
 
+# the method these tests were written for: h = dx, three dummy layers, Eq. 21 with the line through p
+EQ21 = {"numerics.h_factor": 1.0, "wall.layers": 3, "contact.adjust": "eq21"}
+
+
 def small_groove(**kw):
     """A small groove scene (80 x 30 particles) for short runs."""
     base = dict(box_x=8e-3, box_y=3e-3, nx=80, lump_x=2.4e-3, lump_y=1.4e-3, groove_amplitude=0.5e-3,
                 groove_wavelength=4e-3, name="groove-test")
+    method = {k: kw.pop(k) for k in list(kw) if "." in k}
     base.update(kw)
-    return builtin_scene("groove").replace(**base)
+    return builtin_scene("groove").replace(**base).override(EQ21).override(method)
 
 
 # --- surface points and dummies -------------------------------------------------------------------------------
@@ -71,7 +76,7 @@ def test_flat_curve_reproduces_box_walls():
 def test_dummy_layers_depth_spacing_and_fluid_clearance(b, wl):
     box_x = round(2 * wl / DX) * DX
     sc = builtin_scene("groove").replace(box_x=box_x, nx=int(round(box_x / DX)), box_y=4e-3, groove_amplitude=b,
-                                         groove_wavelength=wl, lump_x=0.4 * wl, lump_y=2e-3)
+                                         groove_wavelength=wl, lump_x=0.4 * wl, lump_y=2e-3).override(EQ21)
     pos, phase, w = build(sc)
     on = np.isfinite(w.curve.dummy_s)
     inner = on & (w.curve.dummy_s > w.curve.arc[0]) & (w.curve.dummy_s < w.curve.arc[-1])   # not past the ends
@@ -145,7 +150,7 @@ def test_folding_crest_is_a_clear_scene_error():
     with pytest.raises(SceneError, match="groove_amplitude"):
         builtin_scene("groove").replace(groove_amplitude=2e-3)
     with pytest.raises(SceneError, match="boundary"):
-        builtin_scene("groove").replace(boundary="periodic", contact_angle=False)
+        builtin_scene("groove").override({"boundary": "periodic", "contact": "none"})
 
 
 # --- contact line on the curve --------------------------------------------------------------------------------
@@ -153,10 +158,10 @@ def test_folding_crest_is_a_clear_scene_error():
 def test_flat_groove_equals_sessile_contact_points_and_typing():
     """b = 0: the groove machinery (curve projection, unrolled typing) gives the flat implementation's
     contact points, l/g and dummy colours step by step."""
-    ss = builtin_scene("sessile").replace(nx=40, box_x=4e-3, box_y=2e-3, lump_x=1.6e-3, lump_y=0.8e-3)
+    ss = builtin_scene("sessile").replace(nx=40, box_x=4e-3, box_y=2e-3, lump_x=1.6e-3, lump_y=0.8e-3).override(EQ21)
     g = builtin_scene("groove").replace(box_x=ss.box_x, box_y=ss.box_y, nx=ss.nx, lump_x=ss.lump_x,
                                         lump_y=ss.lump_y, theta_eq_deg=ss.theta_eq_deg, groove_amplitude=0.0,
-                                        h_factor=ss.h_factor, wall_layers=ss.wall_layers)
+                                        method=ss.method)
     a, b = Simulation(ss), Simulation(g)
     assert b.walls.curve is not None and np.array_equal(a.x, b.x)
     for _ in range(25):
@@ -299,9 +304,9 @@ def test_cli_groove_run(tmp_path):
     s = json.loads((out / "summary.json").read_text())
     assert s["status"] == "completed" and s["scene"]["kind"] == "groove"
     for side in ("left", "right"):
-        assert 0.0 < s[f"contact_angle_{side}_deg"] < 180.0        # finite: a failed fit gives nan (or None)
+        assert 0.0 < s[f"contact_angle_local_{side}_deg"] < 180.0   # finite: a failed fit gives None
     assert len(s["contact_points"]) == 2
-    assert "local tangent" in s["contact_angle_method"]
+    assert "local tangent" in s["contact_angle_local_method"]
 
 
 def test_initial_fluid_over_a_curved_floor_fills_its_area():
@@ -311,7 +316,7 @@ def test_initial_fluid_over_a_curved_floor_fills_its_area():
     from scipy.integrate import quad
     from refsph.scenes import build, curved_floor_fluid
     sc = builtin_scene("groove").replace(box_x=7.3e-3, nx=73, box_y=4.5e-3, groove_wavelength=L, lump_x=3e-3,
-                                         lump_y=2e-3, h_factor=1.5, wall_layers=5)
+                                         lump_y=2e-3).override({"numerics.h_factor": 1.5, "wall.layers": 5})
     pos, _, w = build(sc)
     area = sc.box_x * sc.box_y - quad(w.curve.function, 0, sc.box_x, limit=200)[0]
     assert abs(len(pos) / (area / DX ** 2) - 1) < 3e-3
@@ -414,50 +419,6 @@ def test_young_fit_crossings_lie_on_the_wall_at_the_arcs_contact_points(theta):
     assert np.all(np.linalg.norm(cross - np.array(Ps), axis=1) < 0.1 * DX)
 
 
-def test_anchor_at_fit_crossing_moves_the_line_to_the_crossing_with_the_local_frame():
-    """D25: the desired line starts at the crossing (on the curve) with tau_w there (liquid -> gas) and the
-    normal there; a nan crossing leaves the contact point as it was."""
-    from refsph.contact.curved import anchor_at_fit_crossing
-    f, w = groove_walls()
-    cs = _contacts_on(w, 1.0e-3, 3.0e-3)
-    for c, x in zip(cs, (0.97e-3, 3.04e-3)):
-        at = np.array([x, f(x)])
-        a = anchor_at_fit_crossing(c, at, w.curve)
-        pr = project_on_curve(at[None], w.curve)
-        assert np.allclose(a.p_wall, pr["foot"][0]) and np.allclose(a.normal, pr["normal"][0])
-        assert np.allclose(a.tangent, c.side * pr["tangent"][0]) and np.dot(a.tangent, c.tangent) > 0.9
-        assert a.side == c.side and np.array_equal(a.p, c.p)
-        assert anchor_at_fit_crossing(c, [np.nan, np.nan], w.curve) is c
-
-
-def test_matching_crossing_takes_the_same_side_and_the_nearest_contact():
-    from refsph.simulation import _matching_crossing
-    f, w = groove_walls()
-    old = _contacts_on(w, 1.0e-3, 3.0e-3)
-    cross = np.array([[0.98e-3, 0.0], [3.02e-3, 0.0]])
-    new = _contacts_on(w, 1.05e-3, 2.95e-3)
-    assert np.array_equal(_matching_crossing(new[0], old, cross, 3 * DX), cross[0])
-    assert np.array_equal(_matching_crossing(new[1], old, cross, 3 * DX), cross[1])
-    far = _contacts_on(w, 1.5e-3, 3e-3)[0]
-    d = np.linalg.norm(far.p_wall - old[0].p_wall)
-    assert _matching_crossing(far, old, cross, 0.9 * d) is None                          # beyond reach
-    assert np.array_equal(_matching_crossing(far, old, cross, 1.1 * d), cross[0])
-    assert _matching_crossing(new[0], old, np.full((2, 2), np.nan), 3 * DX) is None
-    assert _matching_crossing(new[0], old, None, 3 * DX) is None
-
-
-def test_groove_run_with_the_fit_anchor_types_the_dummies_from_the_crossing():
-    """D25 in a short groove run: every desired line starts on the wall, within 1.5 dx of its fit crossing."""
-    sim = Simulation(small_groove(adjust_variant="young", theta_eq_deg=60.0, virtual_line_anchor="fit"))
-    for _ in range(20):
-        sim.step()
-        cross = sim.last_eval.extra["adjust_fit_crossing"]
-    assert len(sim.contact_lines) == 2
-    for c in sim.contact_lines:
-        assert project_on_curve(c.p_wall[None], sim.walls.curve)["distance"][0] == pytest.approx(0.0, abs=1e-3 * DX)
-        assert np.min(np.linalg.norm(cross - c.p_wall, axis=1)) < 1.5 * DX
-
-
 def test_young_curved_angles_on_a_flat_curve_equal_the_flat_ones():
     from refsph.contact.virtual_interface import contact_angles_at, contact_angles_at_curved
     f = lambda x: 0.0 * x
@@ -474,11 +435,12 @@ def test_young_curved_angles_on_a_flat_curve_equal_the_flat_ones():
 
 
 def test_short_groove_run_with_the_measured_angle_force():
-    sim = Simulation(small_groove(adjust_variant="young", theta_eq_deg=60.0))
+    sim = Simulation(small_groove(**{"contact.adjust": "measured-angle"}, theta_eq_deg=60.0))
+    assert sim.scene.method.contact.adjust.sensor == "fit"
     for _ in range(30):
         sim.step()
-    th = sim.last_eval.extra["adjust_theta_measured"]
-    F = sim.last_eval.extra["adjust_young_force"]
+    th = sim.outputs()["adjusting_force"]["theta_measured"]
+    F = sim.outputs()["adjusting_force"]["young_force"]
     assert len(th) == 2 and np.all(np.isfinite(th))
     # Eq. 19 at the measured angle: F > 0 spreads where the angle is above theta_eq
     assert np.allclose(F, 0.072 * (np.cos(np.radians(60.0)) - np.cos(np.radians(th))))
@@ -489,12 +451,13 @@ def test_short_groove_run_with_the_arc_sensor_d27_reads_nan_on_a_cornered_lump()
     circle (curvature above 0.1 /dx, radius under 10 dx) bends away before it meets the wall: the reading is
     nan and the Eq. 19 part exactly 0 (no integral: D23 off), where the free fit reads its 126 deg."""
     from refsph.contact.measure import interface_curvature_local_curved
-    sim = Simulation(small_groove(adjust_variant="young", theta_eq_deg=60.0, young_sensor="arc"))
+    sim = Simulation(small_groove(**{"contact.adjust": "measured-angle", "contact.adjust.sensor": "arc"},
+                                  theta_eq_deg=60.0))
     for _ in range(30):
         sim.step()
-    th = sim.last_eval.extra["adjust_theta_measured"]
+    th = sim.outputs()["adjusting_force"]["theta_measured"]
     assert len(th) == 2 and np.all(np.isnan(th))
-    assert np.array_equal(sim.last_eval.extra["adjust_young_force"], [0.0, 0.0])
+    assert np.array_equal(sim.outputs()["adjusting_force"]["young_force"], [0.0, 0.0])
     x, ph = sim.x[:sim.nf], sim.fluid_props["phase"]
     pl = find_pairs(x, 1.5 * DX)
     pts = interface_points(x, ph, pl.i, pl.j, DX)
