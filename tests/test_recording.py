@@ -24,7 +24,9 @@ def strict():
 
 
 def tiny_sessile(**kw):
-    return builtin_scene("sessile").replace(nx=40, **kw)
+    """The sessile case at 40x20 with Eq. 21 (h = dx, three dummy layers), whose force the recording sums."""
+    return builtin_scene("sessile").replace(nx=40, **kw).override(
+        {"numerics.h_factor": 1.0, "wall.layers": 3, "contact.adjust": "eq21"})
 
 
 def by_id(values, ids):
@@ -92,7 +94,7 @@ def test_sessile_recording_every_stage_equals_solver(tmp_path):
             ev = sim.last_eval
             fp = sim.fluid_props
             m = measure_contact_angles(sim.x, fp["phase"], sim.walls.fluid_region[2], sim.h, sim.dx)
-            members = ev.extra["adjust_members"]
+            members = ev.adjust_members
             eq21 = {("right" if c.side > 0 else "left"): float(np.sum(ev.f_adjust[i] @ c.tangent * ev.volume[i]))
                     for c, i in zip(sim.contacts, members)}
             fields[sim.step_count] = dict(
