@@ -39,6 +39,7 @@ from refsph import LIQUID, WALL  # noqa: E402
 from refsph.contact.measure import (LEFT, RIGHT, contact_angle_local_fit_curved, interface_points,  # noqa: E402
                                     measure_contact_angles_curved)
 from refsph.neighbours import find_pairs  # noqa: E402
+from verification.method_fields import method_fields  # noqa: E402
 from refsph.scenes import groove_walls  # noqa: E402
 from refsph.walls import project_on_curve  # noqa: E402
 from verification.groove.groove import compare, convex_curvature, near_line_theta, profile_relative  # noqa: E402
@@ -74,7 +75,7 @@ def analyse_state(scene, positions, phase):
            for rad in (1.5, 2.0)}
     kap = convex_curvature(scene, 0.5 * scene.box_x + r["x0_mm"] * 1e-3)
     model = near_line_theta(scene.theta_eq_deg, rel[1.5], (kap, kap), dx)
-    arc = measure_contact_angles_curved(x, ph, curve, scene.h, dx, curvature_band=scene.young_curvature_band)
+    arc = measure_contact_angles_curved(x, ph, curve, scene.h, dx, curvature_band=method_fields(scene)["young_curvature_band"])
     return dict(fits=fits, rel=rel, model=model, sens=float(np.degrees(kap * dx)), theta_eq=scene.theta_eq_deg,
                 arc=(arc["left_deg"], arc["right_deg"]))
 

@@ -50,6 +50,7 @@ from refsph.scenes import load_toml  # noqa: E402
 from refsph.scenes import builtin_scene, groove_walls  # noqa: E402
 from refsph.walls import project_on_curve  # noqa: E402
 from verification.analytic.young_laplace import groove_drop  # noqa: E402
+from verification.method_fields import method_fields  # noqa: E402
 
 TARGET_CONTACT_DX, TARGET_ANGLE_DEG, TARGET_CENTRE_DX = 1.5, 3.0, 1.0
 
@@ -160,7 +161,8 @@ def compare(scene, positions, phase, wall_positions=None, wall_colour=None):
     out.update(theta_model_dx_left_deg=model2[0], theta_model_dx_right_deg=model2[1],
                line_offset_dx_left_dx=rel2[0][1], line_offset_dx_right_dx=rel2[1][1])
     # the fixed-curvature reading of D27 (the drop's own curvature, no analytic profile) and its wall crossings
-    arc = measure_contact_angles_curved(positions, phase, curve, h, dx, curvature_band=scene.young_curvature_band)
+    arc = measure_contact_angles_curved(positions, phase, curve, h, dx,
+                                        curvature_band=method_fields(scene)["young_curvature_band"])
     ql, qr = np.array(arc["p_left"]), np.array(arc["p_right"])
     out.update(theta_arc_left_deg=arc["left_deg"], theta_arc_right_deg=arc["right_deg"],
                contact_err_arc_left_dx=float(np.linalg.norm(ql - np.array([xc - x0, yc])) / dx),
@@ -224,9 +226,9 @@ class History:
         """One row per contact point to out/adjust.csv: p', the measured angle the measured-angle force used
         (D19), that force F (N/m) and the integral I of D23 (nan where the variant does not use them)."""
         ev = getattr(sim, "last_eval", None)
-        extra = ev.extra if ev is not None else {}
-        th = extra.get("adjust_theta_measured")
-        fo = extra.get("adjust_young_force")
+        adj = ev.out.get("adjusting_force", {}) if ev is not None else {}
+        th = adj.get("theta_measured")
+        fo = adj.get("young_force")
         integral = getattr(sim, "young_integral", None)
         rows = []
         for k, c in enumerate(sim.contacts or []):

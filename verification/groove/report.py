@@ -44,6 +44,7 @@ sys.path.insert(0, str(ROOT))
 from refsph import WALL  # noqa: E402
 from refsph.scene import Scene  # noqa: E402
 from verification.rest import equilibrium_time as rest_time  # noqa: E402
+from verification.method_fields import method_fields  # noqa: E402
 from verification.groove.groove import TARGET_ANGLE_DEG, TARGET_CENTRE_DX, TARGET_CONTACT_DX, compare  # noqa: E402
 
 DRIFT_KEYS = ("contact_err_left_dx", "contact_err_right_dx", "theta_left_mean_deg", "theta_right_mean_deg",
@@ -57,7 +58,7 @@ def load_scene(folder: Path) -> Scene:
         f = folder / name
         if f.exists():
             d = json.loads(f.read_text())
-            return Scene(**(d["scene"] if name == "summary.json" else d))
+            return Scene.from_dict(d["scene"] if name == "summary.json" else d)
     raise FileNotFoundError(f"{folder}: no scene.json or summary.json")
 
 
@@ -93,17 +94,17 @@ def analyse(folder: Path) -> dict:
     ph, pos = st["phase"], st["positions"]
     fl = ph != WALL
     r, _, _ = compare(scene, pos[fl], ph[fl])
+    mf = method_fields(scene)
     h = np.loadtxt(folder / "history.csv", delimiter=",", skiprows=1, ndmin=2)
     last = h[h[:, 0] >= 0.8 * h[-1, 0]]
     r.update(folder=str(folder), time=float(st["time"]), steps=int(h[-1, 7]), wall_s=float(h[-1, 8]),
              t_eq=equilibrium_time(h, scene.dx), ke_end=float(h[-1, 1]), ke_peak=float(np.nanmax(h[:, 1])),
              theta_left_mean_deg=float(np.nanmean(last[:, 2])), theta_right_mean_deg=float(np.nanmean(last[:, 3])),
              theta_min_deg=float(np.nanmin(last[:, 2:4])), theta_max_deg=float(np.nanmax(last[:, 2:4])),
-             umax_liquid_end=float(last[-1, 6]), delta_theta_deg=scene.delta_theta_deg, h_factor=scene.h_factor,
-             adjust_variant=scene.adjust_variant, young_integral_time=scene.young_integral_time,
-             young_integral_deadband=scene.young_integral_deadband,
-             young_line_friction=scene.young_line_friction, virtual_line_anchor=scene.virtual_line_anchor,
-             adjust_delta=scene.adjust_delta, young_gain=scene.young_gain, young_sensor=scene.young_sensor,
+             umax_liquid_end=float(last[-1, 6]),
+             **{k: mf[k] for k in ("delta_theta_deg", "h_factor", "adjust_variant", "young_integral_time",
+                                   "young_integral_deadband", "young_line_friction", "virtual_line_anchor",
+                                   "adjust_delta", "young_gain", "young_sensor")},
              mu_l=scene.mu_l, nx=scene.nx, box_x=scene.box_x, box_y=scene.box_y, history=h)
     arc_readings(folder, scene, r, float(h[-1, 0]))
     if "x0_mm" in r:
@@ -131,7 +132,7 @@ def arc_readings(folder: Path, scene, r, t_end):
             st = np.load(f)
             fl = st["phase"] != WALL
             m = measure_contact_angles_curved(st["positions"][fl], st["phase"][fl], curve, scene.h, scene.dx,
-                                              curvature_band=scene.young_curvature_band)
+                                              curvature_band=method_fields(scene)["young_curvature_band"])
             vals.append((m["left_deg"], m["right_deg"]))
     elif "theta_arc_left_deg" in r:
         vals.append((r["theta_arc_left_deg"], r["theta_arc_right_deg"]))
