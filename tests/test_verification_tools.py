@@ -6,6 +6,18 @@ import pytest
 from verification.groove.report import equilibrium_time
 from verification.pareto.pareto import pareto_front
 
+# the method of the h = dx cases: Eq. 21 with the line through p, three dummy layers
+EQ21 = {"numerics.h_factor": 1.0, "wall.layers": 3, "contact.adjust": "eq21"}
+
+
+def _small_sessile(sensor="arc", **kw):
+    """A 40x20 sessile drop with the measured-angle force (h = 1.5 dx, five dummy layers)."""
+    from verification.sessile.sessile import sessile_scene
+    return sessile_scene(60.0, 0.0, 50, 9.81).replace(box_x=4e-3, box_y=2e-3, nx=40, lump_x=2.0e-3,
+                                                      lump_y=1.0e-3).override(
+        {"numerics.h_factor": 1.5, "wall.layers": 5, "contact.adjust": "measured-angle",
+         "contact.adjust.sensor": sensor, **kw})
+
 
 def test_pareto_front_keeps_exactly_the_non_dominated_points():
     cost = [1.0, 2.0, 3.0, 4.0, 2.0, 5.0]
@@ -103,7 +115,8 @@ def test_sessile_run_case_resumes_bit_for_bit_with_its_history(tmp_path):
     """verification/sessile/sessile.py run_case with a running checkpoint: stopped (here: a shorter t_end)
     and resumed, it ends in the state and history of the uninterrupted run."""
     from verification.sessile.sessile import run_case, sessile_scene
-    sc = sessile_scene(60.0, 0.0, 50, 9.81).replace(box_x=4e-3, box_y=2e-3, nx=20, lump_x=1.2e-3, lump_y=0.8e-3)
+    sc = sessile_scene(60.0, 0.0, 50, 9.81, **EQ21).replace(box_x=4e-3, box_y=2e-3, nx=20, lump_x=1.2e-3,
+                                                            lump_y=0.8e-3)
     t_end = 30 * 2e-6
     ra, sa = run_case(sc, t_end, samples=6, history_csv=str(tmp_path / "a.csv"))
     ck, hb = str(tmp_path / "b.npz"), str(tmp_path / "b.csv")
@@ -484,14 +497,11 @@ def test_sessile_readings_at_a_checkpoint_are_the_forces_own_reading(tmp_path, s
     from refsph.checkpoint import load_checkpoint, save_checkpoint
     from refsph.simulation import Simulation
     from verification.sessile.readings import readings, summary
-    from verification.sessile.sessile import sessile_scene
-    sc = sessile_scene(60.0, 0.0, 50, 9.81).replace(box_x=4e-3, box_y=2e-3, nx=40, lump_x=2.0e-3, lump_y=1.0e-3,
-                                                    h_factor=1.5, wall_layers=5, adjust_variant="young",
-                                                    young_sensor=sensor)
+    sc = _small_sessile(sensor)
     sim = Simulation(sc)
     for _ in range(5):
         sim.step()
-    own = np.asarray(sim.last_eval.extra["adjust_theta_measured"])
+    own = np.asarray(sim.outputs()["adjusting_force"]["theta_measured"])
     sides = [c.side for c in sim.contacts]
     save_checkpoint(tmp_path / "c.npz", sim)
     r = readings(load_checkpoint(tmp_path / "c.npz")[0])
@@ -531,10 +541,7 @@ def test_sessile_flips_reports_typing_changes_and_their_kicks_without_touching_t
     import copy
     from refsph.simulation import Simulation
     from verification.sessile.flips import follow, typing_kick
-    from verification.sessile.sessile import sessile_scene
-    sc = sessile_scene(60.0, 0.0, 50, 9.81).replace(box_x=4e-3, box_y=2e-3, nx=40, lump_x=2.0e-3, lump_y=1.0e-3,
-                                                    h_factor=1.5, wall_layers=5, adjust_variant="young",
-                                                    young_sensor="arc")
+    sc = _small_sessile("arc")
     a, b = Simulation(sc), Simulation(sc)
     lines = []
     events = []
@@ -566,7 +573,6 @@ def test_sessile_fork_continues_the_same_state_under_the_changed_field_only(tmp_
     from refsph.checkpoint import load_checkpoint, save_checkpoint
     from refsph.scene import SceneError
     from refsph.simulation import Simulation
-    from tests.test_shifted_typings import _small_sessile
     from verification.sessile.fork import fork
     sim = Simulation(_small_sessile())
     for _ in range(6):
@@ -575,14 +581,15 @@ def test_sessile_fork_continues_the_same_state_under_the_changed_field_only(tmp_
     head = "t_s,kinetic_energy_J_per_m,theta_left_deg,theta_right_deg,theta_cap_deg,theta_circle_deg,umax_m_per_s," \
            "umax_liquid_m_per_s,steps,wall_s"
     (tmp_path / "a_history.csv").write_text(head + "\n" + "".join(f"{k},0,0,0,0,0,0,0,{k},0.1\n" for k in (2, 6, 9)))
-    path, hist, changed = fork(tmp_path / "a_checkpoint.npz", tmp_path / "a_history.csv", ["typing_play=0.5"], "b")
-    assert changed == {"typing_play": (0.0, 0.5)} and path == tmp_path / "b_checkpoint.npz"
+    path, hist, changed = fork(tmp_path / "a_checkpoint.npz", tmp_path / "a_history.csv",
+                               ["contact.delta_theta_deg=2"], "b")
+    assert changed == {"contact.delta_theta_deg": (0.0, 2.0)} and path == tmp_path / "b_checkpoint.npz"
     f, _ = load_checkpoint(path)
-    assert f.scene == sim.scene.replace(typing_play=0.5)
+    assert f.scene == sim.scene.override({"contact.delta_theta_deg": 2.0})
     assert np.array_equal(f.x, sim.x) and np.array_equal(f.u, sim.u) and f.step_count == sim.step_count == 6
     assert [int(r.split(",")[8]) for r in hist.read_text().splitlines()[1:]] == [2, 6]
     with pytest.raises(SceneError, match="no fork"):
-        fork(tmp_path / "a_checkpoint.npz", tmp_path / "a_history.csv", ["typing_play=0"], "c")
+        fork(tmp_path / "a_checkpoint.npz", tmp_path / "a_history.csv", ["contact.delta_theta_deg=0"], "c")
 
 
 def test_sessile_power_of_the_forces_closes_the_kinetic_energy_balance():
@@ -590,7 +597,6 @@ def test_sessile_power_of_the_forces_closes_the_kinetic_energy_balance():
     gravity) summed over the fluid and over the steps are the change of the kinetic energy (to 2% on a spreading
     lump, where it changes by 10% or more), and the parts add up to the total pair + surface + gravity force."""
     from refsph.simulation import Simulation
-    from tests.test_shifted_typings import _small_sessile
     from verification.sessile.power import FORCES, force_parts, power
     sim = Simulation(_small_sessile())
     for _ in range(20):
@@ -617,7 +623,6 @@ def test_sessile_power_by_height_sums_to_the_totals():
     liquid's interface curvatures (between their extremes), and every liquid interface particle is counted."""
     from refsph import LIQUID
     from refsph.simulation import Simulation
-    from tests.test_shifted_typings import _small_sessile
     from verification.sessile.power import WHERE_BANDS, power, where
     sim = Simulation(_small_sessile())
     acc, tot = {}, {}
@@ -634,7 +639,7 @@ def test_sessile_power_by_height_sums_to_the_totals():
     where(sim, sim.last_eval, one)                     # one evaluation: each band's mean lies within its particles'
     ev, nf = sim.last_eval, sim.nf
     s = (sim.fluid_props["phase"] == LIQUID) & ev.has_normal[:nf]
-    y = (ev.extra["x"][:nf, 1] - sim.walls.fluid_region[2]) / sim.dx
+    y = (ev.x[:nf, 1] - sim.walls.fluid_region[2]) / sim.dx
     band = np.clip(np.searchsorted(WHERE_BANDS, y, side="right") - 1, 0, len(WHERE_BANDS) - 2)
     assert one["n"].sum() == s.sum() > 0
     kap = ev.curvature[:nf]
@@ -651,13 +656,12 @@ def test_sessile_foot_curvature_excess_is_zero_for_a_hydrostatic_interface():
     itself."""
     from refsph import LIQUID
     from refsph.simulation import Simulation
-    from tests.test_shifted_typings import _small_sessile
     from verification.sessile.readings import foot_curvature_excess
     sim = Simulation(_small_sessile())
     for _ in range(3):
         sim.step()
     ev, nf, s = sim.last_eval, sim.nf, sim.scene
-    y = ev.extra["x"][:nf, 1] - sim.walls.fluid_region[2]
+    y = ev.x[:nf, 1] - sim.walls.fluid_region[2]
     c = (s.rho_l - s.rho_g) * 9.81 / s.sigma
     kap = ev.curvature.copy()
     for a in (300.0, 900.0):

@@ -26,13 +26,19 @@ from refsph.simulation import Simulation
 
 
 def laplace_scene(ratio: float, r_dx: float, dx=1e-4, mu_l=0.1, correction=True, integrator="kdk",
-                  scheme="renormalised", **kw) -> Scene:
+                  scheme="renormalised", h_factor=1.0, **kw) -> Scene:
+    """The Laplace case at h = h_factor dx; `correction`: numerics.interface_curvature (D7), `scheme`: the
+    curvature ('paper' or 'printed': Eq. 13 as printed, 'renormalised': D8); case fields and dotted method
+    fields in kw."""
     side = int(round(r_dx * math.sqrt(math.pi)))          # lump side in particles: area = (side dx)^2
     box = 2 * side
+    method = {k: kw.pop(k) for k in list(kw) if "." in k}
     return Scene(kind="square-drop", name=f"laplace-{ratio:g}-{r_dx:g}", boundary="periodic",
                  box_x=box * dx, box_y=box * dx, nx=box, lump_x=side * dx, lump_y=side * dx, gravity=0.0,
-                 rho_l=1000.0, rho_g=1000.0 / ratio, mu_l=mu_l, mu_g=1e-4, curvature_correction=correction,
-                 integrator=integrator, curvature_scheme=scheme, **kw)
+                 rho_l=1000.0, rho_g=1000.0 / ratio, mu_l=mu_l, mu_g=1e-4, **kw).override(
+        {"contact": "none", "numerics.h_factor": h_factor, "numerics.interface_curvature": correction,
+         "numerics.integrator": integrator, "numerics.curvature": "printed" if scheme == "paper" else scheme,
+         **method})
 
 
 def pressure_jump(sim: Simulation, R: float) -> float:
@@ -91,7 +97,9 @@ def run_case(scene: Scene, t_end: float, samples: int = 400, checkpoint=None, ch
                 dP=dp, dP_std=float(last[:, 1].std()), rel_error=dp / expected - 1.0,
                 ke_end_over_peak=float(hist[-1, 2] / ke_peak) if ke_peak > 0 else 0.0,
                 interface_radius_spread_dx=float((rad.max() - rad.min()) / scene.dx),
-                correction=scene.curvature_correction, scheme=scene.curvature_scheme, mu_l=scene.mu_l, integrator=scene.integrator,
+                correction=scene.numerics.interface_curvature,
+                scheme="paper" if scene.numerics.curvature == "printed" else scene.numerics.curvature, mu_l=scene.mu_l,
+                integrator=scene.numerics.integrator,
                 t_end=t_end, steps=sim.step_count, wall_time=time.perf_counter() - t0,
                 history=hist[:: max(1, len(hist) // 100)].tolist())
 
@@ -116,7 +124,8 @@ def main(argv=None):
     sc = apply_overrides(laplace_scene(a.ratio, a.r_dx, mu_l=a.mu_l, correction=not a.no_correction,
                                        integrator=a.integrator, scheme=a.scheme), a.set)
     res = run_case(sc, a.t_end, checkpoint=a.checkpoint, checkpoint_every=a.checkpoint_every)
-    res.update(c_l=sc.c_l, background_pressure=sc.background_pressure, h_factor=sc.h_factor, overrides=a.set,
+    res.update(c_l=sc.c_l, background_pressure=sc.numerics.background_pressure, h_factor=sc.numerics.h_factor,
+               overrides=a.set,
                checkpoint=a.checkpoint)
     out = Path(a.out)
     out.parent.mkdir(parents=True, exist_ok=True)

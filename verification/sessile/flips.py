@@ -31,7 +31,7 @@ def side_forces(sim, ev):
     from refsph import LIQUID
     nf = sim.nf
     V = ev.volume[:nf]
-    ft = ev.extra["f_tension"][:nf, 0] * V
+    ft = ev.out["surface_tension"]["f_tension"][:nf, 0] * V
     fa = ev.f_adjust[:nf, 0] * V if ev.f_adjust is not None else np.zeros(nf)
     xs = sorted(float(c.p_wall[0]) for c in sim.contacts)
     mid = 0.5 * (xs[0] + xs[-1]) if xs else 0.5 * sim.scene.box_x
@@ -86,7 +86,7 @@ def follow(sim, t_end, every=500, kick=False, out=print):
             out(line)
             events.append(e)
         elif every and k % every == 0:
-            th = sim.last_eval.extra.get("adjust_theta_measured")
+            th = sim.last_eval.out.get("adjusting_force", {}).get("theta_measured")
             out(f"       t = {sim.time:.6f} s  step {sim.step_count}  p' L / R {pdx} dx  KE {ke:.3e} J/m" +
                 ("" if th is None else f"  force's angles {np.round(th, 2).tolist()} deg"))
         prev = wc.copy()
@@ -105,9 +105,6 @@ def main(argv=None):
     sim, _ = load_checkpoint(a.checkpoint)
     if a.t_end <= sim.time:
         p.error(f"--t-end must be after the checkpoint's time {sim.time:.6f} s, got {a.t_end:g}")
-    if a.kick and sim.scene.typing_samples > 1:
-        p.error(f"--kick: the run averages Eq. 9 over typing_samples = {sim.scene.typing_samples} shifted typings "
-                f"(D28), whose changes this script does not follow; allowed with typing_samples = 1")
     if a.kick and sim.scene.sigma > 0:
         from verification.sessile.sessile import shape_angles
         th = shape_angles(sim)[1]

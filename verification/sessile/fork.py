@@ -26,9 +26,11 @@ def fork(ckpt, history, overrides, tag, out_dir=None):
     from refsph.checkpoint import load_checkpoint, read_checkpoint, save_checkpoint
     from refsph.scene import Scene, SceneError, apply_overrides
     arrays, meta = read_checkpoint(ckpt)
-    old = Scene(**meta["scene"])
+    old = Scene.from_dict(meta["scene"])
     new = apply_overrides(old, overrides)
-    changed = {k: (getattr(old, k), getattr(new, k)) for k in new.to_dict() if getattr(old, k) != getattr(new, k)}
+    before = {name: v for name, v, _, _ in Scene.field_table(old)}      # case fields and dotted method fields
+    after = {name: v for name, v, _, _ in Scene.field_table(new)}
+    changed = {k: (before.get(k), after.get(k)) for k in {**before, **after} if before.get(k) != after.get(k)}
     if not changed:
         raise SceneError(f"--set {' '.join(overrides)}: changes no field of the checkpoint's scene (no fork)")
     out_dir = Path(out_dir) if out_dir is not None else Path(history).parent

@@ -35,14 +35,14 @@ def force_parts(sim, ev):
     """dict name -> (nf, 2) force per particle (N/m) on the fluid at evaluation ev, for the names in FORCES."""
     from refsph.fluid import scatter_pair_forces
     nf, pg = sim.nf, ev.pairs
-    sp = ev.extra["pressure_coefficient"]
+    sp = ev.out["pair_forces"]["pressure_coefficient"]
     fp = scatter_pair_forces(pg.index, -sp * pg.rx, -sp * pg.ry)[:nf]
     V = ev.volume[:nf, None]
     m = sim.fluid_props["mass"][:, None]
     zero = np.zeros((nf, 2))
     g = np.zeros((nf, 2)) if sim.gravity_vec is None else m * np.asarray(sim.gravity_vec)[None, :]
     return dict(pressure=fp, viscous=ev.f_pair[:nf] - fp,
-                tension=ev.extra["f_tension"][:nf] * V if "f_tension" in ev.extra else zero,
+                tension=ev.out["surface_tension"]["f_tension"][:nf] * V if "surface_tension" in ev.out else zero,
                 adjust=ev.f_adjust[:nf] * V if getattr(ev, "f_adjust", None) is not None else zero,
                 gravity=g)
 
@@ -50,7 +50,7 @@ def force_parts(sim, ev):
 def power(sim, ev):
     """dict (force, phase) -> P (W/m) at evaluation ev, phase 'liquid' / 'gas'; with the evaluation's own u."""
     from refsph import LIQUID
-    u = ev.extra["u"]
+    u = ev.u
     liq = sim.fluid_props["phase"] == LIQUID
     out = {}
     for k, f in force_parts(sim, ev).items():
@@ -69,7 +69,7 @@ def where(sim, ev, acc, bands=WHERE_BANDS):
     liquid particles that carry a normal: where along the interface the surface tension feeds the flow."""
     from refsph import LIQUID
     from verification.sessile.readings import liquid_interface
-    u = ev.extra["u"]
+    u = ev.u
     y, s, g, kappa = liquid_interface(sim, ev)
     band = np.clip(np.searchsorted(bands, y / sim.dx, side="right") - 1, 0, len(bands) - 2)
     liq = sim.fluid_props["phase"] == LIQUID

@@ -34,12 +34,13 @@ def readings(sim):
     shape: the shape angles (cap from the top particle, cap from the interface's apex, circle fit; deg)."""
     from refsph import LIQUID
     from refsph.contact.virtual_interface import contact_angles_at
-    s = sim.scene
+    from verification.method_fields import method_fields
+    mf = method_fields(sim.scene)
     pts = sim.young_interface_points(sim.last_eval)
-    band = (s.young_band, s.young_band + 4.5)
+    band = (mf["young_band"], mf["young_band"] + 4.5)
     y0 = sim.walls.fluid_region[2]
     fit = contact_angles_at(pts, sim.contacts, y0, sim.dx, band=band)
-    arc = contact_angles_at(pts, sim.contacts, y0, sim.dx, band=band, curvature_band=s.young_curvature_band)
+    arc = contact_angles_at(pts, sim.contacts, y0, sim.dx, band=band, curvature_band=mf["young_curvature_band"])
     order = sorted(range(len(sim.contacts)), key=lambda k: sim.contacts[k].side)      # side -1 (left) first
     if len(order) != 2:
         raise ValueError(f"expected 2 contact points (one drop on a flat floor), found {len(order)}")
@@ -49,7 +50,7 @@ def readings(sim):
     volume = float(np.sum(sim.fluid_props["mass"][liq] / sim.last_eval.density[:sim.nf][liq]))
     from verification.sessile.sessile import interface_cap_angle, shape_angles
     cap_top, circle = shape_angles(sim)
-    return dict(t=float(sim.time), fit=pick(fit), arc=pick(arc), play=play_offsets(sim, order),
+    return dict(t=float(sim.time), fit=pick(fit), arc=pick(arc),
                 shape=(cap_top, interface_cap_angle(sim), circle),
                 p_x=tuple(float(sim.contacts[k].p_wall[0]) for k in order),
                 integral=pick(integral) if len(integral) == len(sim.contacts) else (np.nan, np.nan),
@@ -64,7 +65,7 @@ def liquid_interface(sim, ev):
     from refsph import LIQUID
     nf = sim.nf
     sel = (sim.fluid_props["phase"] == LIQUID) & ev.has_normal[:nf]
-    return (ev.extra["x"][:nf, 1] - sim.walls.fluid_region[2], sel, np.hypot(ev.grad_c[:nf, 0], ev.grad_c[:nf, 1]),
+    return (ev.x[:nf, 1] - sim.walls.fluid_region[2], sel, np.hypot(ev.grad_c[:nf, 0], ev.grad_c[:nf, 1]),
             ev.curvature[:nf])
 
 
@@ -86,19 +87,6 @@ def foot_curvature_excess(sim, ev, foot=3.0):
     mean = lambda a, m: float(np.sum(a[sel & m] * w[sel & m]) / np.sum(w[sel & m]))
     g = 0.0 if sim.gravity_vec is None else float(np.linalg.norm(sim.gravity_vec))
     return (mean(kap, lo) - mean(kap, up) - (s.rho_l - s.rho_g) * g * (mean(y, up) - mean(y, lo)) / s.sigma)
-
-
-def play_offsets(sim, order):
-    """D29: per side (order as `readings`), how far the typed line's wall point lies from the paper's line through
-    p (D17), along tau_w (m); +-typing_play dx: dragged, inside: held.  (nan, nan) without the play."""
-    from refsph.contact.virtual_interface import anchor_through_p
-    s, lines = sim.scene, getattr(sim, "contact_lines", None) or []
-    if s.typing_play <= 0 or len(lines) != len(sim.contacts):
-        return (np.nan, np.nan)
-    theta_in = s.theta_eq_deg + s.delta_theta_deg
-    raw = [anchor_through_p(c, theta_in) for c in sim.contacts]
-    off = [float(np.dot(lines[k].p_wall - raw[k].p_wall, sim.contacts[k].tangent)) for k in range(len(raw))]
-    return tuple(off[k] for k in order)
 
 
 def summary(rows, t_from):
@@ -132,21 +120,23 @@ def main(argv=None):
         rows.append(readings(sim))
         dx = sim.dx
     rows.sort(key=lambda r: r["t"])
-    sc = sim.scene
-    if sc.adjust_variant == "young":
-        print(f"sensor of the run's force: {sc.young_sensor} (young_integral_time {sc.young_integral_time:g} s)")
+    from verification.method_fields import method_fields
+    sc = method_fields(sim.scene)
+    if sc["adjust_variant"] == "young":
+        print(f"sensor of the run's force: {sc['young_sensor']} (integral_time {sc['young_integral_time']:g} s)")
     else:                                   # the readings are then diagnostics only: the force reads no angle
-        print(f"the run's force: adjust_variant {sc.adjust_variant!r}, which reads no angle (readings diagnostic)")
+        print(f"the run's force: contact.adjust {sim.scene.method.contact.adjust!r}, which reads no angle "
+              f"(readings diagnostic)")
     print("| t (s) | fit L / R (deg) | arc (D27) L / R (deg) | p' x L / R (dx from the first) | I L / R | "
-          "liquid volume / (N dx^2) | top (dx) | play offset L / R (dx, D29) | foot curvature excess (1/m) | "
+          "liquid volume / (N dx^2) | top (dx) | foot curvature excess (1/m) | "
           "cap: top particle / interface apex, circle (deg) |")
-    print("|---|---|---|---|---|---|---|---|---|---|")
+    print("|---|---|---|---|---|---|---|---|---|")
     x0 = rows[0]["p_x"]
     for r in rows:
         print(f"| {r['t']:.4f} | {r['fit'][0]:.2f} / {r['fit'][1]:.2f} | {r['arc'][0]:.2f} / {r['arc'][1]:.2f} | "
               f"{(r['p_x'][0] - x0[0]) / dx:+.2f} / {(r['p_x'][1] - x0[1]) / dx:+.2f} | "
               f"{r['integral'][0]:.4f} / {r['integral'][1]:.4f} | {r['volume_ratio']:.6f} | {r['top'] / dx:.3f} | "
-              f"{r['play'][0] / dx:+.3f} / {r['play'][1] / dx:+.3f} | {r['foot_excess']:+.1f} | "
+              f"{r['foot_excess']:+.1f} | "
               f"{r['shape'][0]:.2f} / {r['shape'][1]:.2f}, {r['shape'][2]:.2f} |")
     s, n = summary(rows, a.t_from)
     moved = [s[k] / dx for k in ("p' L", "p' R")]
@@ -160,11 +150,11 @@ def main(argv=None):
     if a.csv:
         with open(a.csv, "w") as f:
             f.write("t_s,fit_left_deg,fit_right_deg,arc_left_deg,arc_right_deg,p_left_x_m,p_right_x_m,"
-                    "integral_left,integral_right,play_left_m,play_right_m,foot_curvature_excess_per_m,"
+                    "integral_left,integral_right,foot_curvature_excess_per_m,"
                     "theta_cap_deg,theta_cap_interface_deg,theta_circle_deg\n")
             for r in rows:
                 f.write(",".join(f"{v:.8g}" for v in (r["t"], *r["fit"], *r["arc"], *r["p_x"], *r["integral"],
-                                                      *r["play"], r["foot_excess"], *r["shape"])) + "\n")
+                                                      r["foot_excess"], *r["shape"])) + "\n")
 
 
 if __name__ == "__main__":

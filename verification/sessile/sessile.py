@@ -28,10 +28,14 @@ from refsph.contact.measure import measure_contact_angles
 from refsph.scenes import builtin_scene
 from refsph.simulation import InstabilityError, Simulation
 from verification.rest import equilibrium_time as rest_time
+from verification.method_fields import method_fields
 
 
 def sessile_scene(theta, delta=0.0, nx=50, gravity=9.81, **kw):
-    return builtin_scene("sessile").replace(nx=nx, theta_eq_deg=theta, delta_theta_deg=delta, gravity=gravity, **kw)
+    """The built-in sessile scene at theta_eq = theta, delta_theta = delta; case fields and dotted method fields
+    (numerics.h_factor, contact.adjust, ...) by name."""
+    return builtin_scene("sessile").override({"nx": nx, "theta_eq_deg": theta, "contact.delta_theta_deg": delta,
+                                              "gravity": gravity, **kw})
 
 
 def angles(sim):
@@ -148,8 +152,9 @@ def run_case(scene, t_end, samples=200, history_csv=None, checkpoint=None, check
     cap_i_mean = float(np.nanmean(cap_i)) if len(cap_i) and np.isfinite(cap_i).any() else float("nan")
     liq = sim.fluid_props["phase"] == LIQUID
     xl = sim.x[liq]
-    return dict(theta_eq=scene.theta_eq_deg, delta=scene.delta_theta_deg, nx=scene.nx, gravity=scene.gravity,
-                variant=scene.adjust_variant if hasattr(scene, "adjust_variant") else "paper",
+    mf = method_fields(scene)
+    return dict(theta_eq=scene.theta_eq_deg, delta=mf["delta_theta_deg"], nx=scene.nx, gravity=scene.gravity,
+                variant=mf["adjust_variant"],
                 status=status, steps=sim.step_count, sim_time=sim.time, wall_time=wall,
                 theta_left=tl, theta_right=tr, err_left=tl - scene.theta_eq_deg, err_right=tr - scene.theta_eq_deg,
                 asym=tl - tr, t_equilibrium=equilibrium_time(hist),
@@ -157,8 +162,8 @@ def run_case(scene, t_end, samples=200, history_csv=None, checkpoint=None, check
                 height=float(xl[:, 1].max() + 0.5 * scene.dx),
                 theta_cap=shape_angles(sim)[0],
                 theta_cap_mean=cap_mean, theta_circle_mean=circle_mean, theta_cap_interface_mean=cap_i_mean,
-                h_factor=scene.h_factor,
-                wall_layers=scene.wall_layers, mu_l=scene.mu_l,
+                h_factor=mf["h_factor"],
+                wall_layers=mf["wall_layers"], mu_l=scene.mu_l,
                 history=hist.tolist(),
                 liquid_positions=xl.tolist()), sim
 
