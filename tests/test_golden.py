@@ -10,12 +10,12 @@ import numpy as np
 import pytest
 
 import refsph
-from refsph import golden, simulation
+from refsph import golden, pipeline, simulation
 from refsph.cli import main
 from refsph.golden import CASES, CASE_BY_NAME, compare, first_failure, format_report, load_manifest, write_golden
 from refsph.scenes import builtin_scene
 from refsph.simulation import Simulation
-from refsph.stages import STAGE_BY_NAME, STAGE_ORDER, STEP, stage_active
+from refsph.stages import STAGE_BY_NAME, STEP
 
 import loop_reference as loops
 
@@ -24,12 +24,26 @@ CONTACT_STAGES = ("boundary_particles", "triple_points", "dummy_typing")   # not
 
 def _active(case):
     sim = Simulation(case.scene, None if case.particles is None else case.particles(case.scene))
-    return [s.name for s in STEP if stage_active(s, sim)]
+    return [s.name for s in golden.captured_stages(sim)]
 
 
 ACTIVE = {c.name: _active(c) for c in CASES}
+# the union of the cases' stage orders (each stage where it first appears)
+STAGE_ORDER = []
+for _order in ACTIVE.values():
+    STAGE_ORDER += [s for s in _order if s not in STAGE_ORDER]
+LOOP_CASES = [c.name for c in CASES if loops.covers(c.scene.to_dict())]   # the loops implement Eq. 21 only
+D7_ARRAYS = ("other_phase_fraction", "interface_distance")      # the curvature referred to the interface only
+
+
+def _produces(case, stage, array):
+    """Whether the case's method produces this stage array (D7's arrays only with numerics.interface_curvature)."""
+    return not (stage == "curvature" and array in D7_ARRAYS
+                and not CASE_BY_NAME[case].scene.numerics.interface_curvature)
+
+
 PERTURB = [(c, s, a.name) for c in ACTIVE for s in ACTIVE[c] for a in STAGE_BY_NAME[s].arrays
-           if a.name not in ("pair_i", "pair_j")]
+           if a.name not in ("pair_i", "pair_j") and _produces(c, s, a.name)]
 
 
 @pytest.fixture(scope="module")
@@ -45,6 +59,8 @@ def loop_port(gold, tmp_path_factory):
     d = tmp_path_factory.mktemp("loops")
     m = load_manifest(gold)
     for case, c in m["cases"].items():
+        if case not in LOOP_CASES:
+            continue
         loops.write_port(loops.run_step(*_loop_inputs(gold, case, c)), d, case)
     return d
 
@@ -72,19 +88,26 @@ def _rewrite(path, **changes):
 # ------------------------------------------------------------------------------------------------------------
 def test_manifest_lists_stages_arrays_units_and_small_files(gold):
     m = load_manifest(gold)
-    assert m["stage_order"] == list(STAGE_ORDER)
+    assert m["stage_order"] == STAGE_ORDER
+    assert list(m["cases"]) == [c.name for c in CASES]
     for name, st in m["stages"].items():
-        assert st["equation"] and st["functions"]
+        assert st["equation"]
+        if name in m["stage_order"]:                          # every stage of a golden case names its functions
+            assert st["functions"], name
         for a, spec in st["arrays"].items():
             assert spec["unit"] and spec["shape"].startswith("(") and spec["dtype"]
     for case, c in m["cases"].items():
         assert c["stages"] == ACTIVE[case]                   # every stage the solver runs is in the golden data
+        assert c["method"] == CASE_BY_NAME[case].scene.method.describe().split("\n")
         assert 300 <= c["n_fluid"] + c["n_dummy"] <= 5000
         assert c["evaluations_in_step"] == 1                 # KDK: one force evaluation in the captured step
+        pairs_per_particle = CASE_BY_NAME[case].scene.numerics.h_factor ** 2     # pair files grow as h^2
         for sname, f in c["files"].items():
-            assert f["bytes"] < 400_000
+            assert f["bytes"] < 400_000 * pairs_per_particle, (case, sname)
             stage = STAGE_BY_NAME[sname]
             assert set(f["arrays"]) <= set(stage.array_names)
+            if sname == "curvature":
+                assert set(f["arrays"]) == {a for a in stage.array_names if _produces(case, sname, a)}
             for a, meta in f["arrays"].items():
                 spec = m["stages"][sname]["arrays"][a]
                 rows = {"particle": c["n_fluid"] + c["n_dummy"], "fluid": c["n_fluid"], "dummy": c["n_dummy"],
@@ -94,23 +117,37 @@ def test_manifest_lists_stages_arrays_units_and_small_files(gold):
                 if spec["kind"] == "pair" and sname in ("neighbours", "kernel", "pair_forces"):
                     assert meta["shape"][0] == c["n_pairs"]
     total = sum(p.stat().st_size for p in Path(gold).rglob("*") if p.is_file())
-    assert total < 3_000_000
+    # 750 kB per case at h = dx (pair arrays grow as h^2)
+    assert total < sum(750_000 * CASE_BY_NAME[case].scene.numerics.h_factor ** 2 for case in m["cases"])
     for case in ("sessile-mid", "sessile-adami"):
         sess = m["cases"][case]
         assert sess["n_contacts"] == 2 and min(sess["contact_angle_circle_deg"]) > 75    # far from theta_eq = 60
-    # one wall stage per walled case: the summation wall by default, the extrapolation with wall_pressure = adami
-    assert m["cases"]["sessile-mid"]["scene"]["wall_pressure"] == "summation"
-    assert m["cases"]["sessile-adami"]["scene"]["wall_pressure"] == "adami"
+    # one wall stage per walled case: the summation wall by default, the extrapolation with wall = adami
+    assert m["cases"]["sessile-mid"]["scene"]["method"]["wall"]["kind"] == "summation"
+    assert m["cases"]["sessile-adami"]["scene"]["method"]["wall"]["kind"] == "adami"
     walls = {case: [s for s in c["stages"] if s.startswith("wall_") and s != "wall_pairs"]
              for case, c in m["cases"].items()}
     assert walls == {"disk-periodic": [], "sessile-mid": ["wall_summation"], "sessile-adami": ["wall_extrapolation"],
-                     "groove-mid": ["wall_summation"]}
+                     "groove-mid": ["wall_summation"], "sessile-paper": ["wall_summation"],
+                     "sessile-refsph": ["wall_summation"]}
+    # the methods tell the cases apart: the paper preset has no D7 arrays
+    assert "other_phase_fraction" not in m["cases"]["sessile-paper"]["files"]["curvature"]["arrays"]
+    assert "other_phase_fraction" in m["cases"]["sessile-mid"]["files"]["curvature"]["arrays"]
     constants = {"wall_n0", "wall_static_number_density", "wall_B"}
     assert constants <= set(m["cases"]["sessile-mid"]["files"]["input"]["arrays"])
     assert not constants & set(m["cases"]["sessile-adami"]["files"]["input"]["arrays"])
-    order = m["stage_order"]                 # the summation wall feeds the dummy volumes of the density stage
-    assert order.index("kernel") < order.index("wall_summation") < order.index("density")
+    order = m["cases"]["sessile-adami"]["stages"]
     assert order.index("pressure") < order.index("wall_extrapolation") < order.index("pair_forces")
+
+
+def test_summation_wall_runs_before_the_density_stage_it_feeds(gold):
+    """The stage catalogue lists wall_summation.wall_number_density as an input of the density stage (the dummy
+    volumes 1/n_w), so a case's stage order must run the summation wall before the density stage."""
+    assert "wall_summation.wall_number_density" in STAGE_BY_NAME["density"].inputs
+    for case, c in load_manifest(gold)["cases"].items():
+        order = c["stages"]
+        if "wall_summation" in order:
+            assert order.index("kernel") < order.index("wall_summation") < order.index("density"), (case, order)
 
 
 def test_perturbation_tests_cover_every_wall_stage_array():
@@ -147,13 +184,13 @@ def test_summation_wall_golden_follows_its_equations(gold):
     w_self = 1.0 / (np.pi * sc.h ** 2 * (1.0 - 50.5 * np.exp(-9.0))) * (1.0 - 10.0 * np.exp(-9.0))
     n0 = static + w_self + _brute_number_density(xw, x0, sc.h, exclude_self=False)      # the t = 0 lattice
     assert np.allclose(inp["wall_n0"], n0, rtol=1e-13, atol=0)
-    assert float(inp["wall_B"]) == pytest.approx(sc.rho_g * sc.c_gas ** 2 / sc.gamma_g, rel=1e-14)
+    assert float(inp["wall_B"]) == pytest.approx(sc.rho_g * sc.c_gas ** 2 / sc.numerics.gamma_g, rel=1e-14)
     n_w = ws["wall_number_density"]
     x1 = np.load(g / "integrator_drift.npz")["x_new"]                                    # x^{n+1}
     assert np.allclose(n_w, static + w_self + _brute_number_density(xw, x1, sc.h, exclude_self=False),
                        rtol=1e-13, atol=0)
     assert not np.allclose(n_w, n0, rtol=1e-6, atol=0)                                    # the fluid has moved
-    P = float(inp["wall_B"]) * ((n_w / inp["wall_n0"]) ** sc.gamma_g - 1.0) + sc.p_b
+    P = float(inp["wall_B"]) * ((n_w / inp["wall_n0"]) ** sc.numerics.gamma_g - 1.0) + sc.p_b
     assert np.allclose(ws["pressure"], P, rtol=1e-14, atol=1e-12 * sc.p_b)
     assert np.array_equal(np.load(g / "density.npz")["volume"][nf:], 1.0 / n_w)
     kp = np.load(g / "kernel.npz")
@@ -182,7 +219,7 @@ def test_pairs_canonical_original_ids_and_consistent_with_positions(gold):
             L = np.array([sc["box_x"], sc["box_y"]])
             r -= L * np.round(r / L)
         assert np.allclose(r[:, 0], nb["rx"], rtol=0, atol=1e-15) and np.allclose(r[:, 1], nb["ry"], rtol=0, atol=1e-15)
-        q2 = nb["r2"] / (sc["h_factor"] * sc["box_x"] / sc["nx"]) ** 2
+        q2 = nb["r2"] / (sc["method"]["numerics"]["h_factor"] * sc["box_x"] / sc["nx"]) ** 2
         assert q2.max() < 9.0
 
 
@@ -245,7 +282,7 @@ def test_stage_functions_exist_and_are_the_solvers():
     calls it: the kit documents the solver's own functions, not a second implementation.  A call is an ast
     Call node naming the function (a substring of the source would also match longer names, field names and
     the method's own definition)."""
-    src = inspect.getsource(simulation)
+    src = inspect.getsource(simulation) + inspect.getsource(pipeline)
     for st in STEP:
         for fn in st.functions:
             parts = fn.split(".")
@@ -421,9 +458,10 @@ def test_loop_reimplementation_passes_compare(gold, loop_port, capsys):
     (all but the contact-line detection and typing, whose golden outputs it takes as input) within tolerance."""
     m = load_manifest(gold)
     stages = [s for s in STAGE_ORDER if s not in CONTACT_STAGES]
-    res = compare(gold, loop_port, stages=stages)
+    assert {"disk-periodic", "sessile-mid", "sessile-adami", "groove-mid", "sessile-paper"} <= set(LOOP_CASES)
+    res = compare(gold, loop_port, stages=stages, cases=LOOP_CASES)
     print(format_report(res, m))
-    assert len(res) == sum(len([s for s in v if s in stages]) for v in ACTIVE.values())
+    assert len(res) == sum(len([s for s in ACTIVE[c] if s in stages]) for c in LOOP_CASES)
     assert all(r.ok for r in res), format_report(res, m)
     for r in res:
         assert r.tol_ratio < 0.05, (r.case, r.stage, r.tol_ratio)    # a margin of at least 20 to the tolerance
@@ -436,7 +474,7 @@ def test_loop_port_with_the_wrong_wall_model_fails_at_the_wall(gold, tmp_path):
     the dummy volumes of the density stage (1/lattice sum instead of 1/n_w) are out of tolerance."""
     case = "sessile-mid"
     inp, sc, contact = _loop_inputs(gold, case, load_manifest(gold)["cases"][case])
-    loops.write_port(loops.run_step(inp, dict(sc, wall_pressure="adami"), contact), tmp_path, case)
+    loops.write_port(loops.run_step(inp, dict(loops.flat_scene(sc), wall_pressure="adami"), contact), tmp_path, case)
     res = compare(gold, tmp_path, cases=[case], stages=[s for s in STAGE_ORDER if s not in CONTACT_STAGES])
     bad = {r.stage: r for r in res if not r.ok}
     assert first_failure(res).stage == "wall_summation" and "missing file" in bad["wall_summation"].message
@@ -445,10 +483,11 @@ def test_loop_port_with_the_wrong_wall_model_fails_at_the_wall(gold, tmp_path):
 
 
 def test_loop_paper_curvature_variant(tmp_path):
-    """Eq. 13 as printed (curvature_scheme = 'paper', no D7 correction): a case is one GoldenCase entry."""
+    """Eq. 13 as printed (numerics.curvature = 'printed', no D7 correction): a case is one GoldenCase entry."""
     base = CASE_BY_NAME["disk-periodic"]
     case = dataclasses.replace(base, name="disk-paper-eq13",
-                               scene=base.scene.replace(curvature_scheme="paper", curvature_correction=False))
+                               scene=base.scene.override({"numerics.curvature": "printed",
+                                                          "numerics.interface_curvature": False}))
     g = tmp_path / "g"
     write_golden(g, cases=[case])
     c = load_manifest(g)["cases"][case.name]
@@ -458,7 +497,8 @@ def test_loop_paper_curvature_variant(tmp_path):
     assert all(r.ok for r in res), format_report(res)
     # and the kit tells the schemes apart: the loops' D8 curvature against Eq. 13 golden data fails there first
     inp, sc, contact = _loop_inputs(g, case.name, c)
-    loops.write_port(loops.run_step(inp, dict(sc, curvature_scheme="renormalised"), contact), tmp_path / "q", case.name)
+    loops.write_port(loops.run_step(inp, dict(loops.flat_scene(sc), curvature_scheme="renormalised"), contact),
+                     tmp_path / "q", case.name)
     f = first_failure(compare(g, tmp_path / "q"))
     assert f is not None and f.stage == "curvature"
 
@@ -476,7 +516,8 @@ def test_contact_stage_reads_interface_flags_in_the_current_order():
     """After a neighbour rebuild the step re-sorts the particles; the contact-line stage must then see the
     interface flags of the new order (it used to read the previous evaluation's, in the old order).  The step
     re-sorts when a rebuild is pending or predicted for this step (`_rebuild_due_this_step`)."""
-    sc = builtin_scene("sessile").replace(nx=40, box_x=5e-3, box_y=2.5e-3, skin=0.05)
+    sc = builtin_scene("sessile").replace(nx=40, box_x=5e-3, box_y=2.5e-3).override(
+        {"numerics.h_factor": 1.0, "wall.layers": 3, "contact.adjust": "eq21", "numerics.skin": 0.05})
     sim = Simulation(sc)
     checked = 0
     for _ in range(80):
@@ -486,7 +527,7 @@ def test_contact_stage_reads_interface_flags_in_the_current_order():
             expected = ref.evaluate(ref.x, ref.u).has_normal[:sim.nf]
             stale = sim.last_eval.has_normal[:sim.nf]
             sim.step()
-            assert np.array_equal(sim.contact_diag["interface"], expected)
+            assert np.array_equal(sim.outputs()["boundary_particles"]["is_interface"], expected)
             checked += int(not np.array_equal(stale, expected))
         else:
             sim.step()
