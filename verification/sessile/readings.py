@@ -33,14 +33,16 @@ def readings(sim):
     volume_ratio: the liquid's volume sum m/rho over its N dx^2; top: its highest particle above the wall (m);
     shape: the shape angles (cap from the top particle, cap from the interface's apex, circle fit; deg)."""
     from refsph import LIQUID
-    from refsph.contact.virtual_interface import contact_angles_at
+    from refsph.contact.virtual_interface import contact_angles_at_curved
     from verification.method_fields import method_fields
     mf = method_fields(sim.scene)
     pts = sim.young_interface_points(sim.last_eval)
     band = (mf["young_band"], mf["young_band"] + 4.5)
     y0 = sim.walls.fluid_region[2]
-    fit = contact_angles_at(pts, sim.contacts, y0, sim.dx, band=band)
-    arc = contact_angles_at(pts, sim.contacts, y0, sim.dx, band=band, curvature_band=mf["young_curvature_band"])
+    # as the force reads them: against the floor's (straight) curve
+    fit = contact_angles_at_curved(pts, sim.contacts, sim.walls.curve, sim.dx, band=band)
+    arc = contact_angles_at_curved(pts, sim.contacts, sim.walls.curve, sim.dx, band=band,
+                                   curvature_band=mf["young_curvature_band"])
     order = sorted(range(len(sim.contacts)), key=lambda k: sim.contacts[k].side)      # side -1 (left) first
     if len(order) != 2:
         raise ValueError(f"expected 2 contact points (one drop on a flat floor), found {len(order)}")
