@@ -173,15 +173,47 @@ class VirtualInterface(Model):
 
 
 @dataclass(frozen=True)
+class ContinuousVirtualInterface(Model):
+    """The virtual interface made continuous (beyond the paper, `refsph.contact.continuous_typing`): each dummy
+    carries a liquid fraction from its signed distance to the desired line (a C1 step `width` dx wide), Eqs. 10-14
+    accept the fraction, and the line is anchored where the smoothed colour crosses 1/2 (`anchor = 'smooth'`), so
+    neither a dummy's type nor the line's anchor jumps in one step.  No adjusting force by default."""
+    kind: ClassVar[str] = "continuous-virtual-interface"
+    slot: ClassVar[str] = "contact"
+    equation: ClassVar[str] = "section 3, Eq. 27 with fractional typing"
+    delta_theta_deg: float = _f(0.0, "deg", "correction angle of Eq. 27 (theta'_eq = theta_eq + delta)", lo=-30.0,
+                                hi=30.0)
+    anchor: str = _f("smooth", "-", "where the desired line is anchored: 'smooth' (the smoothed colour's 1/2 crossing "
+                     "half a dx above the wall, continuous in the positions) or 'p' (through p, D17)",
+                     choices=("smooth", "p"))
+    width: float = _f(2.0, "dx", "full width of the dummies' colour step across the desired line", lo=0.0,
+                      lo_open=True, hi=6.0)
+    detection: str = _f("first-layer", "-", "how l and g are found: the 'first-layer' rule or 'dilts'",
+                        choices=("first-layer", "dilts"))
+    dilts_radius: float = _f(1.5, "h", "coverage radius of the Dilts test (paper: 3h)", lo=0.5, hi=3.0)
+    adjust: Eq21 | None = None
+
+    def check(self):
+        if self.adjust is not None and not isinstance(self.adjust, Eq21):
+            raise SceneError(f"contact.adjust = {self.adjust!r}: the continuous virtual interface takes 'eq21' or "
+                             f"'none'")
+
+    def describe(self) -> str:
+        return (f"contact: continuous virtual interface (anchor {self.anchor}, colour step {self.width:g} dx, "
+                f"delta_theta {self.delta_theta_deg:g} deg), adjusting force: "
+                + ("none" if self.adjust is None else self.adjust.describe()))
+
+
+@dataclass(frozen=True)
 class Method(Model):
     """numerics + wall model + contact model (None: no contact-angle model)."""
     numerics: Numerics = field(default_factory=Numerics)
     wall: SummationWall | AdamiWall = field(default_factory=SummationWall)
-    contact: VirtualInterface | None = field(default_factory=VirtualInterface)
+    contact: VirtualInterface | ContinuousVirtualInterface | None = field(default_factory=VirtualInterface)
 
     def __post_init__(self):
         for name, types in (("numerics", (Numerics,)), ("wall", (SummationWall, AdamiWall)),
-                            ("contact", (VirtualInterface, type(None)))):
+                            ("contact", (VirtualInterface, ContinuousVirtualInterface, type(None)))):
             if not isinstance(getattr(self, name), types):
                 raise SceneError(f"method.{name} = {getattr(self, name)!r}: not a {name} model")
 
@@ -198,7 +230,8 @@ class Method(Model):
 SUB = ("contact", "adjust")
 MODELS = {
     "wall": {"summation": SummationWall, "adami": AdamiWall},
-    "contact": {"virtual-interface": VirtualInterface, "none": None},
+    "contact": {"virtual-interface": VirtualInterface, "continuous-virtual-interface": ContinuousVirtualInterface,
+                "none": None},
     "adjust": {"eq21": Eq21, "measured-angle": MeasuredAngleForce, "none": None},
 }
 

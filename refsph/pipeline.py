@@ -29,7 +29,7 @@ import numpy as np
 from . import GAS, LIQUID, WALL
 from .fluid import (accelerations, equation_of_state, number_density, pair_velocity_difference,
                     pressure_pair_coefficient, scatter_pair_forces, summation_density, viscous_pair_coefficient)
-from .method import AdamiWall, Eq21, MeasuredAngleForce, SummationWall
+from .method import AdamiWall, ContinuousVirtualInterface, Eq21, MeasuredAngleForce, SummationWall
 from .neighbours import row_norm2
 from .stages import INPUT, STAGE_BY_NAME
 from .surface_tension import (colour_gradient, colour_pairs, curvature, curvature_at_interface, curvature_renormalised,
@@ -113,6 +113,32 @@ def run_dummy_typing(sim, ctx):
     sim.contact_lines = lines
     sim.set_wall_colour(type_dummies_curved(sim.walls, lines, theta_in, sim.typing_reach()))
     ctx.out["dummy_typing"] = dict(wall_colour=sim.wall_colour)
+
+
+def run_dummy_fraction(sim, ctx):
+    """The continuous virtual interface (`contact.continuous_typing`): the paper's typing of the dummies by the
+    desired line through p (D17), then the desired line anchored continuously ('smooth': where the Shepard-smoothed
+    colour crosses 1/2 half a dx above the wall) and each dummy's liquid fraction from its signed distance to it,
+    a C1 step `width` dx wide (no dummy changes colour in one step)."""
+    from .contact.continuous_typing import fractional_colour, smooth_anchor
+    from .contact.curved import anchor_through_p_curved, type_dummies_curved
+    from .walls import project_on_curve
+    s = sim.scene
+    c = s.method.contact
+    theta_in = s.theta_eq_deg + c.delta_theta_deg
+    curve = sim.walls.curve
+    lines = [anchor_through_p_curved(k, theta_in, curve) for k in sim.contacts]       # D17
+    reach = sim.typing_reach()
+    sim.set_wall_colour(type_dummies_curved(sim.walls, lines, theta_in, reach))
+    if c.anchor == "smooth" and sim.contacts:
+        ev = sim.current_evaluation()
+        liq = sim.fluid_props["phase"] == LIQUID
+        dist = np.asarray(project_on_curve(sim.x, curve)["distance"])
+        lines = [smooth_anchor(sim.x, liq, ev.volume[:sim.nf], dist, k, theta_in, sim.h, sim.dx,
+                               curve=None if curve.straight else curve) for k in sim.contacts]
+    sim.contact_lines = lines
+    sim.wall_fraction = fractional_colour(sim.walls, lines, theta_in, reach, 0.5 * c.width * sim.dx)
+    ctx.out["dummy_fraction"] = dict(wall_colour=sim.wall_colour, wall_fraction=sim.wall_fraction)
 
 
 def run_integral_update(sim, ctx):
@@ -351,6 +377,27 @@ def run_surface_tension(sim, ev):
     ev.out["surface_tension"] = dict(f_tension=ev.f_surface)
 
 
+def run_fractional_surface_tension(sim, ev, at_interface):
+    """Eqs. 10-14 and 9 with the dummies' fractional colour (`contact.continuous_typing.fractional_surface_tension`):
+    a dummy of fraction c is read as c parts liquid and 1 - c parts gas, Eq. 12 is linear in c, the renormalised
+    curvature (D8) weighs each dummy by its share of differently coloured kernel."""
+    from .contact.continuous_typing import fractional_surface_tension
+    b = sim.band_view(ev)
+    nf, n = sim.nf, sim.n
+    phase = sim.fluid_props["phase"]
+    c = np.where(b.dummy, sim.wall_fraction[np.maximum(b.nodes - nf, 0)],
+                 (phase[np.minimum(b.nodes, nf - 1)] == LIQUID).astype(np.float64))
+    s = sim.scene
+    r = fractional_surface_tension(b.index, b.W, b.F, b.rx, b.ry, c, ~b.dummy, ev.density[b.nodes],
+                                   ev.volume[b.nodes], s.sigma, sim.h, s.rho_l, s.rho_g, at_interface)
+    ev.grad_c, ev.has_normal, ev.normals, ev.curvature, ev.f_surface = (
+        _spread(r[k], b.nodes, n) for k in ("grad_c", "has_normal", "normals", "curvature", "f_surface"))
+    ev.curvature_raw = _spread(r["curvature_raw"], b.nodes, n)
+    ev.out["fractional_surface_tension"] = dict(grad_c=ev.grad_c, has_normal=ev.has_normal, normals=ev.normals,
+                                                curvature_raw=ev.curvature_raw, curvature=ev.curvature,
+                                                f_tension=ev.f_surface)
+
+
 def _adjust_inputs(sim, ev):
     nf = sim.nf
     liq = np.zeros(sim.n, bool)
@@ -470,7 +517,12 @@ def evaluation_stages(scene, has_walls: bool) -> tuple:
             st.append(_eval_stage("wall_summation", run_wall_summation, no_slip=no_slip))
         elif isinstance(m.wall, AdamiWall):
             st.append(_eval_stage("wall_extrapolation", run_wall_extrapolation, no_slip=no_slip))
-    if scene.sigma > 0:
+    if scene.sigma > 0 and has_walls and scene.contact_on and isinstance(m.contact, ContinuousVirtualInterface):
+        st.append(_eval_stage("fractional_surface_tension", run_fractional_surface_tension,
+                              at_interface=m.numerics.interface_curvature))
+        if m.contact.adjust is not None:
+            st.append(_eval_stage("adjusting_force", run_adjusting_force_eq21))
+    elif scene.sigma > 0:
         curv = run_curvature_printed if m.numerics.curvature == "printed" else run_curvature_renormalised
         st += [_eval_stage("colour_gradient", run_colour_gradient), _eval_stage("normals", run_normals),
                _eval_stage("curvature", curv, at_interface=m.numerics.interface_curvature),
@@ -499,7 +551,10 @@ def build_step(scene, has_walls: bool) -> tuple:
         st.append(_stage("triple_points", run_triple_points))
         if integral:
             st.append(_stage("integral_carry", run_integral_carry))
-        st.append(_stage("dummy_typing", run_dummy_typing))
+        if isinstance(m.contact, ContinuousVirtualInterface):
+            st.append(_stage("dummy_fraction", run_dummy_fraction))
+        else:
+            st.append(_stage("dummy_typing", run_dummy_typing))
     st.append(_stage("time_step", run_time_step))
     ev = evaluation_stages(scene, has_walls)
     if m.numerics.integrator == "kdk":

@@ -164,6 +164,7 @@ class Simulation:
         # also need the (static) dummy-dummy pairs
         self.contact_on = bool(s.contact_on and walls is not None)
         self.contacts, self.contact_lines = [], []
+        self.wall_fraction = np.zeros(nw)          # the continuous virtual interface's dummy liquid fractions
         self.young_integral = np.zeros(0)          # D23: per contact point, in units of sigma
         if self.contact_on:
             from .neighbours import find_pairs

@@ -278,8 +278,28 @@ STEP: tuple[Stage, ...] = (
           (Array("u_new", "fluid", "m/s", "u^{n+1} = u^{n+1/2} + dt/2 a^{n+1}", cols=2),)),
 )
 
-# stages of the other step variants (the measured-angle force's integral, the predictor-corrector)
+# stages of the other step variants (the continuous virtual interface, the measured-angle force's integral, the
+# predictor-corrector)
 EXTRA = (
+    Stage("dummy_fraction", "continuous virtual interface: the dummies' liquid fractions",
+          "Eq. 27 with fractional typing (contact.continuous_typing)",
+          ("contact.curved.type_dummies_curved", "contact.continuous_typing.smooth_anchor",
+           "contact.continuous_typing.fractional_colour"),
+          ("input.positions", "triple_points.*", "scene.theta_eq_deg", "contact.width", "contact.anchor"),
+          (Array("wall_colour", "dummy", "-", "the paper's typing through p (D17): the dummies' colour density",
+                 dtype="int8"),
+           Array("wall_fraction", "dummy", "-", "liquid fraction c in [0, 1]: prod over the drop's lines of the C1 "
+                 "step S(s/w), s the signed distance to the line, w = width dx / 2")), at="x^n"),
+    Stage("fractional_surface_tension", "Eqs. 10-14 and 9 with fractional dummy colour",
+          "Eqs. 9-14 (contact.continuous_typing), D7, D8",
+          ("contact.continuous_typing.fractional_surface_tension",),
+          ("dummy_fraction.wall_fraction", "kernel.*", "neighbours.*", "density.*", "wall_pairs.*"),
+          (Array("grad_c", "particle", "1/m", "Eq. 12 linear in the dummies' fractions", cols=2),
+           Array("has_normal", "particle", "-", "carriers of a normal", dtype="bool"),
+           Array("normals", "particle", "-", "unit normals (Eq. 11)", cols=2),
+           Array("curvature_raw", "particle", "1/m", "renormalised Eq. 13 with the dummies' carrier weights"),
+           Array("curvature", "particle", "1/m", "referred to the interface (D7)"),
+           Array("f_tension", "particle", "N/m^3", "Eq. 9 (0 on dummies)", cols=2))),
     Stage("integral_update", "integral of the measured-angle force", "D23",
           ("contact.virtual_interface.young_integral_step",),
           ("adjusting_force.theta_measured", "time_step.dt (of the last step)"), (), at="x^n"),
