@@ -11,7 +11,7 @@ One KDK step n -> n+1:
 
   at x^n:      boundary_particles -> triple_points -> dummy_typing              (a contact model only)
                time_step (Eqs. 15-17) -> integrator_drift (u^{n+1/2}, x^{n+1})
-  at x^{n+1}:  neighbours -> kernel -> density (Eq. 6) -> pressure (Eq. 5) -> wall_summation | wall_extrapolation
+  at x^{n+1}:  neighbours -> kernel -> [wall_summation] -> density (Eq. 6) -> pressure (Eq. 5) -> [wall_extrapolation]
                -> colour_gradient (Eqs. 10, 12) -> normals (Eq. 11) -> curvature (Eqs. 13-14, D7/D8)
                -> surface_tension (Eq. 9) -> adjusting_force (Eq. 21 | Eq. 19) -> pair_forces (Eqs. 7-8)
                -> acceleration
@@ -234,31 +234,46 @@ def run_kernel(sim, ev):
 
 def run_density(sim, ev):
     """Eq. 6: number density n_i = sum_j W_ij (self term included), rho_i = m_i n_i, V_i = 1/n_i; dummies
-    V_w = 1/(lattice sum) (D10) unless the wall stage sets its own."""
+    V_w = 1/n_w with the summation wall (D15, stage wall_summation, which runs first), else 1/(lattice sum)
+    (D10)."""
     nf, n = sim.nf, sim.n
-    nd = number_density(ev.pairs.index, ev.pairs.W, sim.w_self)
+    nd = ev.number_density if ev.number_density is not None else _number_density(sim, ev)
     rho_f = summation_density(sim.fluid_props["mass"], nd[:nf])
     V = np.empty(n)
     V[:nf] = 1.0 / nd[:nf]
-    V[nf:] = 1.0 / sim.lattice_sum   # V_w = the lattice volume 1/sum W (not dx^2: a 2.7e-4 mismatch of P V^2 at
-    #                                  P_b pushes near-wall gas; deviation D10)
-    ev.number_density, ev.volume = nd, V
+    if ev.wall_number_density is not None:
+        V[nf:] = 1.0 / ev.wall_number_density
+    else:
+        V[nf:] = 1.0 / sim.lattice_sum   # V_w = the lattice volume 1/sum W (not dx^2: a 2.7e-4 mismatch of P V^2
+        #                                  at P_b pushes near-wall gas; deviation D10)
+    ev.volume = V
     ev.density = np.concatenate([rho_f, sim.wall_rho])
     ev.rho_f = rho_f
     ev.out["density"] = dict(number_density=nd[:nf], density=ev.density, volume=V)
 
 
+def _number_density(sim, ev):
+    ev.number_density = number_density(ev.pairs.index, ev.pairs.W, sim.w_self)
+    return ev.number_density
+
+
+def _velocities(sim, ev):
+    """All particles' velocities for the viscous and wall stages: the fluid's, then 0 on the dummies."""
+    if ev.uall is None:
+        uall = np.empty((sim.n, 2))
+        uall[:sim.nf] = ev.u
+        uall[sim.nf:] = 0.0
+        ev.uall = uall
+    return ev.uall
+
+
 def run_pressure(sim, ev):
     """Eq. 5 per phase: P = (c^2 rho0/gamma)((rho/rho0)^gamma - 1) + P_b (dummies: set by the wall stage)."""
     fp, nf = sim.fluid_props, sim.nf
-    P = np.empty(sim.n)
-    P[:nf] = equation_of_state(ev.rho_f, fp["rho0"], fp["c"], fp["gamma"], sim.scene.p_b)
-    ev.pressure = P
-    uall = np.empty((sim.n, 2))
-    uall[:nf] = ev.u
-    uall[nf:] = 0.0
-    ev.uall = uall
-    ev.out["pressure"] = dict(pressure=P[:nf])
+    if ev.pressure is None:
+        ev.pressure = np.empty(sim.n)
+    ev.pressure[:nf] = equation_of_state(ev.rho_f, fp["rho0"], fp["c"], fp["gamma"], sim.scene.p_b)
+    ev.out["pressure"] = dict(pressure=ev.pressure[:nf])
 
 
 def _ghost(sim, ev, swl, swg, out):
@@ -266,8 +281,9 @@ def _ghost(sim, ev, swl, swg, out):
     c = sim.fw_sets
     W_l, W_g = ev.pairs.W[c["fw_l"]], ev.pairs.W[c["fw_g"]]
     nf, nw = sim.nf, sim.nw
-    gl = wall_ghost_velocity(c["fi_l"], c["wj_l"], W_l, ev.uall, swl, nw, nf)
-    gg = wall_ghost_velocity(c["fi_g"], c["wj_g"], W_g, ev.uall, swg, nw, nf)
+    uall = _velocities(sim, ev)
+    gl = wall_ghost_velocity(c["fi_l"], c["wj_l"], W_l, uall, swl, nw, nf)
+    gg = wall_ghost_velocity(c["fi_g"], c["wj_g"], W_g, uall, swg, nw, nf)
     ev.ghost_velocity = np.where((swl > 0)[:, None], gl, gg)
     ug = gg[c["k"]]                                              # u_j seen by i: its own phase's ghost
     ug[c["liq_at"]] = gl[c["k_l"]]
@@ -276,12 +292,15 @@ def _ghost(sim, ev, swl, swg, out):
 
 
 def run_wall_summation(sim, ev, no_slip):
-    """D15: dummies are fixed particles with their own number density n_w and Tait law
-    P_w = B_w ((n_w/n0_w)^gamma_g - 1) + P_b; V_w = 1/n_w; plus the no-slip ghost velocity (D14)."""
+    """D15: dummies are fixed particles with their own number density n_w = sum_j W_wj (fluid neighbours and the
+    other dummies, self term included) and Tait law P_w = B_w ((n_w/n0_w)^gamma_g - 1) + P_b (their volume
+    V_w = 1/n_w is set by the density stage); plus the no-slip ghost velocity (D14).  Runs before the density."""
     s, nf, nw = sim.scene, sim.nf, sim.nw
-    n_w = ev.number_density[nf:] + sim.wall_nd_static
+    nd = _number_density(sim, ev)
+    n_w = nd[nf:] + sim.wall_nd_static
+    ev.wall_number_density = n_w
+    ev.pressure = np.empty(sim.n)
     ev.pressure[nf:] = dummy_pressure(n_w, sim.wall_n0, sim.wall_B, s.method.numerics.gamma_g, s.p_b)
-    ev.volume[nf:] = 1.0 / n_w
     out = dict(wall_number_density=n_w, pressure=ev.pressure[nf:])
     if no_slip:
         c = sim.fw_sets
@@ -436,7 +455,9 @@ def run_adjusting_force_measured(sim, ev):
     band = (a.band, a.band + 4.5)
     kband = a.curvature_band if a.sensor == "arc" else None         # deviation D27
     th = contact_angles_at_curved(pts, sim.contacts, sim.walls.curve, sim.dx, band=band, curvature_band=kband)
-    integral = sim.young_integral if a.integral_time > 0 else None  # deviation D23
+    integral = None
+    if a.integral_time > 0:                                          # deviation D23
+        integral = sim.young_integral if len(sim.young_integral) == len(sim.contacts) else np.zeros(len(sim.contacts))
     fa, members, forces = young_adjusting_force(xall, liq, ev.has_normal, np.sqrt(row_norm2(ev.grad_c)),
                                                 ev.volume, sim.contacts, a.radius * sim.h, s.sigma,
                                                 s.theta_eq_deg, th, integral)
@@ -460,7 +481,7 @@ def run_pair_forces(sim, ev, viscous):
     sp = pressure_pair_coefficient(pi, pg.F, ev.pressure * V2, ev.p_override)    # Eq. 7: g_ij = -s r_ij
     out = dict(pressure_coefficient=sp)
     if viscous:                                                         # Eq. 8: g_ij = v u_ij
-        dux, duy = pair_velocity_difference(pi, ev.uall, ev.u_override)
+        dux, duy = pair_velocity_difference(pi, _velocities(sim, ev), ev.u_override)
         vp = viscous_pair_coefficient(pi, pg.F, pg.r2, sim.mu_ij, V2,
                                       sim.scene.method.numerics.viscosity_eta2 * sim.h ** 2)
         gx, gy = dux, duy                                               # in place: u_ij is not kept
@@ -509,14 +530,13 @@ def _implementation(run, kw):
 def evaluation_stages(scene, has_walls: bool) -> tuple:
     """The stages of one force evaluation for this scene and method, in order."""
     m = scene.method
-    st = [_eval_stage("neighbours", run_neighbours), _eval_stage("kernel", run_kernel), _eval_stage("density", run_density),
-          _eval_stage("pressure", run_pressure)]
-    if has_walls:
-        no_slip = m.wall.slip == "no-slip"
-        if isinstance(m.wall, SummationWall):
-            st.append(_eval_stage("wall_summation", run_wall_summation, no_slip=no_slip))
-        elif isinstance(m.wall, AdamiWall):
-            st.append(_eval_stage("wall_extrapolation", run_wall_extrapolation, no_slip=no_slip))
+    st = [_eval_stage("neighbours", run_neighbours), _eval_stage("kernel", run_kernel)]
+    no_slip = m.wall.slip == "no-slip"
+    if has_walls and isinstance(m.wall, SummationWall):       # D15: the dummies' own density first
+        st.append(_eval_stage("wall_summation", run_wall_summation, no_slip=no_slip))
+    st += [_eval_stage("density", run_density), _eval_stage("pressure", run_pressure)]
+    if has_walls and isinstance(m.wall, AdamiWall):            # extrapolated from the fluid's pressure
+        st.append(_eval_stage("wall_extrapolation", run_wall_extrapolation, no_slip=no_slip))
     if scene.sigma > 0 and has_walls and scene.contact_on and isinstance(m.contact, ContinuousVirtualInterface):
         st.append(_eval_stage("fractional_surface_tension", run_fractional_surface_tension,
                               at_interface=m.numerics.interface_curvature))

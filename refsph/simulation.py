@@ -79,6 +79,7 @@ class Evaluation:
     acceleration: np.ndarray | None = None      # (Nf, 2)
     # working arrays handed from stage to stage (not an observer interface)
     rho_f: np.ndarray | None = None
+    wall_number_density: np.ndarray | None = None
     uall: np.ndarray | None = None
     p_override: tuple | None = None
     u_override: tuple | None = None

@@ -118,14 +118,14 @@ INPUT = Stage(
 
 STEP: tuple[Stage, ...] = (
     Stage("boundary_particles", "boundary (interface) particles near the wall", "section 3.3 step 1",
-          ("Simulation.find_contact_points", "contact.boundary.dilts_boundary"),
+          ("pipeline.run_boundary_particles", "pipeline.run_boundary_particles_dilts", "contact.boundary.dilts_boundary"),
           ("input.positions", "input.phase", "input.wall_colour", "contact.detection"),
           (Array("is_interface", "fluid", "-", "fluid particles taken as interface particles", dtype="bool"),), at="x^n",
           notes="contact_detection = 'first-layer' (default): fluid particles with an other-colour neighbour "
                 "(W > 0; dummies coloured by input.wall_colour), i.e. has_normal of an evaluation at x^n; "
                 "'dilts': the arc-coverage test"),
     Stage("triple_points", "triple contact points", "section 3.3 steps 2-3",
-          ("contact.boundary.contact_points_flat",),
+          ("contact.curved.contact_points_curved",),
           ("input.positions", "input.phase", "boundary_particles.is_interface"),
           (Array("side", "contact", "-", "+1 right contact point (liquid on its -x side), -1 left", dtype="int64"),
            Array("drop", "contact", "-", "drop index (runs of first-layer liquid, left to right)", dtype="int64"),
@@ -157,7 +157,7 @@ STEP: tuple[Stage, ...] = (
            Array("x_new", "fluid", "m", "x^{n+1} = x^n + dt u^{n+1/2} (not wrapped into a periodic box)", cols=2)),
           at="x^n"),
     Stage("neighbours", "neighbour pairs and pair geometry", "section 2.2 (support 3h, D9)",
-          ("neighbours.VerletList", "neighbours.find_pairs", "Simulation._pairs_for"),
+          ("neighbours.VerletList", "neighbours.find_pairs", "Simulation.pairs_for"),
           ("integrator_drift.x_new", "input.positions (dummies)", "numerics.h_factor"),
           P_KEYS + (Array("rx", "pair", "m", "x component of r_ij = r_i - r_j (periodic: minimum image)",
                           parity="odd"),
