@@ -188,6 +188,8 @@ class ContinuousVirtualInterface(Model):
                      choices=("smooth", "p"))
     width: float = _f(2.0, "dx", "full width of the dummies' colour step across the desired line", lo=0.0,
                       lo_open=True, hi=6.0)
+    q_ref: float = _f(1e-3, "-", "a dummy's normal enters the curvature with weight min(1, q/q_ref), q its kernel share "
+                      "of other colour (0: weight 1 wherever q > 0, the paper's rule)", lo=0.0, hi=0.5)
     detection: str = _f("first-layer", "-", "how l and g are found: the 'first-layer' rule or 'dilts'",
                         choices=("first-layer", "dilts"))
     dilts_radius: float = _f(1.5, "h", "coverage radius of the Dilts test (paper: 3h)", lo=0.5, hi=3.0)

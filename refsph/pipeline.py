@@ -408,7 +408,8 @@ def run_fractional_surface_tension(sim, ev, at_interface):
                  (phase[np.minimum(b.nodes, nf - 1)] == LIQUID).astype(np.float64))
     s = sim.scene
     r = fractional_surface_tension(b.index, b.W, b.F, b.rx, b.ry, c, ~b.dummy, ev.density[b.nodes],
-                                   ev.volume[b.nodes], s.sigma, sim.h, s.rho_l, s.rho_g, at_interface)
+                                   ev.volume[b.nodes], s.sigma, sim.h, s.rho_l, s.rho_g, at_interface,
+                                   s.method.contact.q_ref)
     ev.grad_c, ev.has_normal, ev.normals, ev.curvature, ev.f_surface = (
         _spread(r[k], b.nodes, n) for k in ("grad_c", "has_normal", "normals", "curvature", "f_surface"))
     ev.curvature_raw = _spread(r["curvature_raw"], b.nodes, n)

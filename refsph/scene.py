@@ -243,7 +243,7 @@ def parse_value(name: str, text: str):
 def apply_overrides(scene: Scene, assignments: list[str]) -> Scene:
     """Apply `FIELD=VALUE` strings: case fields, `preset=NAME`, dotted method fields (`numerics.h_factor=1.5`,
     `wall=adami`, `contact.adjust=eq21`); `resolution=NXxNY` is shorthand for nx (and checks NY)."""
-    changes = {}
+    changes = []                       # applied in the order given (a model kind resets that model's fields)
     for a in assignments:
         if "=" not in a:
             raise SceneError(f"--set {a!r}: expected FIELD=VALUE")
@@ -257,17 +257,24 @@ def apply_overrides(scene: Scene, assignments: list[str]) -> Scene:
             if nx < 1 or ny < 1:
                 nx_md = next(f.metadata for f in fields(Scene) if f.name == "nx")
                 raise SceneError(f"resolution = {v!r}: NX and NY must be >= 1{_allowed(nx_md).replace('allowed', 'nx allowed')}")
-            box_y = changes.get("box_y", scene.box_y)
-            box_x = changes.get("box_x", scene.box_x)
+            box_y = dict(changes).get("box_y", scene.box_y)
+            box_x = dict(changes).get("box_x", scene.box_x)
             if abs(box_y / (box_x / nx) - ny) > 1e-6:
                 raise SceneError(f"resolution = {v!r}: box {box_x:g} x {box_y:g} m gives "
                                  f"{nx}x{box_y / (box_x / nx):g}, not {nx}x{ny}")
-            changes["nx"] = nx
+            changes.append(("nx", nx))
         elif k == "preset":
-            preset(v)
-            scene = scene.replace(method=PRESETS[v])
+            changes.append(("preset", v))
         elif "." in k or k in ("wall", "contact"):
-            changes[k] = v
+            changes.append((k, v))
         else:
-            changes[k] = parse_value(k, v)
-    return scene.override(changes)
+            changes.append((k, parse_value(k, v)))
+    case, m = {}, scene.method
+    for k, v in changes:
+        if k == "preset":
+            m = preset(v)
+        elif "." in k or k in ("wall", "contact"):
+            m = with_override(m, k, v)
+        else:
+            case[k] = v
+    return scene.replace(method=m, **case)

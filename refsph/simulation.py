@@ -361,6 +361,17 @@ class Simulation:
         self.finish_evaluation(ev)
         return ev
 
+    def update_contact_line(self) -> dict:
+        """Run the step's contact-line stages (those before the time step: triple points, dummy typing) at the
+        current state, as the next step would; returns their outputs.  For frozen-state studies (the force
+        balance); a step runs them itself."""
+        ctx = StepContext()
+        for st in self.stages:
+            if st.name == "time_step":
+                break
+            st.run(self, ctx)
+        return ctx.out
+
     def current_evaluation(self) -> Evaluation:
         """The last evaluation (at the current state between steps), evaluated now if there is none."""
         return self.last_eval if self.last_eval is not None else self.evaluate(self.x, self.u)
