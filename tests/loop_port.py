@@ -1,7 +1,7 @@
 """Run the plain-loop port (tests/loop_reference.py) on every case of a golden directory and write its outputs
 in the port layout, so `refsph compare` can be run on it by hand:
 
-    refsph golden logs/golden && python tests/loop_port.py logs/golden logs/loop_port
+    refsph golden logs/golden && python -m tests.loop_port logs/golden logs/loop_port
     refsph compare logs/golden logs/loop_port
 """
 import json
@@ -10,8 +10,10 @@ from pathlib import Path
 
 import numpy as np
 
-sys.path.insert(0, str(Path(__file__).parent))
-import loop_reference as loops  # noqa: E402
+try:
+    from tests import loop_reference as loops
+except ImportError:                      # run as a file: python tests/loop_port.py
+    import loop_reference as loops
 
 
 def main(golden, port):

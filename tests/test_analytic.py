@@ -8,9 +8,7 @@ import numpy as np
 import pytest
 from scipy.integrate import quad
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
-
-from verification.analytic import young_laplace as yl  # noqa: E402
+from verification.analytic import young_laplace as yl
 
 SIGMA, RHO = 0.072, 1000.0
 G_PAPER = SIGMA / (RHO * 2.7e-3**2)          # capillary length exactly 2.7 mm (paper, Fig. 13-15)

@@ -1,5 +1,5 @@
 """Bad input: every invalid input gives a one-line error naming the parameter (and the allowed range or values
-where there is one), a non-zero exit and no traceback.  `verification/bad_input/table.py` prints this list
+where there is one), a non-zero exit and no traceback.  `python -m tests.bad_input_table` prints this list
 with the messages (the table in verification/RESULTS.md)."""
 import json
 import zipfile

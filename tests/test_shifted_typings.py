@@ -34,10 +34,20 @@ def _small_sessile(**kw):
                                                       young_sensor="arc", **kw)
 
 
+def _left_tension_x(sim, ev):
+    """x-force (N/m) of Eq. 9 (`f_tension`) on the liquid left of the middle of the two contact points."""
+    from refsph import LIQUID
+    nf = sim.nf
+    ft = ev.extra["f_tension"][:nf, 0] * ev.volume[:nf]
+    xs = sorted(float(c.p_wall[0]) for c in sim.contacts)
+    mid = 0.5 * (xs[0] + xs[-1]) if xs else 0.5 * sim.scene.box_x
+    liq = sim.fluid_props["phase"] == LIQUID
+    return float(ft[liq & (sim.x[:, 0] < mid)].sum())
+
+
 def _left_tension_sweep(sim, shifts):
     """Eq. 9's x-force (N/m) on the liquid left of the drop's middle, at the present state, with the typed lines
     (and the dummies' types) moved by each shift along the wall."""
-    from verification.sessile.flips import side_forces
     s = sim.scene
     base = sim.contact_lines
     theta_in = s.theta_eq_deg + s.delta_theta_deg
@@ -46,7 +56,7 @@ def _left_tension_sweep(sim, shifts):
     for d in shifts:
         sim.contact_lines = shifted_lines(base, d)
         sim._set_wall_colour(type_dummies(sim.wall_x, sim.contact_lines, theta_in, reach=reach))
-        out.append(side_forces(sim, sim.evaluate(sim.x, sim.u))[("tension liquid", "L")])
+        out.append(_left_tension_x(sim, sim.evaluate(sim.x, sim.u)))
     return np.array(out)
 
 

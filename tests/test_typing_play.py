@@ -71,23 +71,3 @@ def test_play_width_is_checked():
     for bad in (-0.1, 2.5):
         with pytest.raises(SceneError, match=r"typing_play = .*allowed range \[0\.0, 2\.0\] dx"):
             _small_sessile(typing_play=bad)
-
-
-def test_readings_give_the_typed_lines_offset_from_the_paper_line_restored_from_a_checkpoint(tmp_path):
-    """verification/sessile/readings.py: at a checkpoint of a D29 run the offset of each typed line from the line
-    through p lies within the play (and is exactly the one the run typed with); nan without the play."""
-    from refsph.checkpoint import load_checkpoint, save_checkpoint
-    from refsph.simulation import Simulation
-    from verification.sessile.readings import readings
-    sim = Simulation(_small_sessile(typing_play=0.05))
-    for _ in range(30):
-        sim.step()
-    save_checkpoint(tmp_path / "c.npz", sim)
-    r = readings(load_checkpoint(tmp_path / "c.npz")[0])
-    theta_in = sim.scene.theta_eq_deg + sim.scene.delta_theta_deg
-    want = {c.side: float(np.dot(l.p_wall - anchor_through_p(c, theta_in).p_wall, c.tangent))
-            for c, l in zip(sim.contacts, sim.contact_lines)}
-    assert r["play"] == (want[-1], want[1]) and all(abs(v) <= 0.05 * sim.dx * (1 + 1e-9) for v in r["play"])
-    plain = Simulation(_small_sessile())
-    plain.step()
-    assert all(np.isnan(readings(plain)["play"]))

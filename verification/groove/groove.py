@@ -39,7 +39,6 @@ from pathlib import Path
 import numpy as np
 
 ROOT = Path(__file__).resolve().parents[2]
-sys.path.insert(0, str(ROOT))
 
 from refsph import GAS, LIQUID, WALL  # noqa: E402
 from refsph.contact.measure import (distance_to_polyline, interface_points, measure_contact_angles_curved,  # noqa: E402

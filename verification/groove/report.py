@@ -23,11 +23,11 @@ The first table judges the angle by the free local fit ("targets (fit)"); round 
                   profile), averaged over the kept states of the last 20% (groove.py --keep-states), else the
                   final state's; its wall crossings give the contact errors and the centre judged there
 
-    python verification/groove/report.py logs/verification/groove/x0_1p5 ... [--png FILE]
-        [--reference verification/groove/reference.json] [--save-reference]
+    python -m verification.groove.report logs/verification/groove/x0_1p5 ... [--png FILE] [--json FILE]
 
-With --reference each row is followed by its drift from the committed result of the same case (contact
-error, angle, profile RMS, centre); --save-reference rewrites that file from these runs.
+Each row is followed by its drift from the committed result of the same case in reference.json (contact
+error, angle, profile RMS, centre); --json writes these runs' rows in that file's form, the input of
+`python -m verification.groove.compare`.
 """
 from __future__ import annotations
 
@@ -39,11 +39,11 @@ from pathlib import Path
 import numpy as np
 
 ROOT = Path(__file__).resolve().parents[2]
-sys.path.insert(0, str(ROOT))
 
 from refsph import WALL  # noqa: E402
 from refsph.scene import Scene  # noqa: E402
-from verification.rest import equilibrium_time as rest_time  # noqa: E402
+from refsph.rest import equilibrium_time as rest_time  # noqa: E402
+from verification.reference import write_rows  # noqa: E402
 from verification.groove.groove import TARGET_ANGLE_DEG, TARGET_CENTRE_DX, TARGET_CONTACT_DX, compare  # noqa: E402
 
 DRIFT_KEYS = ("contact_err_left_dx", "contact_err_right_dx", "theta_left_mean_deg", "theta_right_mean_deg",
@@ -243,7 +243,7 @@ def main(argv=None):
     ap.add_argument("folders", nargs="+")
     ap.add_argument("--png", help="history plot (kinetic energy, left angle, contact half-width)")
     ap.add_argument("--reference", default=str(ROOT / "verification" / "groove" / "reference.json"))
-    ap.add_argument("--save-reference", action="store_true")
+    ap.add_argument("--json", help="write these runs' rows here (input of verification.groove.compare)")
     ap.add_argument("--versus", nargs="+", metavar="KEY",
                     help="committed results to compare with, one per folder in order (e.g. the same case in "
                          "another box): prints each run's row minus that entry")
@@ -252,7 +252,7 @@ def main(argv=None):
         ap.error(f"--versus: give one reference key per folder ({len(a.folders)}), got {len(a.versus)}")
     rows = [analyse(Path(f)) for f in a.folders]
     ref_path = Path(a.reference)
-    ref = json.loads(ref_path.read_text()) if ref_path.exists() else {}
+    ref = json.loads(ref_path.read_text())["rows"] if ref_path.exists() else {}
     print(HEADER)
     print("|" + "---|" * HEADER.count(" | ") + "---|")
     for r in rows:
@@ -277,13 +277,13 @@ def main(argv=None):
     if a.png:
         plot_history(a.png, rows)
         print(f"wrote {a.png}")
-    if a.save_reference:
-        for r in rows:
-            ref[run_key(r)] = {
-                k: (round(r[k], 4) if isinstance(r.get(k), float) else r.get(k))
-                for k in DRIFT_KEYS + ("time", "area_mm2", "x0_mm", "theta_eq_deg", "nx", "h_factor", "mu_l")}
-        ref_path.write_text(json.dumps(ref, indent=1, sort_keys=True) + "\n")
-        print(f"wrote {ref_path}")
+    if a.json:
+        out = {run_key(r): {
+            k: (round(r[k], 4) if isinstance(r.get(k), float) else r.get(k))
+            for k in DRIFT_KEYS + ("time", "area_mm2", "x0_mm", "theta_eq_deg", "nx", "h_factor", "mu_l")}
+            for r in rows}
+        write_rows(Path(a.json), out, case="groove")
+        print(f"wrote {a.json}")
     return 0
 
 

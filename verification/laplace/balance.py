@@ -34,7 +34,6 @@ from pathlib import Path
 import numpy as np
 
 ROOT = Path(__file__).resolve().parents[2]
-sys.path.insert(0, str(ROOT))
 
 from refsph import GAS, LIQUID  # noqa: E402
 from refsph.checkpoint import load_checkpoint  # noqa: E402

@@ -38,7 +38,6 @@ from pathlib import Path
 import numpy as np
 
 ROOT = Path(__file__).resolve().parents[2]
-sys.path.insert(0, str(ROOT))
 
 from refsph.scene import apply_overrides  # noqa: E402
 from verification.sessile.sessile import run_case, sessile_scene  # noqa: E402

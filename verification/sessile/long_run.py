@@ -22,7 +22,6 @@ from pathlib import Path
 
 import numpy as np
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[2]))
 from verification.sessile.sessile import equilibrium_time  # noqa: E402
 
 

@@ -20,14 +20,12 @@ from pathlib import Path
 import numpy as np
 
 ROOT = Path(__file__).resolve().parents[2]
-if str(ROOT) not in sys.path:
-    sys.path.insert(0, str(ROOT))
 
 from refsph import LIQUID
 from refsph.contact.measure import measure_contact_angles
 from refsph.scenes import builtin_scene
 from refsph.simulation import InstabilityError, Simulation
-from verification.rest import equilibrium_time as rest_time
+from refsph.rest import equilibrium_time as rest_time
 
 
 def sessile_scene(theta, delta=0.0, nx=50, gravity=9.81, **kw):
@@ -64,7 +62,7 @@ def interface_cap_angle(sim):
 
 def equilibrium_time(hist, ke_frac=1e-3, dtheta=0.5, window=5e-3):
     """t_eq: kinetic energy below ke_frac of its peak and the cap angle (column 4; the local fit swings by
-    +-20 deg) within dtheta over `window` (verification/rest.py)."""
+    +-20 deg) within dtheta over `window` (refsph/rest.py)."""
     return rest_time(hist[:, 0], hist[:, 1], (hist[:, 4],), (dtheta,), ke_frac, window)
 
 

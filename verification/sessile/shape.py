@@ -11,7 +11,7 @@ x centre of mass on the floor y = 0:
   height, width      apex height and contact width (first-layer contact points) against the reference
   angles             local fit left / right and the circle fit of the interface points
 
-    python verification/sessile/shape.py logs/verification/ke/ke.jsonl [--png verification/sessile/shape_res.png]
+    python -m verification.sessile.shape logs/verification/shape/shape.jsonl [--png FILE] [--json FILE]
 
 Prints a markdown table row per run (target of the issue: RMS <= 0.5 dx at 100x50).
 """
@@ -25,7 +25,6 @@ from pathlib import Path
 import numpy as np
 
 ROOT = Path(__file__).resolve().parents[2]
-sys.path.insert(0, str(ROOT))
 
 from refsph import GAS, LIQUID  # noqa: E402
 from refsph.contact.measure import (contact_guesses, interface_points, measure_contact_angles,  # noqa: E402
@@ -33,6 +32,7 @@ from refsph.contact.measure import (contact_guesses, interface_points, measure_c
 from refsph.neighbours import find_pairs  # noqa: E402
 from refsph.scene import apply_overrides  # noqa: E402
 from verification.analytic.young_laplace import circular_cap, sessile_drop  # noqa: E402
+from verification.reference import write_rows  # noqa: E402
 from verification.sessile.sessile import cap_angle_deg, sessile_scene  # noqa: E402
 
 
@@ -75,10 +75,9 @@ def main(argv=None):
     p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     p.add_argument("records", nargs="+", help="JSON-lines files of sessile.py runs")
     p.add_argument("--png", default=None, help="overlay plot of every compared drop")
-    p.add_argument("--json", default=None, help="write the comparison rows here")
-    p.add_argument("--reference", default=str(ROOT / "verification" / "sessile" / "shape_reference.json"),
-                   help="committed earlier results: each row's drift from the same run is printed")
-    p.add_argument("--save-reference", action="store_true", help="write these rows into --reference")
+    p.add_argument("--json", default=None, help="write the compared rows here (input of verification.sessile.compare)")
+    p.add_argument("--reference", default=str(ROOT / "verification" / "sessile" / "reference.json"),
+                   help="committed results: each row's drift from the same run is printed")
     a = p.parse_args(argv)
     rows = []
     for f in a.records:
@@ -105,7 +104,7 @@ def main(argv=None):
               f"{c['theta_circle']:.1f} | {c['cap']:.1f} / {c['ref_cap']:.1f} | "
               f"{'-' if c['t_eq'] is None else format(c['t_eq'], '.3f')} | {c['status']} |")
     ref_path = Path(a.reference)
-    ref = json.loads(ref_path.read_text()) if ref_path.exists() else {}
+    ref = json.loads(ref_path.read_text())["rows"] if ref_path.exists() else {}
     keys = ("rms_dx", "max_dx", "height_err_dx", "width_err_dx", "theta_left", "theta_right")
     for c, *_ in rows:
         k = run_key(c)
@@ -114,13 +113,10 @@ def main(argv=None):
                   ", ".join(f"{q} {c[q] - ref[k][q]:+.3f}" for q in keys))
         else:
             print(f"drift: no committed result for {k}")
-        if a.save_reference:
-            ref[k] = {q: round(float(c[q]), 4) for q in keys + ("t", "area_mm2")}
-    if a.save_reference:
-        ref_path.write_text(json.dumps(ref, indent=1, sort_keys=True) + "\n")
-        print(f"wrote {ref_path}")
     if a.json:
-        Path(a.json).write_text(json.dumps([c for c, *_ in rows], indent=1))
+        write_rows(Path(a.json), {run_key(c): {q: round(float(c[q]), 4) for q in keys + ("t", "area_mm2")}
+                                  for c, *_ in rows}, case="sessile")
+        print(f"wrote {a.json}")
     if a.png and rows:
         import matplotlib
         matplotlib.use("Agg")

@@ -1,18 +1,21 @@
 """A liquid layer at rest on the floor of the closed box (the test that separated the wall models, D15).
 
-    python verification/walls/flat_layer.py --wall adami --nx 50 --t-end 0.01
-    python verification/walls/flat_layer.py --wall summation --nx 50 --t-end 0.01
-    python verification/walls/flat_layer.py --wall adami --layout floating --gravity 0 --perturbation 0.02
+    python -m verification.walls.flat_layer --wall adami --nx 50 --t-end 0.01
+    python -m verification.walls.flat_layer --wall summation --nx 50 --t-end 0.01
+    python -m verification.walls.flat_layer --wall adami --layout floating --gravity 0 --perturbation 0.02
 
 Layouts: 'floor' (layer filling the width of the 10 x 5 mm sessile box, 1.3 mm deep, resting on the floor),
 'floating' (a 4 x 2 mm slab across a closed 4 x 4 mm box, not touching floor or ceiling), 'periodic' (the same
 slab in a periodic box). sigma = 0, no contact-angle method. Prints max |u| per phase every --every seconds
-with where the fastest liquid particle is, and a final line; a layer at rest must stay at rest.
+with where the fastest liquid particle is, and a final line; a layer at rest must stay at rest.  Each run
+appends one JSON line to --out (the input of `python -m verification.walls.compare`).
 """
 from __future__ import annotations
 
 import argparse
+import json
 import time
+from pathlib import Path
 
 import numpy as np
 
@@ -42,6 +45,7 @@ def main(argv=None):
     p.add_argument("--t-end", type=float, default=0.01)
     p.add_argument("--every", type=float, default=1e-3)
     p.add_argument("--set", action="append", default=[], metavar="FIELD=VALUE")
+    p.add_argument("--out", default="logs/verification/walls.jsonl", help="JSON line per run (default: %(default)s)")
     a = p.parse_args(argv)
     sc = layer_scene(a.layout, a.wall, a.nx, a.gravity, a.perturbation, a.ratio, a.set)
     sim = Simulation(sc)
@@ -65,6 +69,12 @@ def main(argv=None):
     print(f"{a.layout} layer, {a.wall} wall, ratio {a.ratio:g}, nx {a.nx}, h {sc.h_factor:g} dx, g {a.gravity:g}, "
           f"perturbation {a.perturbation:g} dx: {status[:100]}; t = {sim.time * 1e3:.2f} ms, max|u| liquid "
           f"{umax[1]:.4f} gas {umax[0]:.4f} m/s, {sim.step_count} steps, {time.perf_counter() - t0:.0f} s")
+    rec = dict(layout=a.layout, wall=a.wall, ratio=a.ratio, nx=a.nx, h_factor=sc.h_factor, gravity=a.gravity,
+               perturbation=a.perturbation, overrides=a.set, status=status.split(":")[0], t=sim.time,
+               t_end=a.t_end, u_max_liquid=umax[1], u_max_gas=umax[0], steps=sim.step_count)
+    Path(a.out).parent.mkdir(parents=True, exist_ok=True)
+    with open(a.out, "a") as f:
+        f.write(json.dumps(rec) + "\n")
 
 
 if __name__ == "__main__":
