@@ -96,6 +96,7 @@ def main(case: str, argv=None, extract=None, default: str | None = None, doc: st
                    help="result file of the case's run script" + (f" (default: {default})" if default else ""))
     p.add_argument("--reference", default=str(HERE / case / "reference.json"), help="(default: %(default)s)")
     p.add_argument("-q", "--quiet", action="store_true", help="print only the failures and the verdict")
+    p.add_argument("--png", help="also plot the result against the reference (one panel per judged metric)")
     a = p.parse_args(argv)
     if a.result is None:
         p.error("give a result file")
@@ -112,6 +113,9 @@ def main(case: str, argv=None, extract=None, default: str | None = None, doc: st
             print(line)
     n = len(lines)
     print(f"{case}: {n - failures} of {n} values within tolerance" + ("" if failures else " (pass)"))
+    if a.png:
+        plot_rows(rows, reference, a.png)
+        print(f"wrote {a.png}")
     return 1 if failures else 0
 
 
@@ -119,3 +123,40 @@ def write_rows(path: Path, rows: dict, **meta) -> None:
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     path.write_text(json.dumps(dict(meta, rows=rows), indent=1, sort_keys=True, default=float) + "\n")
+
+
+def plot_rows(rows: dict, reference: dict, png) -> None:
+    """Horizontal bars: each reference row's numeric judged metrics, the result's value against the reference's
+    tolerance band (grey), one panel per metric."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    tol = reference.get("tolerance", {})
+    metrics = [m for m in tol if tol[m] != "exact" and any(
+        isinstance(r.get(m), (int, float)) and not isinstance(r.get(m), bool) for r in reference["rows"].values())]
+    ids = list(reference["rows"])
+    fig, axs = plt.subplots(1, len(metrics), figsize=(4.5 * len(metrics) + 3, 0.32 * len(ids) + 1.2),
+                            squeeze=False, sharey=True)
+    for ax, m in zip(axs[0], metrics):
+        for k, rid in enumerate(ids):
+            ref = reference["rows"][rid].get(m)
+            if not isinstance(ref, (int, float)):
+                continue
+            w = float(tol[m].get("abs", 0.0)) + float(tol[m].get("rel", 0.0)) * abs(ref)
+            ax.barh(k, 2 * w, left=ref - w, color="0.85", height=0.8)
+            ax.plot([ref, ref], [k - 0.4, k + 0.4], "k-", lw=1)
+            got = rows.get(rid, {}).get(m)
+            if isinstance(got, (int, float)):
+                ax.plot(got, k, "o", color="tab:blue" if within(got, ref, tol[m]) else "tab:red", ms=4)
+        vals = [abs(float(r[m])) for r in reference["rows"].values() if isinstance(r.get(m), (int, float))]
+        if vals and min(vals) > 0 and max(vals) > 30 * min(vals):
+            ax.set_xscale("log")
+        ax.set_title(m, fontsize=9)
+        ax.grid(axis="x", lw=0.3)
+    axs[0, 0].set_yticks(range(len(ids)))
+    axs[0, 0].set_yticklabels(ids, fontsize=6)
+    axs[0, 0].invert_yaxis()
+    fig.suptitle(f"{reference['case']}: result (dots) against the reference (line) and its tolerance (grey)",
+                 fontsize=9)
+    fig.tight_layout()
+    fig.savefig(png, dpi=100)
