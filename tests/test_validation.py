@@ -183,3 +183,14 @@ def test_no_dated_headings_or_path_hacks_in_the_tree():
             assert not re.search(r"^\s*(from|import) tests\b", src, re.M), p
         else:
             assert not re.search(r"verification\.notebook", src), p
+
+
+def test_readme_opens_with_the_two_commands_and_ci_runs_the_test_command():
+    readme = (ROOT / "README.md").read_text()
+    block = readme.split("```bash\n", 1)[1].split("```", 1)[0].splitlines()
+    run_cmd, test_cmd = (line.split("  #", 1)[0].strip() for line in block[:2])
+    assert run_cmd == "pip install -e . && refsph run"
+    assert test_cmd == "pip install -e '.[dev]' && python -m pytest -q"
+    ci = [line.strip() for line in (ROOT / ".ci" / "run").read_text().splitlines()]
+    assert test_cmd in ci
+    assert len(readme.encode()) < 10_000
