@@ -100,7 +100,7 @@ def test_closed_box_square_drop_runs():
 
 def test_default_run_is_the_fig9_case_run_to_rest(tmp_path):
     """`refsph run` with no scene: the paper's Fig. 9 case (60 deg, 2.6 x 1.3 mm lump, 10 x 5 mm box, 50x25)
-    with the at-rest stop (D22); t_end is only a cap."""
+    with the at-rest stop (D17); t_end is only a cap."""
     from refsph.scenes import builtin_scene
     f, s = builtin_scene("fig9"), builtin_scene("sessile")
     assert f.stop_at_rest and f.mu_l == 0.1 and f.t_end >= 0.05

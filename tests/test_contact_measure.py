@@ -148,7 +148,7 @@ def _circle_cap_points(theta, spacing=0.5):
 
 @pytest.mark.parametrize("theta", [30.0, 60.0, 90.0, 120.0, 150.0])
 def test_fixed_curvature_fit_d27_on_exact_circle_points(theta):
-    """D27: the side's curvature from the 1.5-12 dx band is 1/R within 4% (convex: > 0) on both sides; the
+    """D22: the side's curvature from the 1.5-12 dx band is 1/R within 4% (convex: > 0) on both sides; the
     angle band's quadratic with its curvature fixed to 1/R reads theta within 0.5 deg, and with a curvature
     of 0 it is off by more than 5 deg (the curvature is used, and it matters over the 1.5 dx extrapolation)."""
     p, R = _circle_cap_points(theta)
@@ -170,7 +170,7 @@ def test_fixed_curvature_fit_d27_on_exact_circle_points(theta):
 
 @pytest.mark.parametrize("theta", [30.0, 60.0, 90.0, 120.0, 150.0])
 def test_fixed_curvature_reading_d27_scatters_less_than_the_free_fit(theta):
-    """D27 against D19's free quadratic on the cap circle with 0.05 dx Gaussian noise on its points (60 draws,
+    """D22 against D20's free quadratic on the cap circle with 0.05 dx Gaussian noise on its points (60 draws,
     seeded): the fixed-curvature reading (curvature from the 1.5-12 dx band) scatters by less than 0.4x the
     free fit's standard deviation (measured: 0.14-0.26x), and its mean stays within 0.5 deg of theta."""
     p, R = _circle_cap_points(theta)

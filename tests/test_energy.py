@@ -1,4 +1,4 @@
-"""Energy conservation of the inviscid scheme with walls (deviation D15).
+"""Energy conservation of the inviscid scheme with walls (deviation D12).
 
 Eq. (7) with V = 1/n is minus the gradient of sum_k u(n_k) (`tait_internal_energy`); with the dummies as fixed
 particles with their own Tait law (the 'summation' wall) the semi-discrete system conserves
@@ -57,7 +57,7 @@ def test_summation_wall_conserves_energy_second_order(gravity):
 
 
 def test_adami_wall_drift_does_not_converge():
-    """The measured reason for D15: with the extrapolated wall pressure the energy error stays when dt is halved
+    """The measured reason for D12: with the extrapolated wall pressure the energy error stays when dt is halved
     (a semi-discrete energy source), and it exceeds the summation wall's."""
     s1 = _scene(wall_pressure="adami")
     d1, ke = _drift(s1, 2.0e-4)

@@ -120,7 +120,7 @@ def test_projection_onto_the_curve_matches_brute_force():
 
 @pytest.mark.parametrize("layers", [4, 5, 6])
 def test_layers_deeper_than_the_crest_radius_are_level_sets_without_holes(layers):
-    """D20: on the paper's tightest crest (radius 3.3 dx) layers 4-6 are deeper than the radius; their folds
+    """D15: on the paper's tightest crest (radius 3.3 dx) layers 4-6 are deeper than the radius; their folds
     are cut, so every dummy sits at its depth from the curve, none closer than 0.5 dx to another, and every
     solid point within the dummy band has a dummy within 0.75 dx (no hole under the crest)."""
     f, w = groove_walls(layers=layers)
@@ -305,7 +305,7 @@ def test_cli_groove_run(tmp_path):
 
 
 def test_initial_fluid_over_a_curved_floor_fills_its_area():
-    """D21: body-fitted rows plus the lattice hold area/dx^2 particles (a plain lattice cut at 0.4 dx from the
+    """D16: body-fitted rows plus the lattice hold area/dx^2 particles (a plain lattice cut at 0.4 dx from the
     floor left 1.6% fewer on this groove: under-dense fluid standing 1 dx off the floor), never closer than
     0.45 dx to the floor or 0.95 dx to a dummy; the flat floor gives the lattice itself, in lattice order."""
     from scipy.integrate import quad
@@ -344,7 +344,7 @@ def test_projection_cache_returns_the_same_as_a_fresh_projection_and_is_read_onl
     assert d["distance"][7] != a["distance"][7]
 
 
-# --- variant 'young' (D19) on a curved floor: the measured angle against the local tangent -----------------
+# --- variant 'young' (D20) on a curved floor: the measured angle against the local tangent -----------------
 
 def _contacts_on(w, xl, xr):
     pr = project_on_curve(np.array([[xl, 0.0], [xr, 0.0]]), w.curve)
@@ -370,7 +370,7 @@ def test_young_angles_on_a_groove_against_the_local_tangent(theta):
 
 @pytest.mark.parametrize("theta", [40.0, 90.0, 140.0])
 def test_young_arc_sensor_d27_on_a_groove_against_the_local_tangent(theta):
-    """D27 (young_sensor = 'arc'): on circle arcs (R = 20 dx) leaving both flanks, the curvature of the side's
+    """D22 (young_sensor = 'arc'): on circle arcs (R = 20 dx) leaving both flanks, the curvature of the side's
     points up to 12 dx from the wall fixes the angle band's quadratic; the reading is theta within 1 deg, and
     the free fit's reading within 1.5 deg (the same points, no noise)."""
     from refsph.contact.measure import interface_curvature_local_curved
@@ -396,7 +396,7 @@ def test_young_arc_sensor_d27_on_a_groove_against_the_local_tangent(theta):
 
 @pytest.mark.parametrize("theta", [40.0, 90.0, 140.0])
 def test_young_fit_crossings_lie_on_the_wall_at_the_arcs_contact_points(theta):
-    """D25 reads the fits' crossings with the wall: on arcs leaving a groove's flanks at known points they lie
+    """D27 reads the fits' crossings with the wall: on arcs leaving a groove's flanks at known points they lie
     on the curve, within 0.1 dx of those points; the angles are the ones returned without crossings."""
     from refsph.contact.virtual_interface import contact_angles_at_curved
     f, w = groove_walls()
@@ -415,7 +415,7 @@ def test_young_fit_crossings_lie_on_the_wall_at_the_arcs_contact_points(theta):
 
 
 def test_anchor_at_fit_crossing_moves_the_line_to_the_crossing_with_the_local_frame():
-    """D25: the desired line starts at the crossing (on the curve) with tau_w there (liquid -> gas) and the
+    """D27: the desired line starts at the crossing (on the curve) with tau_w there (liquid -> gas) and the
     normal there; a nan crossing leaves the contact point as it was."""
     from refsph.contact.curved import anchor_at_fit_crossing
     f, w = groove_walls()
@@ -447,7 +447,7 @@ def test_matching_crossing_takes_the_same_side_and_the_nearest_contact():
 
 
 def test_groove_run_with_the_fit_anchor_types_the_dummies_from_the_crossing():
-    """D25 in a short groove run: every desired line starts on the wall, within 1.5 dx of its fit crossing."""
+    """D27 in a short groove run: every desired line starts on the wall, within 1.5 dx of its fit crossing."""
     sim = Simulation(small_groove(adjust_variant="young", theta_eq_deg=60.0, virtual_line_anchor="fit"))
     for _ in range(20):
         sim.step()
@@ -485,9 +485,9 @@ def test_short_groove_run_with_the_measured_angle_force():
 
 
 def test_short_groove_run_with_the_arc_sensor_d27_reads_nan_on_a_cornered_lump():
-    """D27 in a run: the square lump's sides reach over its top corners within 12 dx of the wall, so the side's
+    """D22 in a run: the square lump's sides reach over its top corners within 12 dx of the wall, so the side's
     circle (curvature above 0.1 /dx, radius under 10 dx) bends away before it meets the wall: the reading is
-    nan and the Eq. 19 part exactly 0 (no integral: D23 off), where the free fit reads its 126 deg."""
+    nan and the Eq. 19 part exactly 0 (no integral: D21 off), where the free fit reads its 126 deg."""
     from refsph.contact.measure import interface_curvature_local_curved
     sim = Simulation(small_groove(adjust_variant="young", theta_eq_deg=60.0, young_sensor="arc"))
     for _ in range(30):

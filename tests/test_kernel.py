@@ -23,7 +23,7 @@ def test_kernel_vanishes_at_and_beyond_cutoff():
 def test_lattice_sum_close_to_one():
     dx = 1e-4
     s = lattice_kernel_sum(dx, dx) * dx * dx
-    assert abs(s - 1.0) < 5e-4          # 1.00027 at h = dx with the D12 kernel (1.00018 with the paper's)
+    assert abs(s - 1.0) < 5e-4          # 1.00027 at h = dx with the D3 kernel (1.00018 with the paper's)
     assert s != 1.0
 
 

@@ -1,4 +1,4 @@
-"""Linear stability of a uniform particle lattice at rest (deviation D15).
+"""Linear stability of a uniform particle lattice at rest (deviation D12).
 
 The stiffness matrix K = -da/dx of a periodic lattice at P = P_b is computed by finite differences; an
 eigenvalue < 0 is a mode growing as exp(sqrt(-lambda) t).  With the Gaussian kernel at h = dx (the paper's

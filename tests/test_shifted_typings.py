@@ -1,4 +1,4 @@
-"""Deviation D28 (scene field typing_samples): Eq. 9's force averaged over N dummy typings with shifted lines."""
+"""Deviation D29 (scene field typing_samples): Eq. 9's force averaged over N dummy typings with shifted lines."""
 import numpy as np
 import pytest
 
@@ -82,7 +82,7 @@ def test_shifted_typings_cut_the_steps_of_the_tension_force_as_the_line_moves():
 
 @pytest.mark.parametrize("field, off, on", [("typing_samples", 1, 3), ("typing_play", 0.0, 0.5)])
 def test_typing_options_off_are_the_paper_and_are_for_flat_floors(field, off, on):
-    """typing_samples = 1 (D28) and typing_play = 0 (D29) run the single typing of the paper bit for bit; on,
+    """typing_samples = 1 (D29) and typing_play = 0 (D30) run the single typing of the paper bit for bit; on,
     each needs the contact angle on a flat floor."""
     from refsph.scenes import builtin_scene
     from refsph.simulation import Simulation

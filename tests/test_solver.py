@@ -40,7 +40,7 @@ def test_zero_sigma_skips_surface_tension_and_gravity_stage_listing():
 
 
 def test_lattice_at_rest_stays_at_rest_single_phase():
-    """Reference density from the lattice sum (D4): a uniform lattice feels no force."""
+    """Reference density from the lattice sum (D5): a uniform lattice feels no force."""
     sim = Simulation(small_drop(rho_g=1000.0, sigma=0.0))
     a = sim.evaluate(sim.x, sim.u).acceleration
     assert np.max(np.abs(a)) < 1e-9

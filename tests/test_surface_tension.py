@@ -62,7 +62,7 @@ def test_disk_curvature_both_phases(ratio):
 
 @pytest.mark.parametrize("R_dx", [10, 20, 40])
 def test_renormalised_curvature_at_interface_is_accurate(R_dx):
-    """Deviations D7 + D8 together: weighted curvature within 0.25/(R/dx) of +-1/R on both phases."""
+    """Deviations D8 + D9 together: weighted curvature within 0.25/(R/dx) of +-1/R on both phases."""
     dx = 1e-4
     x, phase, R = ring_disk(R_dx, dx)
     f = surface_fields(x, phase, dx, correction=True, scheme="renormalised")
@@ -134,7 +134,7 @@ def _lattice_pairs(x, L, h):
 
 
 def test_gradient_correction_matrix_is_the_identity_on_a_lattice_and_sees_a_gap():
-    """D22: L_i = sum_j V_j r_ji (x) grad W_ij is the lattice's second-moment sum (0.99754 I at h = dx: the
+    """D25: L_i = sum_j V_j r_ji (x) grad W_ij is the lattice's second-moment sum (0.99754 I at h = dx: the
     aliasing error of r^2 F, 10x that of sum W), and its normal part drops next to a gap."""
     from refsph.surface_tension import corrected_colour_gradient, gradient_correction_matrix
     dx, n = 1e-4, 30

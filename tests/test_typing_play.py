@@ -1,4 +1,4 @@
-"""Deviation D29 (scene field typing_play): a play (backlash) on the typed lines' wall points."""
+"""Deviation D30 (scene field typing_play): a play (backlash) on the typed lines' wall points."""
 import numpy as np
 import pytest
 
@@ -38,7 +38,7 @@ def test_play_needs_an_anchor_of_the_same_side_nearby():
 
 
 def test_play_in_a_run_keeps_the_typed_lines_within_its_width_and_the_typing_still_until_it_is_passed():
-    """Each step the typed line lies within the play's width of the paper's line through p (D17), it moves only
+    """Each step the typed line lies within the play's width of the paper's line through p (D14), it moves only
     when that line has left the play, and the dummies' types then change only with the typed line."""
     from refsph.simulation import Simulation
     sim = Simulation(_small_sessile(typing_play=0.05))      # small: the spreading lump passes it within the test

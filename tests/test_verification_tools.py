@@ -305,11 +305,11 @@ def _layered_particles(prof_pts, curve, dx):
 
 @pytest.mark.parametrize("x0", [1.8e-3, 1.5e-3, 0.9e-3])
 def test_groove_readings_on_particle_layers_that_follow_the_analytic_profile(x0):
-    """Which interface points the near-line model should use, and the D27 reading's own bias: on particle layers
+    """Which interface points the near-line model should use, and the D22 reading's own bias: on particle layers
     that follow the analytic Fig. 21 drop, the model on the pairs < 1.5 dx (the lattice's axis and diagonal
     neighbours, contact.measure's points) reads theta_eq within 0.3 deg; on the pairs < 2.25 dx (1.5 h at
     h = 1.5 dx) it is biased, by about -4 deg at the crest (measured 56.0) and -1.8 / -2.9 on the 1.5 mm flank. The
-    D27 reading is within 2.5 deg (measured: -1.8 crest, -0.9 flank, 0.0 at 0.9 mm)."""
+    D22 reading is within 2.5 deg (measured: -1.8 crest, -0.9 flank, 0.0 at 0.9 mm)."""
     from refsph.contact.measure import interface_points, measure_contact_angles_curved
     from refsph.neighbours import find_pairs
     from verification.groove.groove import convex_curvature, near_line_theta, profile_relative
@@ -330,7 +330,7 @@ def test_groove_readings_on_particle_layers_that_follow_the_analytic_profile(x0)
 
 
 def test_groove_report_arc_readings_average_the_kept_states_of_the_last_fifth_only(tmp_path):
-    """report.arc_readings (the D27 columns): over <folder>/states/ it reads only the states at t >= 0.8 t_end,
+    """report.arc_readings (the D22 columns): over <folder>/states/ it reads only the states at t >= 0.8 t_end,
     and its mean, min and max are those of measure_contact_angles_curved on each of them. The early states here
     hold the drop rotated by 8 deg about its centre, so taking one of them in would move the mean by degrees."""
     from refsph.contact.measure import measure_contact_angles_curved

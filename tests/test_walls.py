@@ -72,7 +72,7 @@ def test_curve_normals_eq29_30():
 
 
 def test_per_phase_wall_pressure_keeps_phases_apart():
-    """D14: a dummy next to both phases reports each phase's own hydrostatic extrapolation."""
+    """D13: a dummy next to both phases reports each phase's own hydrostatic extrapolation."""
     from refsph.walls import wall_pressure_by_phase
     w, x, nf, i, j, rx, ry, W = fluid_wall_pairs()
     g, P0 = 9.81, 1500.0

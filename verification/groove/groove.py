@@ -21,7 +21,7 @@ groove_drop for the SPH drop's liquid area (buoyant density rho_l - rho_g, angle
                   one takes the curvature from the analytic profile and fits only a line (RESULTS, round 21)
 
 Targets (issue): contact points within 1.5 dx, local angle within 3 deg, off-centre lump centred within 1 dx.
-A run also writes <out>/adjust.csv (per contact point: p', the measured angle, F and I of D19/D23) and, with
+A run also writes <out>/adjust.csv (per contact point: p', the measured angle, F and I of D20/D21) and, with
 --keep-states, every sample's state under <out>/states/ (compared by verification/groove/creep.py).
 Writes <out>/groove_compare.json and <out>/groove_compare.png (particles, dummies by colour type, analytic
 profile, wall) and prints a markdown table row.
@@ -157,7 +157,7 @@ def compare(scene, positions, phase, wall_positions=None, wall_colour=None):
     model2 = near_line_theta(scene.theta_eq_deg, rel2, kap, dx)
     out.update(theta_model_dx_left_deg=model2[0], theta_model_dx_right_deg=model2[1],
                line_offset_dx_left_dx=rel2[0][1], line_offset_dx_right_dx=rel2[1][1])
-    # the fixed-curvature reading of D27 (the drop's own curvature, no analytic profile) and its wall crossings
+    # the fixed-curvature reading of D22 (the drop's own curvature, no analytic profile) and its wall crossings
     arc = measure_contact_angles_curved(positions, phase, curve, h, dx, curvature_band=scene.young_curvature_band)
     ql, qr = np.array(arc["p_left"]), np.array(arc["p_right"])
     out.update(theta_arc_left_deg=arc["left_deg"], theta_arc_right_deg=arc["right_deg"],
@@ -220,7 +220,7 @@ class History:
 
     def _adjust_rows(self, sim):
         """One row per contact point to out/adjust.csv: p', the measured angle the measured-angle force used
-        (D19), that force F (N/m) and the integral I of D23 (nan where the variant does not use them)."""
+        (D20), that force F (N/m) and the integral I of D21 (nan where the variant does not use them)."""
         ev = getattr(sim, "last_eval", None)
         extra = ev.extra if ev is not None else {}
         th = extra.get("adjust_theta_measured")
@@ -265,7 +265,7 @@ def plot(path, scene, positions, phase, prof, wall_positions, wall_colour, res):
     ax.set_aspect("equal")
     ax.set_xlabel("x (mm)")
     ax.set_ylabel("y (mm)")
-    arc = (f"; D27 reading {res['theta_arc_left_deg']:.1f} / {res['theta_arc_right_deg']:.1f}"
+    arc = (f"; D22 reading {res['theta_arc_left_deg']:.1f} / {res['theta_arc_right_deg']:.1f}"
            if "theta_arc_left_deg" in res else "")
     ax.set_title(f"{res['case']}, t = {res.get('time', float('nan')):.3f} s: free fit {res['theta_left_deg']:.1f} / "
                  f"{res['theta_right_deg']:.1f}{arc} deg (target {scene.theta_eq_deg:g})", fontsize=8)

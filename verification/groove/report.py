@@ -19,7 +19,7 @@ The first table judges the angle by the free local fit ("targets (fit)"); round 
   theta model     the near-line model of the final state (the interface against the analytic profile rotated
                   by d and shifted by a, `groove.profile_relative`), on the profile's interface points (pairs
                   < 1.5 h) and on those of contact.measure (pairs < 1.5 dx); the second is judged
-  arc (D27)       the fixed-curvature reading (young_sensor = 'arc'; the drop's own curvature, no analytic
+  arc (D22)       the fixed-curvature reading (young_sensor = 'arc'; the drop's own curvature, no analytic
                   profile), averaged over the kept states of the last 20% (groove.py --keep-states), else the
                   final state's; its wall crossings give the contact errors and the centre judged there
 
@@ -76,8 +76,8 @@ def run_key(r) -> str:
     tau = r.get("young_integral_time", 0.0)
     return (f"{r['case']} delta {r['delta_theta_deg']:g} t {r['time']:.3f}" + ("" if v == "paper" else f" {v}")
             + ("" if mu == 0.1 else f" mu_l {mu:g}")
-            + ("" if not tau else f" D23 {tau:g} s / {r.get('young_integral_deadband', 0.0):g} deg")
-            + ("" if not r.get("young_line_friction") else f" D24 {r['young_line_friction']:g} Pa s")
+            + ("" if not tau else f" integral {tau:g} s / {r.get('young_integral_deadband', 0.0):g} deg")
+            + ("" if not r.get("young_line_friction") else f" friction {r['young_line_friction']:g} Pa s")
             + ("" if r.get("young_gain", 1.0) == 1.0 else f" gain {r['young_gain']:g}")
             + ("" if r.get("young_sensor", "fit") == "fit" else f" sensor {r['young_sensor']}")
             + ("" if r.get("virtual_line_anchor", "p") == "p" else f" anchor {r['virtual_line_anchor']}")
@@ -117,7 +117,7 @@ def analyse(folder: Path) -> dict:
 
 
 def arc_readings(folder: Path, scene, r, t_end):
-    """The D27 reading (left, right) over the kept states of the last 20% of the run (or the final state): its
+    """The D22 reading (left, right) over the kept states of the last 20% of the run (or the final state): its
     mean, min and max into r (theta_arc_{left,right}_mean_deg, theta_arc_min/max_deg, arc_states), and the
     targets by the well-conditioned readings (targets_near_met)."""
     from refsph.contact.measure import measure_contact_angles_curved
@@ -171,12 +171,12 @@ def row(r):
     if r.get("adjust_variant") != "young" and r.get("virtual_line_anchor", "p") == "p_wall":
         dt += ", line at p'"
     if r.get("adjust_variant") == "young":
-        dt = "D19 + D23 (none)" if r.get("young_integral_time", 0.0) > 0 else "D19 (none)"
+        dt = "D20 + D21 (none)" if r.get("young_integral_time", 0.0) > 0 else "D20 (none)"
         anchor = r.get("virtual_line_anchor", "p")
-        dt = (dt.replace(" (none)", "") + (" + D24" if r.get("young_line_friction") else "")
-              + (f", gain {r['young_gain']:g} (D26)" if r.get("young_gain", 1.0) != 1.0 else "")
-              + (", arc sensor (D27)" if r.get("young_sensor", "fit") == "arc" else "")
-              + {"p": "", "fit": " + D25", "p_wall": ", line at p'"}[anchor] + " (none)")
+        dt = (dt.replace(" (none)", "") + (" + D26" if r.get("young_line_friction") else "")
+              + (f", gain {r['young_gain']:g} (D28)" if r.get("young_gain", 1.0) != 1.0 else "")
+              + (", arc sensor (D22)" if r.get("young_sensor", "fit") == "arc" else "")
+              + {"p": "", "fit": " + D27", "p_wall": ", line at p'"}[anchor] + " (none)")
     return (f"| {r['case']} | {dt} | {r['time']:.4f} | {fmt(r, 't_eq', '{:.4f}')} | "
             f"{fmt(r, 'area_mm2', '{:.3f}')} | {fmt(r, 'x0_mm', '{:.3f}')} | {fmt(r, 'contact_err_left_dx')} / "
             f"{fmt(r, 'contact_err_right_dx')} | {fmt(r, 'theta_left_mean_deg', '{:.1f}')} / "
@@ -189,7 +189,7 @@ def row(r):
 
 NEAR_HEADER = ("| case | setting | t (s) | rotation d L / R (deg) | offset a L / R (dx) | wall turn (deg/dx) | "
                "theta model L / R (deg) | model err L / R | fit err L / R (final state) | model err, pairs < 1.5 dx | "
-               "arc (D27) L / R, last 20% mean (deg) | min-max | arc err L / R | arc contact err L / R (dx) | "
+               "arc (D22) L / R, last 20% mean (deg) | min-max | arc err L / R | arc contact err L / R (dx) | "
                "arc centre (dx) | targets (arc and model < 1.5 dx) |")
 
 

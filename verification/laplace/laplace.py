@@ -103,8 +103,8 @@ def main(argv=None):
     p.add_argument("--t-end", type=float, default=0.06)
     p.add_argument("--mu-l", type=float, default=0.1)
     p.add_argument("--integrator", default="kdk", choices=("kdk", "pc"))
-    p.add_argument("--no-correction", action="store_true", help="curvature at the particle (paper), not D7")
-    p.add_argument("--scheme", default="renormalised", choices=("paper", "renormalised"), help="Eq. 13 form (D8)")
+    p.add_argument("--no-correction", action="store_true", help="curvature at the particle (paper), not D8")
+    p.add_argument("--scheme", default="renormalised", choices=("paper", "renormalised"), help="Eq. 13 form (D9)")
     p.add_argument("--set", action="append", default=[], metavar="FIELD=VALUE",
                    help="override a scene field (as refsph run --set), e.g. c_l=5")
     p.add_argument("--out", default="logs/verification/laplace.jsonl")

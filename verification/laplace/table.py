@@ -60,10 +60,10 @@ def h_over_dx(r):
 
 def curvature_label(r):
     if r["scheme"] == "renormalised" and r["correction"]:
-        return "D7 + D8 (default)"
+        return "D8 + D9 (default)"
     if r["scheme"] == "paper" and not r["correction"]:
         return "Eq. 13 as printed"
-    return f"{r['scheme']}, D7 {r['correction']}"
+    return f"{r['scheme']}, D8 {r['correction']}"
 
 
 def main(argv):

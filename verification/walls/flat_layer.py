@@ -1,4 +1,4 @@
-"""A liquid layer at rest on the floor of the closed box (the test that separated the wall models, D15).
+"""A liquid layer at rest on the floor of the closed box (the test that separated the wall models, D12).
 
     python -m verification.walls.flat_layer --wall adami --nx 50 --t-end 0.01
     python -m verification.walls.flat_layer --wall summation --nx 50 --t-end 0.01

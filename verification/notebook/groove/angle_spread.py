@@ -1,7 +1,7 @@
 """How well is a groove drop's local angle measured? The fit's spread, and an estimate relative to the analytic
 profile (issue 4).
 
-The local angle of `groove.py` (and of the measured-angle force, D19) is a quadratic fitted to the interface
+The local angle of `groove.py` (and of the measured-angle force, D20) is a quadratic fitted to the interface
 points 1.5-6 dx from the wall, followed down to its crossing with the wall. The quadratic is extrapolated
 1.5 dx beyond its points, and the interface points are the midpoints of the liquid-gas pairs closer than
 1.5 dx. This script measures each final state (or the kept states of --times) in three ways:
@@ -19,7 +19,7 @@ points 1.5-6 dx from the wall, followed down to its crossing with the wall. The 
                     point turns its tangent by kappa_w per unit of arc; the crossing moves by a / sin theta)
   sens              kappa_w in deg per dx of contact-point motion: on the crest of the paper's tightest groove
                     (radius 3.3 dx) about 17, so that 3 deg there is 0.17 dx of contact point
-  arc (D27)         the fit with its curvature fixed to that of Pratt's circle through the side's points
+  arc (D22)         the fit with its curvature fixed to that of Pratt's circle through the side's points
                     1.5-12 dx from the wall (pairs < 1.5 dx; young_sensor = 'arc'): needs no analytic profile
 
     python -m verification.notebook.groove.angle_spread logs/verification/groove/RUN [more run folders] [--times T ...]
@@ -89,7 +89,7 @@ def row(name, t, a):
 
 HEADER = ("| run | t (s) | fit, pairs < 1.5 dx: L / R (deg) | < 1.7 dx | < 2.0 dx | rotation d, pairs < 1.5 dx "
           "(deg) | < 2.0 dx | offset a at the line (dx) | theta model L / R (deg) | sens (deg/dx) | "
-          "arc (D27) L / R (deg) |")
+          "arc (D22) L / R (deg) |")
 
 
 def main(argv=None):

@@ -1,6 +1,6 @@
-"""How much the groove drop's local angle depends on the fitting band (issue 4; a check on D19 and D23).
+"""How much the groove drop's local angle depends on the fitting band (issue 4; a check on D20 and D21).
 
-The measured-angle force (D19) and its integral (D23) drive the local fit of `contact.measure` with the band
+The measured-angle force (D20) and its integral (D21) drive the local fit of `contact.measure` with the band
 1.5-6 dx above the wall, the same band as `groove.py`'s comparison.  So that the comparison does not only
 read back what the force controls, this script measures each final state with several bands, and the
 analytic Young-Laplace drop of the same area with the same bands (its profile sampled at dx/2: the fit's own

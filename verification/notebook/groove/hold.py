@@ -10,7 +10,7 @@ largest block-mean error against theta_eq, and "held" when every block mean is w
         [--angles fit|force]
 
 --angles force takes the angles the adjusting force read in the run (adjust.csv, `theta_measured_deg`: the free
-fit with young_sensor = 'fit', the fixed-curvature reading of D27 with 'arc') instead of the history's free fit.
+fit with young_sensor = 'fit', the fixed-curvature reading of D22 with 'arc') instead of the history's free fit.
 """
 from __future__ import annotations
 

@@ -106,7 +106,7 @@ def main(argv=None):
         p.error(f"--t-end must be after the checkpoint's time {sim.time:.6f} s, got {a.t_end:g}")
     if a.kick and sim.scene.typing_samples > 1:
         p.error(f"--kick: the run averages Eq. 9 over typing_samples = {sim.scene.typing_samples} shifted typings "
-                f"(D28), whose changes this script does not follow; allowed with typing_samples = 1")
+                f"(D29), whose changes this script does not follow; allowed with typing_samples = 1")
     if a.kick and sim.scene.sigma > 0:
         from verification.sessile.sessile import shape_angles
         th = shape_angles(sim)[1]

@@ -7,7 +7,7 @@ the liquid and on the gas:
 
 - pressure (Eq. 7) and viscous (Eq. 8) pair forces, walls included (the viscous part is the pair force minus the
   pressure part);
-- surface tension (Eq. 9) and the adjusting force (Eq. 21 or D19), force per volume times the particle volume;
+- surface tension (Eq. 9) and the adjusting force (Eq. 21 or D20), force per volume times the particle volume;
 - gravity, m g.
 
 Over a window at rest the forces that feed the flow give positive mean power and the viscous force takes it
@@ -64,7 +64,7 @@ WHERE_BANDS = (0.0, 1.5, 3.0, 4.5, 6.0, 9.0, 12.0, 18.0, 24.0, 1e9)
 
 def where(sim, ev, acc, bands=WHERE_BANDS):
     """Add to `acc` (dict) this evaluation's power of Eq. 9 and of the pressure force on the liquid and the gas, by
-    band of height above the wall (dx), and the |gradC|-weighted sums of the curvature (Eq. 13 with D7) of the
+    band of height above the wall (dx), and the |gradC|-weighted sums of the curvature (Eq. 13 with D8) of the
     liquid particles that carry a normal: where along the interface the surface tension feeds the flow."""
     from refsph import LIQUID
     from verification.notebook.sessile.readings import liquid_interface

@@ -1,6 +1,6 @@
-"""The measured-angle force's angle readings at saved checkpoints of a flat-floor run (D19's free local fit and
-D27's fit with the curvature of the 1.5-12 dx arc), with the contact points p', the integral I of D23 and the
-offset of D29's typed lines, the curvature at the drop's foot in excess of hydrostatics, and the shape angles
+"""The measured-angle force's angle readings at saved checkpoints of a flat-floor run (D20's free local fit and
+D22's fit with the curvature of the 1.5-12 dx arc), with the contact points p', the integral I of D21 and the
+offset of D30's typed lines, the curvature at the drop's foot in excess of hydrostatics, and the shape angles
 (the cap angle from the top particle and from the interface's apex, and the circle fit).
 
 A long run's history (`sessile.py --tag`) samples the shape angles and the free local fit of
@@ -59,7 +59,7 @@ def readings(sim):
 def liquid_interface(sim, ev):
     """The liquid's interface particles at evaluation ev, as the foot excess and `power.py --where` weigh them:
     (height above the wall (m), mask of the liquid fluid particles that carry a normal, |gradC| (their weights),
-    curvature (Eq. 13 with D7)), each over the fluid particles."""
+    curvature (Eq. 13 with D8)), each over the fluid particles."""
     from refsph import LIQUID
     nf = sim.nf
     sel = (sim.fluid_props["phase"] == LIQUID) & ev.has_normal[:nf]
@@ -68,7 +68,7 @@ def liquid_interface(sim, ev):
 
 
 def foot_curvature_excess(sim, ev, foot=3.0):
-    """The curvature (Eq. 13 with D7) of the liquid's interface particles at the foot of the drop, within `foot` dx
+    """The curvature (Eq. 13 with D8) of the liquid's interface particles at the foot of the drop, within `foot` dx
     of the wall, in excess of hydrostatics (1/m): kappa_foot - kappa_up - (rho_l - rho_g) |g| (y_up - y_foot) /
     sigma, with |gradC|-weighted means over the foot and over the upper half of the drop (from max(foot, top/2)
     to the top; y the weighted mean heights).  0 for a drop at rest whose interface obeys Young-Laplace
@@ -88,8 +88,8 @@ def foot_curvature_excess(sim, ev, foot=3.0):
 
 
 def play_offsets(sim, order):
-    """D29: per side (order as `readings`), how far the typed line's wall point lies from the paper's line through
-    p (D17), along tau_w (m); +-typing_play dx: dragged, inside: held.  (nan, nan) without the play."""
+    """D30: per side (order as `readings`), how far the typed line's wall point lies from the paper's line through
+    p (D14), along tau_w (m); +-typing_play dx: dragged, inside: held.  (nan, nan) without the play."""
     from refsph.contact.virtual_interface import anchor_through_p
     s, lines = sim.scene, getattr(sim, "contact_lines", None) or []
     if s.typing_play <= 0 or len(lines) != len(sim.contacts):
@@ -136,8 +136,8 @@ def main(argv=None):
         print(f"sensor of the run's force: {sc.young_sensor} (young_integral_time {sc.young_integral_time:g} s)")
     else:                                   # the readings are then diagnostics only: the force reads no angle
         print(f"the run's force: adjust_variant {sc.adjust_variant!r}, which reads no angle (readings diagnostic)")
-    print("| t (s) | fit L / R (deg) | arc (D27) L / R (deg) | p' x L / R (dx from the first) | I L / R | "
-          "liquid volume / (N dx^2) | top (dx) | play offset L / R (dx, D29) | foot curvature excess (1/m) | "
+    print("| t (s) | fit L / R (deg) | arc (D22) L / R (deg) | p' x L / R (dx from the first) | I L / R | "
+          "liquid volume / (N dx^2) | top (dx) | play offset L / R (dx, D30) | foot curvature excess (1/m) | "
           "cap: top particle / interface apex, circle (deg) |")
     print("|---|---|---|---|---|---|---|---|---|---|")
     x0 = rows[0]["p_x"]
