@@ -3,7 +3,7 @@ rebuilds per 100 steps, median over timed steps after a warm-up, for the floor-l
 6k and 24k particles and the periodic square droplet at 80 x 80 (density ratio 1, a 0.3 x 0.3 lump in a
 1 x 1 box), with both integrators.
 
-    python verification/bench_step.py [--steps 100] [--warmup 20] [--quick] [--repeat 1] [--log-every 50]
+    python -m verification.bench_step [--steps 100] [--warmup 20] [--quick] [--repeat 1] [--log-every 50]
                                       [--no-recording | --recording-only]
 
 With --repeat R every case is measured R times, the repeats interleaved (each round runs every case once), and

@@ -18,7 +18,7 @@ groove_drop for the SPH drop's liquid area (buoyant density rho_l - rho_g, angle
                   (kappa_w the wall's convex curvature there; `wall_turn_deg_per_dx` = kappa_w dx in deg). The
                   local angle above extrapolates a free quadratic 1.5 dx down to the wall, and that reading moves
                   by several degrees with the pair radius of the interface points (`angle_spread.py`); this
-                  one takes the curvature from the analytic profile and fits only a line (RESULTS, round 21)
+                  one takes the curvature from the analytic profile and fits only a line
 
 Targets (issue): contact points within 1.5 dx, local angle within 3 deg, off-centre lump centred within 1 dx.
 A run also writes <out>/adjust.csv (per contact point: p', the measured angle, F and I of D20/D21) and, with
@@ -26,8 +26,8 @@ A run also writes <out>/adjust.csv (per contact point: p', the measured angle, F
 Writes <out>/groove_compare.json and <out>/groove_compare.png (particles, dummies by colour type, analytic
 profile, wall) and prints a markdown table row.
 
-    python verification/groove/groove.py verification/groove/cases/fig21_x0_1p5.toml --t-end 0.2
-    python verification/groove/groove.py verification/groove/cases/fig21_x0_1p5.toml --state logs/x/state.npz
+    python -m verification.groove.groove verification/groove/cases/fig21_x0_1p5.toml --t-end 0.2
+    python -m verification.groove.groove verification/groove/cases/fig21_x0_1p5.toml --state logs/x/state.npz
 """
 from __future__ import annotations
 

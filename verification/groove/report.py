@@ -12,7 +12,7 @@ scene), compares each final state with the analytic groove drop (`groove.compare
   contact err     distance of the final contact points from the analytic ones, in dx
 
 Targets (issue): contact points within 1.5 dx, local angle within 3 deg, off-centre lump centred within 1 dx.
-The first table judges the angle by the free local fit ("targets (fit)"); round 21 showed that reading's noise
+The first table judges the angle by the free local fit ("targets (fit)"); that reading's noise
 (+-4.8 deg on the exact crest profile with 0.05 dx of noise) exceeds the 3 deg it should decide. The second table
 ("Near the line") judges it by the two well-conditioned readings, which must both be within 3 deg:
 

@@ -21,7 +21,7 @@ crossing pairs, the chord's effective length); st_factor - 1 is the part the sur
 Also printed: radial profiles of the number density sum_j W_ij relative to the lattice value (a gap or a
 compressed layer at the interface shows there) and of the pressure (where the jump sits).
 
-    python verification/laplace/balance.py CHECKPOINT.npz
+    python -m verification.laplace.balance CHECKPOINT.npz
 """
 from __future__ import annotations
 

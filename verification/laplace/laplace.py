@@ -1,7 +1,7 @@
 """Laplace pressure of a 2D drop (paper section 2 core): a square lump relaxes to a circle at g = 0 in a
 periodic box; the measured pressure jump is compared with sigma/R, R = sqrt(area/pi).
 
-    python verification/laplace/laplace.py --ratio 1000 --r-dx 10 [--t-end 0.06] [--mu-l 0.1] [--no-correction]
+    python -m verification.laplace.laplace --ratio 1000 --r-dx 10 [--t-end 0.06] [--mu-l 0.1] [--no-correction]
 
 Pressure jump: mean pressure of the liquid particles closer than R - 3h to the drop centre minus that of the
 gas particles farther than R + 3h (minimum image), averaged over the last quarter of the run.  "At rest":

@@ -1,5 +1,5 @@
-"""Markdown tables of Laplace runs:  python verification/laplace/table.py [FILE.jsonl ...] [--balance]
-                                    [--balance-records verification/laplace/records/round16_balance.json ...]
+"""Markdown tables of Laplace runs:  python -m verification.laplace.table [FILE.jsonl ...] [--balance]
+                                    [--balance-records FILE.json ...]
 
 FILE defaults to logs/verification/laplace.jsonl.  With --balance, a second table joins each run that wrote a
 final checkpoint (`laplace.py --checkpoint X.npz`) with the force balance `balance.py X.npz --json

@@ -14,9 +14,9 @@ speed, background pressure, integrator, the size of the gas region (the box arou
 
 Usage (runs append to a JSON-lines file; --only splits the grid over processes):
 
-    python verification/pareto/pareto.py run [--only NAME,NAME] [--out logs/verification/pareto/pareto.jsonl] [--resume]
-    python verification/pareto/pareto.py time logs/verification/pareto/pareto.jsonl [--repeats 5]
-    python verification/pareto/pareto.py table logs/verification/pareto/pareto.jsonl [--png FILE]
+    python -m verification.pareto.pareto run [--only NAME,NAME] [--out logs/verification/pareto/pareto.jsonl] [--resume]
+    python -m verification.pareto.pareto time logs/verification/pareto/pareto.jsonl [--repeats 5]
+    python -m verification.pareto.pareto table logs/verification/pareto/pareto.jsonl [--png FILE]
 
 `adopt NAME RECORDS.jsonl` adds a finished sessile.py run with the same settings (e.g. the Fig. 13(b) run at
 100x50) as a grid point instead of running it again.  `time` re-times every run from its saved final state round-robin (each round one 50-step block of every run),

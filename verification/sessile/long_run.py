@@ -9,10 +9,10 @@ Reads the history CSV that `verification/sessile/sessile.py --tag TAG` writes (T
   hold        t_end / t_eq (target >= 10)
   drift       over [t_eq, t_end]: max - min of the cap angle and of the circle-fit angle, and the change of the
               local-fit angles L / R between the first and the last 10% of that window (means); in 20 ms blocks
-              the same for the cap angle from the interface's apex (histories since round 30)
+              the same for the cap angle from the interface's apex (histories that have that column)
   spurious    max |u| of all fluid and of the liquid over the last 10% of the run (m/s)
 
-    python verification/sessile/long_run.py logs/verification/long/long50_mu01_history.csv
+    python -m verification.sessile.long_run logs/verification/long/long50_mu01_history.csv
 """
 from __future__ import annotations
 
@@ -27,7 +27,7 @@ from verification.sessile.sessile import equilibrium_time  # noqa: E402
 
 MEASURES = (("cap", "theta_cap_deg"), ("circle", "theta_circle_deg"), ("local L", "theta_left_deg"),
             ("local R", "theta_right_deg"), ("cap (interface apex)", "theta_cap_interface_deg"))
-# the last: sessile.interface_cap_angle, in the histories written since round 30 (nan for older files)
+# the last: sessile.interface_cap_angle, (nan in histories without that column)
 
 
 def block_drift(t, v, block):

@@ -1,5 +1,5 @@
 """Plot a state.npz (particles by phase, dummies by colour type):
-    python verification/sessile/plot_state.py STATE OUT.png [--zoom X0 X1 Y0 Y1]   (zoom in mm)"""
+    python -m verification.sessile.plot_state STATE OUT.png [--zoom X0 X1 Y0 Y1]   (zoom in mm)"""
 import argparse
 import sys
 from pathlib import Path

@@ -3,7 +3,7 @@
 One case per call; results are appended as JSON lines (history of kinetic energy and contact angles, final
 angles, time to equilibrium, wall time) to --out.
 
-    python verification/sessile/sessile.py --theta 60 --delta 0 --nx 50 --t-end 0.08 [--g 0] [--variant scaled]
+    python -m verification.sessile.sessile --theta 60 --delta 0 --nx 50 --t-end 0.08 [--g 0] [--variant scaled]
 
 Time to equilibrium: the first time after which the kinetic energy stays below 1e-3 of its peak and the cap
 angle (from the drop's area and height) changes by less than 0.5 deg over the following 5 ms (None if not

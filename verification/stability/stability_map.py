@@ -9,8 +9,8 @@ dt collapse) and its kinetic energy stays below 0.1 x the initial surface-energy
 'unstable' when the solver stops it. Results are appended as JSON lines to --out (cases already there are
 skipped, so an interrupted map resumes); `--table` prints the markdown table and writes the PNG.
 
-    python verification/stability/stability_map.py --nx 50 --t-end 0.01
-    python verification/stability/stability_map.py --table
+    python -m verification.stability.stability_map --nx 50 --t-end 0.01
+    python -m verification.stability.stability_map --table
 """
 from __future__ import annotations
 
