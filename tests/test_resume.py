@@ -34,15 +34,15 @@ def walled_sessile(**kw):
 
 SCENES = {"periodic": periodic_drop(), "sessile-contact": walled_sessile(),
           "sessile-pc-dilts-adami": walled_sessile(integrator="pc", contact_detection="dilts", wall_pressure="adami"),
-          # D21: the integral of the measured-angle force is state that a checkpoint must carry
+          # D23: the integral of the measured-angle force is state that a checkpoint must carry
           "sessile-young-integral": walled_sessile(adjust_variant="young", young_integral_time=1e-5,
                                                    young_integral_window=90.0),
-          # D26 + D27 on a groove: the typed line starts at the last evaluation's fit crossing
+          # D24 + D25 on a groove: the typed line starts at the last evaluation's fit crossing
           "groove-young-fit-friction": builtin_scene("groove").replace(
               box_x=8e-3, box_y=3e-3, nx=80, lump_x=2.4e-3, lump_y=1.4e-3, groove_amplitude=0.5e-3,
               groove_wavelength=4e-3, skin=0.3, adjust_variant="young", young_integral_time=1e-5,
               young_integral_window=90.0, young_line_friction=0.3, virtual_line_anchor="fit"),
-          # D30: the typed lines of the last step are the anchors of the play
+          # D29: the typed lines of the last step are the anchors of the play
           "sessile-young-play": walled_sessile(adjust_variant="young", typing_play=0.5)}
 
 
