@@ -6,23 +6,23 @@ its outputs in the port layout, so that `refsph compare` can check it.  numpy is
 write the .npz files.
 
 Formulas (r_ij = r_i - r_j, q = |r_ij|/h, 2D):
-  kernel (section 2.2, D3): W = A (exp(-q^2) - e^-9 (10 - q^2)), A = 1/(pi h^2 (1 - 50.5 e^-9)),
-      grad_i W_ij = F r_ij with F = -(2/h^2) A (exp(-q^2) - e^-9); pairs with q^2 < 9 (1 - 1e-9) (D4)
+  kernel (section 2.2, D12): W = A (exp(-q^2) - e^-9 (10 - q^2)), A = 1/(pi h^2 (1 - 50.5 e^-9)),
+      grad_i W_ij = F r_ij with F = -(2/h^2) A (exp(-q^2) - e^-9); pairs with q^2 < 9 (1 - 1e-9) (D9)
   Eq. 6: rho_i = m_i sum_j W_ij (self term included), V_i = 1/sum_j W_ij
   Eq. 5: P = c^2 rho0/gamma ((rho/rho0)^gamma - 1) + P_b
-  summation wall (wall_pressure = "summation", the default, D12): n_w = sum_j W_wj over fluid and dummies (self
+  summation wall (wall_pressure = "summation", the default, D15): n_w = sum_j W_wj over fluid and dummies (self
       term included), P_w = B_w ((n_w/n0_w)^gamma_g - 1) + P_b with B_w = rho_g c_g^2/gamma_g and n0_w (the initial
       state's n_w) from input.npz, V_w = 1/n_w, ghost velocity as below; every fluid particle sees the same P_w
   Eq. 7: m_i du_i/dt = -sum_j (P_i V_i^2 + P_j V_j^2) grad_i W_ij
-  Eq. 8: + sum_j mu_ij (V_i^2 + V_j^2) (r_ij . grad_i W_ij)/(r^2 + eta^2) u_ij, eta^2 = 0.01 h^2 (D6)
-  Adami wall (wall_pressure = "adami", per phase D13): P_w = [sum_f P_f W + g . sum_f rho_f (r_w - r_f) W]/sum_f W,
-      V_w = 1/(lattice sum of W) (D18); ghost u_w = -sum_f u_f W/sum_f W (both wall models, no-slip)
+  Eq. 8: + sum_j mu_ij (V_i^2 + V_j^2) (r_ij . grad_i W_ij)/(r^2 + eta^2) u_ij, eta^2 = 0.01 h^2 (D3)
+  Adami wall (wall_pressure = "adami", per phase D14): P_w = [sum_f P_f W + g . sum_f rho_f (r_w - r_f) W]/sum_f W,
+      V_w = 1/(lattice sum of W) (D10); ghost u_w = -sum_f u_f W/sum_f W (both wall models, no-slip)
   Eqs. 10, 12: gradC_i = (1/V_i) sum_{j other colour} (V_i^2 + V_j^2) rho_i/(rho_i + rho_j) grad_i W_ij
-  Eq. 11: n = gradC/|gradC| on particles with an other-colour neighbour (D7)
+  Eq. 11: n = gradC/|gradC| on particles with an other-colour neighbour (D11)
   Eq. 13 (printed): kappa_i = -2 sum_j (n_i - phi_ij n_j) . grad_i W_ij V_j / sum_j |r_ij| |grad_i W_ij| V_j
-  D9 (solver default): kappa_i = sum_j V_j (phi_ij n_j - n_i) . (M_i^-1 grad_i W_ij), M_i = sum_j V_j r_ji (x) grad_i W_ij
+  D8 (solver default): kappa_i = sum_j V_j (phi_ij n_j - n_i) . (M_i^-1 grad_i W_ij), M_i = sum_j V_j r_ji (x) grad_i W_ij
       (sums over neighbours j with normals; phi = +1 same colour, -1 other)
-  D8 (solver default): frac_i = sum_{j other colour} W_ij V_j, d = h erfcinv(2 frac), kappa -> kappa/(1 + kappa d)
+  D7 (solver default): frac_i = sum_{j other colour} W_ij V_j, d = h erfcinv(2 frac), kappa -> kappa/(1 + kappa d)
   Eq. 9: f^S = -sigma kappa |gradC| n;  Eq. 21: f^a = -delta kappa |gradC| tau_w near each contact point
   Eqs. 15-17, KDK: dt = min(...);  u^{n+1/2} = u + dt/2 a;  x^{n+1} = x + dt u^{n+1/2};  u^{n+1} = u^{n+1/2} + dt/2 a^{n+1}
 """
@@ -160,7 +160,7 @@ def run_step(inp, scene, contact=None):
                 uw[ph][k] = [-su[ph][k][0] / sw[ph][k], -su[ph][k][1] / sw[ph][k]]
     noslip = sc["wall_slip"] == "no-slip"
 
-    # summation wall (D12): the dummies' own number density over fluid AND dummies, their own Tait law
+    # summation wall (D15): the dummies' own number density over fluid AND dummies, their own Tait law
     Pw = {LIQUID: [0.0] * nw, GAS: [0.0] * nw}
     if summation_wall:
         n_w = [kern.W(0.0)] * nw
@@ -192,14 +192,14 @@ def run_step(inp, scene, contact=None):
     Vw = 1.0 / lattice_sum(kern, dx) if nw else 0.0
     for k, c in enumerate(wall_colour):
         rho.append(sc["rho_l"] if c == LIQUID else (sc["rho_g"] if c == GAS else 0.0))
-        V.append(1.0 / n_w[k] if summation_wall else Vw)      # D12: V_w = 1/n_w; Adami: the lattice volume (D18)
+        V.append(1.0 / n_w[k] if summation_wall else Vw)      # D15: V_w = 1/n_w; Adami: the lattice volume (D10)
     out["density"] = dict(number_density=nsum, density=rho, volume=V)
 
     # pressure (Eq. 5)
     P = [csnd[i] ** 2 * rho0[i] / gam[i] * ((rho[i] / rho0[i]) ** gam[i] - 1.0) + p_b for i in range(nf)]
     out["pressure"] = dict(pressure=P)
 
-    # Adami wall (2012, per fluid phase, D13): extrapolated pressure
+    # Adami wall (2012, per fluid phase, D14): extrapolated pressure
     if nw and not summation_wall:
         num = {LIQUID: [0.0] * nw, GAS: [0.0] * nw}
         for (i, j, rx, ry, r2, W, F) in pairs:
@@ -220,7 +220,7 @@ def run_step(inp, scene, contact=None):
         if not noslip:
             del out["wall_extrapolation"]["ghost_liquid"], out["wall_extrapolation"]["ghost_gas"]
 
-    # surface tension (Eqs. 9-14, D8, D9, D7)
+    # surface tension (Eqs. 9-14, D7, D8, D11)
     colour = phase[:nf] + wall_colour
     allpairs = pairs + wpairs
     fs = [[0.0, 0.0] for _ in range(n)]
@@ -329,7 +329,7 @@ def run_step(inp, scene, contact=None):
 
 
 def curvature_loops(n, allpairs, has, nrm, colour, V, scheme):
-    """Eq. 13 as printed ('paper') or with the tensor normalisation (D9, 'renormalised'), over neighbours with
+    """Eq. 13 as printed ('paper') or with the tensor normalisation (D8, 'renormalised'), over neighbours with
     normals.  Each pair contributes to both particles: grad_i W_ij = F r_ij, grad_j W_ji = -F r_ij."""
     use = [p for p in allpairs if has[p[0]] and has[p[1]] and p[5] > 0]
     kappa = [0.0] * n

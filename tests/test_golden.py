@@ -122,7 +122,7 @@ def test_perturbation_tests_cover_every_wall_stage_array():
 
 
 def _brute_number_density(targets, sources, h, exclude_self):
-    """sum over sources of W(|t - s|) for each target (numpy, all pairs, kernel formula of D3, cutoff D4)."""
+    """sum over sources of W(|t - s|) for each target (numpy, all pairs, kernel formula of D12, cutoff D9)."""
     d2 = ((targets[:, None, :] - sources[None, :, :]) ** 2).sum(-1) / h ** 2
     A = 1.0 / (np.pi * h * h * (1.0 - 50.5 * np.exp(-9.0)))
     W = np.where(d2 < 9.0 * (1 - 1e-9), A * (np.exp(-d2) - np.exp(-9.0) * (10.0 - d2)), 0.0)
@@ -132,7 +132,7 @@ def _brute_number_density(targets, sources, h, exclude_self):
 
 
 def test_summation_wall_golden_follows_its_equations(gold):
-    """The summation-wall data (D12) of sessile-mid against its definitions, from the golden files alone: n0_w is
+    """The summation-wall data (D15) of sessile-mid against its definitions, from the golden files alone: n0_w is
     n_w of the scene's initial lattice, the static sum is over the other dummies, P_w the dummy Tait law, the
     dummy volumes 1/n_w, and dummies with no fluid neighbour sit exactly at n0_w and P_b."""
     case = CASE_BY_NAME["sessile-mid"]
@@ -445,7 +445,7 @@ def test_loop_port_with_the_wrong_wall_model_fails_at_the_wall(gold, tmp_path):
 
 
 def test_loop_paper_curvature_variant(tmp_path):
-    """Eq. 13 as printed (curvature_scheme = 'paper', no D8 correction): a case is one GoldenCase entry."""
+    """Eq. 13 as printed (curvature_scheme = 'paper', no D7 correction): a case is one GoldenCase entry."""
     base = CASE_BY_NAME["disk-periodic"]
     case = dataclasses.replace(base, name="disk-paper-eq13",
                                scene=base.scene.replace(curvature_scheme="paper", curvature_correction=False))
@@ -456,7 +456,7 @@ def test_loop_paper_curvature_variant(tmp_path):
     loops.write_port(loops.run_step(*_loop_inputs(g, case.name, c)), tmp_path / "p", case.name)
     res = compare(g, tmp_path / "p")
     assert all(r.ok for r in res), format_report(res)
-    # and the kit tells the schemes apart: the loops' D9 curvature against Eq. 13 golden data fails there first
+    # and the kit tells the schemes apart: the loops' D8 curvature against Eq. 13 golden data fails there first
     inp, sc, contact = _loop_inputs(g, case.name, c)
     loops.write_port(loops.run_step(inp, dict(sc, curvature_scheme="renormalised"), contact), tmp_path / "q", case.name)
     f = first_failure(compare(g, tmp_path / "q"))
@@ -494,7 +494,7 @@ def test_contact_stage_reads_interface_flags_in_the_current_order():
 
 
 def test_porting_md_documents_every_stage_and_array():
-    text = (Path(refsph.__file__).parent.parent / "PORTING.md").read_text()
+    text = (Path(refsph.__file__).parent.parent / "docs" / "porting.md").read_text()
     for st in (STAGE_BY_NAME["input"],) + STEP:
         assert f"`{st.name}`" in text, st.name
         for a in st.arrays:

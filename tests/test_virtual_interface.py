@@ -87,7 +87,7 @@ def test_eq19_sign():
 
 
 def test_kink_variant_removes_the_drops_own_curvature():
-    """D24: on an interface of constant curvature (no kink at p') Eq. 21 as printed pushes the contact line
+    """D16: on an interface of constant curvature (no kink at p') Eq. 21 as printed pushes the contact line
     inwards (-tau) by delta kappa |gradC|; the 'kink' variant, referred to the drop's own curvature measured on
     the ring r_v..2 r_v, gives no force; a kink (kappa below the drop's) gives a force along +tau (spreading)."""
     from refsph.contact.virtual_interface import ContactPoint, adjusting_force, drop_curvature_near
@@ -117,7 +117,7 @@ def test_kink_variant_removes_the_drops_own_curvature():
 @pytest.mark.parametrize("theta", [30.0, 60.0, 90.0, 120.0, 150.0])
 @pytest.mark.parametrize("side", [-1, 1])
 def test_anchor_through_p_puts_p_on_the_desired_line(theta, side):
-    """D14: the typing line passes through p itself (an interface point half a layer above the wall), meets the
+    """D17: the typing line passes through p itself (an interface point half a layer above the wall), meets the
     wall at p' + tau |p - p'| cot(theta), and equals the paper's line through p' at 90 deg."""
     from refsph.contact.virtual_interface import anchor_through_p
     up = np.array([0.0, 1.0])
@@ -147,7 +147,7 @@ def test_anchor_through_p_on_a_curve_stays_on_the_curve():
     assert np.dot(a.tangent, tan) > 0.99
 
 
-# --- variant 'young' (D20): Eq. 19 at the measured angle ---------------------------------------------------
+# --- variant 'young' (D19): Eq. 19 at the measured angle ---------------------------------------------------
 
 def _cap_points(theta_deg, R=25 * DX, n=400, xc=0.0):
     """Points on the circular cap of a drop with contact angle theta on the floor y = 0 (ring-sampled)."""
@@ -168,7 +168,7 @@ def test_contact_angles_at_measures_a_cap(theta):
 
 @pytest.mark.parametrize("theta", [40.0, 60.0, 90.0, 120.0, 140.0])
 def test_contact_angles_at_with_the_arc_sensor_d27_measures_a_cap(theta):
-    """D22 on a flat floor: the angle band's quadratic with the curvature of the side's points up to 12 dx
+    """D27 on a flat floor: the angle band's quadratic with the curvature of the side's points up to 12 dx
     (Pratt's circle: exact on the cap) reads the cap's angle within 0.3 deg, closer than the free fit's 1.5."""
     from refsph.contact.virtual_interface import contact_angles_at
     pts, half = _cap_points(theta)
@@ -212,7 +212,7 @@ def _two_line_cloud(seed, n=40):
 
 
 def test_young_integral_adds_sigma_i_to_the_force_along_tau():
-    """D21: with an integral I per contact point the spread force sums to sigma (cos theta_eq - cos theta + I)
+    """D23: with an integral I per contact point the spread force sums to sigma (cos theta_eq - cos theta + I)
     tau_w, and at theta = theta_eq it is sigma I alone."""
     from refsph.contact.virtual_interface import young_adjusting_force
     cs, x, liq, has, gmag, V = _two_line_cloud(4)
@@ -229,7 +229,7 @@ def test_young_integral_adds_sigma_i_to_the_force_along_tau():
 @settings(max_examples=40, deadline=None)
 @given(seed=st.integers(0, 2**31 - 1), zeta=st.floats(1e-3, 10.0), th=st.floats(30.0, 90.0))
 def test_young_line_friction_subtracts_zeta_u_and_only_dissipates(seed, zeta, th):
-    """D26: with friction zeta the force per contact point is sigma (cos theta_eq - cos theta) - zeta U, U the
+    """D24: with friction zeta the force per contact point is sigma (cos theta_eq - cos theta) - zeta U, U the
     members' |gradC| V-weighted mean velocity along tau_w; the friction part's power sum_i f_i . u_i V_i is
     -zeta U^2 (never positive); without velocities or with zeta = 0 the force is the frictionless one."""
     from refsph.contact.virtual_interface import young_adjusting_force
@@ -259,7 +259,7 @@ def test_young_line_friction_subtracts_zeta_u_and_only_dissipates(seed, zeta, th
 
 
 def test_young_gain_scales_the_eq19_part_only():
-    """D28: F = sigma (k (cos theta_eq - cos theta) + I); k = 0 leaves the integral alone, k = 1 is D20 + D21."""
+    """D26: F = sigma (k (cos theta_eq - cos theta) + I); k = 0 leaves the integral alone, k = 1 is D19 + D23."""
     from refsph.contact.virtual_interface import young_adjusting_force
     cs, x, liq, has, gmag, V = _two_line_cloud(8, 30)
     sigma, integral = 0.072, np.array([0.02, -0.01])
@@ -273,7 +273,7 @@ def test_young_gain_scales_the_eq19_part_only():
 
 
 def test_young_integral_step_integrates_clamps_and_holds_outside_its_window():
-    """D21: I_new = I + (cos theta_eq - cos theta) dt / tau_I inside the window, clamped to [-1, 1]; unchanged
+    """D23: I_new = I + (cos theta_eq - cos theta) dt / tau_I inside the window, clamped to [-1, 1]; unchanged
     outside the window and where theta is nan."""
     from refsph.contact.virtual_interface import young_integral_step
     I0 = np.array([0.0, 0.1, 0.2, 0.95, -0.3])
@@ -293,7 +293,7 @@ def test_young_integral_step_integrates_clamps_and_holds_outside_its_window():
 
 
 def test_carry_young_integral_matches_side_and_nearest_point():
-    """D21: a contact point keeps the integral of the previous one on its side within reach; a new one starts
+    """D23: a contact point keeps the integral of the previous one on its side within reach; a new one starts
     at 0; the order of the lists does not matter."""
     from refsph.contact.virtual_interface import carry_young_integral
     old = floor_contacts(-20 * DX, 20 * DX)
