@@ -147,16 +147,16 @@ def test_compare_reads_the_run_scripts_own_output(case, tmp_path, capsys):
 
 
 def test_integrators_compare_reads_the_scripts_json(tmp_path):
-    out = {"rows": [dict(case="floor lump 100x50", integrator="pc", status="stable", steps=14224, evaluations=28448,
-                         ke_end_over_peak=0.694, wall_time=1.0)]}
+    out = {"rows": [dict(case="floor lump 50x25", integrator="pc", status="stable", steps=7102, evaluations=14204,
+                         ke_end_over_peak=0.40, wall_time=1.0)]}
     f = tmp_path / "integrators.json"
     f.write_text(json.dumps(out))
     rows = compare("integrators").extract(f)
-    assert rows["floor lump 100x50 pc"]["evaluations_per_step"] == 2.0
+    assert rows["floor lump 50x25 pc"]["evaluations_per_step"] == 2.0
     ref = reference.load_reference("integrators")
-    one = {"rows": {"floor lump 100x50 pc": ref["rows"]["floor lump 100x50 pc"]}, "tolerance": ref["tolerance"]}
+    one = {"rows": {"floor lump 50x25 pc": ref["rows"]["floor lump 50x25 pc"]}, "tolerance": ref["tolerance"]}
     assert reference.compare_rows(rows, one)[1] == 0
-    out["rows"][0]["evaluations"] = 14224                          # one evaluation a step: not the pc integrator
+    out["rows"][0]["evaluations"] = 7102                           # one evaluation a step: not the pc integrator
     f.write_text(json.dumps(out))
     assert reference.compare_rows(compare("integrators").extract(f), one)[1] == 1
 
