@@ -9,7 +9,7 @@ dt floor) and keep its kinetic energy below KE_FACTOR times the energy it can re
 (surface energy of the initial lump, wetting energy the contact-angle method can release, gravitational
 energy above the floor, acoustic energy of the initial density deviations).  E_release is an upper bound of
 what the physics can turn into kinetic energy (factor 1); KE_FACTOR = 2 leaves room for the spurious
-currents of the h = dx lattice (README, known limitations) and still stops any blow-up.  The report of the
+currents of the h = dx lattice (docs/limitations.md) and still stops any blow-up.  The report of the
 marked group counts the scenes above factor 1.  The default run takes a small sample (few scenes, few
 steps); `pytest -m fuzz -s` runs many scenes for thousands of steps and prints the figures."""
 import math
