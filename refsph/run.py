@@ -52,7 +52,7 @@ def run(scene: Scene, out_dir: str | Path, t_end: float | None = None, steps: in
     if progress:
         print(f"refsph {__version__}: scene {scene.name!r} ({scene.kind}), {sim.nf} fluid + {sim.nw} dummy "
               f"particles, dx = {scene.dx:g} m", flush=True)
-        print("active stages: " + ", ".join(sim.active_stages), flush=True)
+        print("stages: " + " -> ".join(st.name for st in sim.stages), flush=True)
     status, reason = "completed", "reached t_end" if max_steps is None else "reached the step count"
     interrupted = {"flag": False}
 
@@ -65,7 +65,9 @@ def run(scene: Scene, out_dir: str | Path, t_end: float | None = None, steps: in
 
     def checkpoint():
         save_checkpoint(ckpt_path, sim, dict(t_end=t_end, max_steps=max_steps, limiting_dt_counts=crit_count,
-                                             wall_time=wall0 + time.perf_counter() - t0))
+                                             wall_time=wall0 + time.perf_counter() - t0, energy_budget=budget))
+    from .rest import check_energy, releasable_energy
+    budget = (resumed or {}).get("energy_budget") or releasable_energy(sim)
     rest = t_rest = None
     if scene.stop_at_rest:
         from .rest import RestMonitor
@@ -74,6 +76,8 @@ def run(scene: Scene, out_dir: str | Path, t_end: float | None = None, steps: in
         while sim.time < t_end * (1 - 1e-12) and (max_steps is None or sim.step_count < max_steps):
             sim.step()
             crit_count[sim.last_criterion] = crit_count.get(sim.last_criterion, 0) + 1
+            if sim.step_count % 10 == 0:
+                check_energy(sim, budget)
             if rec is not None:
                 rec.log_step()
             for ob in observers:
@@ -127,39 +131,55 @@ def run(scene: Scene, out_dir: str | Path, t_end: float | None = None, steps: in
         summary["resumed_from"] = dict(checkpoint=str(resume), step=step0)
     if ckpt_path.exists():
         summary["checkpoint"] = str(ckpt_path)     # the last one written (or the one resumed from)
+    if sim.walls is not None and sim.walls.curve.straight and (sim.fluid_props["phase"] == 1).any():
+        # the headline angle: the Young angle of the whole drop (same-area Young-Laplace fit with gravity)
+        from .contact.measure import young_angle
+        ya = young_angle(sim.x, sim.fluid_props["phase"], sim.walls.fluid_region[2], sim.dx, scene.sigma,
+                         scene.rho_l, scene.gravity)
+        summary["contact_angle_deg"] = ya["theta_deg"]
+        summary["contact_angle_method"] = ("Young angle: theta_eq of the same-area Young-Laplace drop with gravity "
+                                           "closest to the interface points")
+        summary["young_fit_rms_dx"] = ya["rms_dx"]
+        if ya["reason"]:
+            summary["contact_angle_reason"] = ya["reason"]
     if sim.contact_on:
-        from .contact.measure import measure_contact_angles
-        try:
-            m = measure_contact_angles(sim.x, sim.fluid_props["phase"], sim.walls.fluid_region[2], sim.h, sim.dx)
-            fin = lambda v: float(v) if np.isfinite(v) else None
-            summary["contact_angle_left_deg"], summary["contact_angle_right_deg"] = fin(m["left_deg"]), fin(m["right_deg"])
-            summary["contact_angle_method"] = m.get("method", "local") + " fit of the interface 1.5-6 dx above the wall"
-            c = measure_contact_angles(sim.x, sim.fluid_props["phase"], sim.walls.fluid_region[2], sim.h, sim.dx,
-                                       method="circle")
-            summary["contact_angle_circle_left_deg"] = fin(c["left_deg"])    # circle fit: small Bond number
-            summary["contact_angle_circle_right_deg"] = fin(c["right_deg"])
-        except (ValueError, IndexError, np.linalg.LinAlgError) as e:   # no drop on the floor any more
-            summary["contact_angle_left_deg"] = summary["contact_angle_right_deg"] = None
-            summary["contact_angle_error"] = str(e)
-        if sim.walls.curve is not None:       # curved floor: angles against the local wall tangent (section 4.3)
-            from .contact.measure import measure_contact_angles_curved
-            m = measure_contact_angles_curved(sim.x, sim.fluid_props["phase"], sim.walls.curve, sim.h, sim.dx)
-            fin_ = lambda v: float(v) if np.isfinite(v) else None
-            summary["contact_angle_left_deg"], summary["contact_angle_right_deg"] = fin_(m["left_deg"]), fin_(m["right_deg"])
-            summary["contact_angle_method"] = "local fit of the interface 1.5-6 dx from the curved wall, local tangent"
-            summary["contact_angle_circle_left_deg"] = summary["contact_angle_circle_right_deg"] = None
-            summary["contact_points_measured"] = [m["p_left"], m["p_right"]]
-            summary.pop("contact_angle_error", None)
+        summary.update(_local_angles(sim))
         summary["contact_points"] = [dict(side=c.side, drop=c.drop, p_wall=c.p_wall.tolist()) for c in sim.contacts]
     np.savez(out / "state.npz", **sim.state_arrays())
     (out / "summary.json").write_text(json.dumps(summary, indent=1, default=float))
     if rec is not None:
         rec.close(f"{status}: {reason}")
     if progress:
+        if summary.get("contact_angle_deg") is not None:
+            print(f"contact angle (Young angle of the drop): {summary['contact_angle_deg']:.2f} deg"
+                  + (f" (theta_eq {scene.theta_eq_deg:g})" if sim.contact_on else ""), flush=True)
         print(f"{status}: {reason}; {sim.step_count} steps, t = {sim.time:.5f} s, wall {wall:.1f} s; "
               f"wrote {out}/summary.json, state.npz" + (f", {rec_name}" if rec else ""), flush=True)
     summary["simulation"] = sim
     return summary
+
+
+def _local_angles(sim) -> dict:
+    """Diagnostics: the local fits of the interface 1.5-6 dx from the floor against the local wall tangent (and,
+    on a flat floor, the circle fit); an angle outside (0, 180) deg is written as null."""
+    from .contact.measure import measure_contact_angles, measure_contact_angles_curved
+
+    def fin(v):
+        return float(v) if np.isfinite(v) and 0.0 < v < 180.0 else None
+    out = {}
+    phase = sim.fluid_props["phase"]
+    try:
+        m = measure_contact_angles_curved(sim.x, phase, sim.walls.curve, sim.h, sim.dx)
+        out.update(contact_angle_local_left_deg=fin(m["left_deg"]), contact_angle_local_right_deg=fin(m["right_deg"]),
+                   contact_angle_local_method="local fit of the interface 1.5-6 dx from the floor, local tangent",
+                   contact_points_measured=[m["p_left"], m["p_right"]])
+        if sim.walls.curve.straight:
+            c = measure_contact_angles(sim.x, phase, sim.walls.fluid_region[2], sim.h, sim.dx, method="circle")
+            out.update(contact_angle_circle_left_deg=fin(c["left_deg"]), contact_angle_circle_right_deg=fin(c["right_deg"]))
+    except (ValueError, IndexError, np.linalg.LinAlgError) as e:   # no drop on the floor any more
+        out.update(contact_angle_local_left_deg=None, contact_angle_local_right_deg=None,
+                   contact_angle_local_error=str(e))
+    return out
 
 
 def _main_thread():
