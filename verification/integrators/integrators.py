@@ -3,6 +3,9 @@
   * Laplace drop: square lump relaxing at g = 0, density ratio 1000, R/dx = 10 (verification/laplace);
   * walled floor lump: the sessile scene (gravity, no-slip walls, contact angle off) at 50x25.
 
+Both with h = dx and (floor lump) 3 dummy layers, the method the reference was measured with (`OLD_DEFAULT` of
+verification/methods.py), not the `refsph` preset's h = 1.5 dx.
+
 For each: stable?, Laplace error, kinetic energy history (decay), wall time, force evaluations, us per
 particle-step.  Writes logs/verification/integrators.json and prints a table.
 
@@ -21,12 +24,14 @@ import numpy as np
 
 from verification.laplace.laplace import laplace_scene, run_case
 
+from refsph.scene import apply_overrides  # noqa: E402
 from refsph.scenes import builtin_scene  # noqa: E402
 from refsph.simulation import InstabilityError, Simulation  # noqa: E402
+from verification.methods import old_default  # noqa: E402
 
 
 def floor_case(integrator, t_end):
-    sc = builtin_scene("sessile").replace(integrator=integrator, contact_angle=False)
+    sc = old_default(apply_overrides(builtin_scene("sessile"), ["contact=none", f"numerics.integrator={integrator}"]))
     sim = Simulation(sc)
     t0 = time.perf_counter()
     hist = []
@@ -49,12 +54,12 @@ def floor_case(integrator, t_end):
                 x_final=sim.state_arrays()["positions"].tolist())
 
 
-def main():
-    p = argparse.ArgumentParser()
+def main(argv=None):
+    p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     p.add_argument("--t-laplace", type=float, default=0.03)
     p.add_argument("--t-floor", type=float, default=0.02)
     p.add_argument("--out", default="logs/verification/integrators.json")
-    a = p.parse_args()
+    a = p.parse_args(argv)
     rows = []
     for integ in ("kdk", "pc"):
         r = run_case(laplace_scene(1000.0, 10, integrator=integ), a.t_laplace)

@@ -75,7 +75,7 @@ def half_box_balance(arrays: dict, scene) -> dict:
     # equation-of-state jump, as laplace.py measures it
     r = np.hypot(d[:, 0], d[:, 1])
     P = arrays["pressure"]["pressure"][:nf]
-    h = scene.h_factor * scene.dx
+    h = scene.h
     core, far = liq & (r < R - 3 * h), (phase == GAS) & (r > R + 3 * h)
     dP_eos = float(P[core].mean() - P[far].mean())
     # virial coefficient of the particle arrangement: q_i = -(1/2) sum_j (V_i^2 + V_j^2) F_ij ry_ij^2 / V_i,

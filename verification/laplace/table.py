@@ -49,11 +49,12 @@ def parse(argv):
 
 
 def h_over_dx(r):
-    """The run's h/dx: its record's h_factor, else an h_factor= override, else the scene default 1."""
+    """The run's h/dx: its record's h_factor, else a numerics.h_factor= (or older h_factor=) override, else the
+    script's default 1."""
     if "h_factor" in r:
         return float(r["h_factor"])
     for o in r.get("overrides", []):
-        if o.replace(" ", "").startswith("h_factor="):
+        if o.replace(" ", "").startswith(("numerics.h_factor=", "h_factor=")):
             return float(o.split("=", 1)[1])
     return 1.0
 
@@ -61,7 +62,7 @@ def h_over_dx(r):
 def curvature_label(r):
     if r["scheme"] == "renormalised" and r["correction"]:
         return "D8 + D9 (default)"
-    if r["scheme"] == "paper" and not r["correction"]:
+    if r["scheme"] in ("printed", "paper") and not r["correction"]:      # "paper": its name in older records
         return "Eq. 13 as printed"
     return f"{r['scheme']}, D8 {r['correction']}"
 

@@ -6,8 +6,10 @@ Case: the sessile lump (2.6 x 1.3 mm, theta_eq = 60 deg, gravity) at a coarse re
 --t-end seconds. A case is 'stable' when it ends without an invariant violation (NaN, particle through a wall,
 dt collapse) and its kinetic energy stays below 0.1 x the initial surface-energy scale sigma x lump perimeter
 (the energy the drop can release; a relaxing drop peaks near 0.04 of it); 'noisy' when it ends but exceeds that;
-'unstable' when the solver stops it. Results are appended as JSON lines to --out (cases already there are
-skipped, so an interrupted map resumes); `--table` prints the markdown table and writes the PNG.
+'unstable' when the solver stops it. The method is the one the reference was measured with (`OLD_DEFAULT` of
+verification/methods.py: h = dx, 3 dummy layers, Eq. 21), with the grid point's numerics on top. Results are
+appended as JSON lines to --out (cases already there are skipped, so an interrupted map resumes); `--table`
+prints the markdown table and writes the PNG.
 
     python -m verification.stability.stability_map --nx 50 --t-end 0.01
     python -m verification.stability.stability_map --table
@@ -22,8 +24,10 @@ from pathlib import Path
 
 import numpy as np
 
+from refsph.scene import apply_overrides
 from refsph.scenes import builtin_scene
 from refsph.simulation import InstabilityError, Simulation
+from verification.methods import old_default
 
 RATIOS = (1, 100, 1000)
 CFL = (0.5, 1.0, 1.5, 2.0)           # CFL_c; CFL_s and CFL_mu scale with it (paper: 1, 0.5, 0.125)
@@ -33,8 +37,10 @@ DEFAULT = dict(cfl=1.0, c_l=10.0, p_b=0.1)
 
 
 def case_scene(ratio, cfl, c_l, p_b, nx):
-    return builtin_scene("sessile").replace(nx=nx, rho_g=1000.0 / ratio, cfl_c=cfl, cfl_s=0.5 * cfl,
-                                            cfl_mu=0.125 * cfl, c_l=c_l, background_pressure=p_b, check_every=1)
+    sc = old_default(builtin_scene("sessile")).replace(nx=nx, rho_g=1000.0 / ratio, check_every=1)
+    return apply_overrides(sc, [f"numerics.cfl_c={cfl!r}", f"numerics.cfl_s={0.5 * cfl!r}",
+                                f"numerics.cfl_mu={0.125 * cfl!r}", f"numerics.c_l={c_l!r}",
+                                f"numerics.background_pressure={p_b!r}"])
 
 
 def run_case(scene, t_end):

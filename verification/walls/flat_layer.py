@@ -6,7 +6,8 @@
 
 Layouts: 'floor' (layer filling the width of the 10 x 5 mm sessile box, 1.3 mm deep, resting on the floor),
 'floating' (a 4 x 2 mm slab across a closed 4 x 4 mm box, not touching floor or ceiling), 'periodic' (the same
-slab in a periodic box). sigma = 0, no contact-angle method. Prints max |u| per phase every --every seconds
+slab in a periodic box). sigma = 0, no contact-angle method, h = dx with 3 dummy layers (the method the
+reference was measured with; `--set numerics.h_factor=1.5 --set wall.layers=5` for the refsph preset's). Prints max |u| per phase every --every seconds
 with where the fastest liquid particle is, and a final line; a layer at rest must stay at rest.  Each run
 appends one JSON line to --out (the input of `python -m verification.walls.compare`).
 """
@@ -22,15 +23,19 @@ import numpy as np
 from refsph.scene import apply_overrides
 from refsph.scenes import builtin_scene
 from refsph.simulation import InstabilityError, Simulation
+from verification.methods import old_default
 
 
 def layer_scene(layout, wall, nx, gravity, perturbation, ratio, overrides=()):
+    """The layer with the method the reference was measured with (h = dx, 3 dummy layers: `OLD_DEFAULT`), no
+    contact model, `wall` the wall model; `overrides` as refsph run --set (numerics.h_factor=1.5, wall.layers=5)."""
     if layout == "floor":
-        s = builtin_scene("sessile").replace(contact_angle=False, sigma=0.0, lump_x=10e-3, nx=nx)
+        s = apply_overrides(builtin_scene("sessile"), ["contact=none"]).replace(sigma=0.0, lump_x=10e-3, nx=nx)
     else:
         s = builtin_scene("square-drop").replace(boundary="box" if layout == "floating" else "periodic",
                                                  lump_x=4e-3, lump_y=2e-3, sigma=0.0, nx=nx)
-    s = s.replace(wall_pressure=wall, gravity=gravity, perturbation=perturbation, rho_g=1000.0 / ratio)
+    s = old_default(s)
+    s = apply_overrides(s.replace(gravity=gravity, perturbation=perturbation, rho_g=1000.0 / ratio), [f"wall={wall}"])
     return apply_overrides(s, list(overrides))
 
 
@@ -66,10 +71,10 @@ def main(argv=None):
                       f"{(sim.x[k, 1] - top) / sc.dx:+.1f} dx from the surface)  gas {umax[0]:.4f} m/s", flush=True)
     except InstabilityError as e:
         status = f"unstable: {e}"
-    print(f"{a.layout} layer, {a.wall} wall, ratio {a.ratio:g}, nx {a.nx}, h {sc.h_factor:g} dx, g {a.gravity:g}, "
+    print(f"{a.layout} layer, {a.wall} wall, ratio {a.ratio:g}, nx {a.nx}, h {sc.numerics.h_factor:g} dx, g {a.gravity:g}, "
           f"perturbation {a.perturbation:g} dx: {status[:100]}; t = {sim.time * 1e3:.2f} ms, max|u| liquid "
           f"{umax[1]:.4f} gas {umax[0]:.4f} m/s, {sim.step_count} steps, {time.perf_counter() - t0:.0f} s")
-    rec = dict(layout=a.layout, wall=a.wall, ratio=a.ratio, nx=a.nx, h_factor=sc.h_factor, gravity=a.gravity,
+    rec = dict(layout=a.layout, wall=a.wall, ratio=a.ratio, nx=a.nx, h_factor=sc.numerics.h_factor, gravity=a.gravity,
                perturbation=a.perturbation, overrides=a.set, status=status.split(":")[0], t=sim.time,
                t_end=a.t_end, u_max_liquid=umax[1], u_max_gas=umax[0], steps=sim.step_count)
     Path(a.out).parent.mkdir(parents=True, exist_ok=True)
