@@ -1,8 +1,8 @@
 """Run time against error for the sessile drop (shape-validation issue, item 4; paper Fig. 13 case).
 
 The 60 deg drop with gravity (2.6 x 1.3 mm lump, capillary length 2.7 mm) as a static run (mu_l = 0.1 Pa s,
-h = 1.5 dx, 5 layers, delta_theta = -13: the Fig. 13(b) settings), varied one choice at a time from a base
-point: resolution, time-step factors (CFL_c, CFL_s, CFL_mu of Eqs. 15-17 scaled together), liquid sound
+h = 1.5 dx, 5 layers, delta_theta = -13 and the paper's Eq. 21, the method of `verification.sessile.sessile`:
+the Fig. 13(b) settings), varied one choice at a time from a base point: resolution, time-step factors (CFL_c, CFL_s, CFL_mu of Eqs. 15-17 scaled together), liquid sound
 speed, background pressure, integrator, the size of the gas region (the box around the drop).  Per run:
 
   cost     steps x median wall time per step, the median over `--repeats` timed blocks of 50 steps taken
@@ -42,10 +42,11 @@ ROOT = Path(__file__).resolve().parents[2]
 from refsph.scene import apply_overrides  # noqa: E402
 from verification.sessile.sessile import run_case, sessile_scene  # noqa: E402
 from verification.sessile.shape import compare_state  # noqa: E402
+from verification.methods import new_assignments  # noqa: E402
 
 THETA, DELTA, T_END = 60.0, -13.0, 0.06
-BASE = ["mu_l=0.1", "h_factor=1.5", "wall_layers=5"]
-CFL = dict(cfl_c=1.0, cfl_s=0.5, cfl_mu=0.125)
+BASE = ["mu_l=0.1", "numerics.h_factor=1.5", "wall.layers=5"]
+CFL = {"numerics.cfl_c": 1.0, "numerics.cfl_s": 0.5, "numerics.cfl_mu": 0.125}
 
 
 def cfl(f):
@@ -57,18 +58,18 @@ GRID = {
     "base 50x25": (50, []),
     "cfl x0.5": (50, cfl(0.5)),
     "cfl x1.5": (50, cfl(1.5)),
-    "c_l 5": (50, ["c_l=5"]),
-    "c_l 20": (50, ["c_l=20"]),
-    "P_b 0.02": (50, ["background_pressure=0.02"]),
-    "P_b 0.3": (50, ["background_pressure=0.3"]),
-    "pc integrator": (50, ["integrator=pc"]),
+    "c_l 5": (50, ["numerics.c_l=5"]),
+    "c_l 20": (50, ["numerics.c_l=20"]),
+    "P_b 0.02": (50, ["numerics.background_pressure=0.02"]),
+    "P_b 0.3": (50, ["numerics.background_pressure=0.3"]),
+    "pc integrator": (50, ["numerics.integrator=pc"]),
     "gas box 6x3 mm": (50, ["box_x=6e-3", "box_y=3e-3"]),
     "gas box 6x3 mm + cfl x1.5": (50, ["box_x=6e-3", "box_y=3e-3"] + cfl(1.5)),
     "base 100x50": (100, []),
     "base 200x100": (200, []),
     "gas box 6x3 mm 100x50": (100, ["box_x=6e-3", "box_y=3e-3"]),
     "gas box 6x3 mm 200x100": (200, ["box_x=6e-3", "box_y=3e-3"]),
-    "c_l 5 100x50": (100, ["c_l=5"]),
+    "c_l 5 100x50": (100, ["numerics.c_l=5"]),
 }
 
 
@@ -175,7 +176,7 @@ def adopt(name, record_jsonl, out):
     for line in open(record_jsonl):
         r = json.loads(line)
         if (r["theta_eq"], r["delta"], r["nx"], r["gravity"]) == (THETA, DELTA, sc.nx, 9.81) \
-                and sorted(r["overrides"]) == sorted(ov) and abs(r["sim_time"] - T_END) < 1e-3 and "state" in r:
+                and sorted(new_assignments(r["overrides"])) == sorted(ov) and abs(r["sim_time"] - T_END) < 1e-3 and "state" in r:
             break
     else:
         raise SystemExit(f"{record_jsonl}: no run with the settings of {name!r} ({ov}, t_end {T_END})")

@@ -5,6 +5,10 @@ angles, time to equilibrium, wall time) to --out.
 
     python -m verification.sessile.sessile --theta 60 --delta 0 --nx 50 --t-end 0.08 [--g 0] [--variant scaled]
 
+The method is the one the reference drops were measured with: the paper's adjusting force Eq. 21 with the
+desired line through p, on `OLD_DEFAULT` of verification/methods.py (h = dx, 3 dummy layers; the Fig. 13-15
+runs add --set numerics.h_factor=1.5 --set wall.layers=5); --preset NAME starts from a preset instead.
+
 Time to equilibrium: the first time after which the kinetic energy stays below 1e-3 of its peak and the cap
 angle (from the drop's area and height) changes by less than 0.5 deg over the following 5 ms (None if not
 reached).
@@ -24,12 +28,18 @@ ROOT = Path(__file__).resolve().parents[2]
 from refsph import LIQUID
 from refsph.contact.measure import measure_contact_angles
 from refsph.scenes import builtin_scene
+from refsph.scene import apply_overrides
 from refsph.simulation import InstabilityError, Simulation
 from refsph.rest import equilibrium_time as rest_time
+from verification.methods import old_default
 
 
-def sessile_scene(theta, delta=0.0, nx=50, gravity=9.81, **kw):
-    return builtin_scene("sessile").replace(nx=nx, theta_eq_deg=theta, delta_theta_deg=delta, gravity=gravity, **kw)
+def sessile_scene(theta, delta=0.0, nx=50, gravity=9.81, preset=None, **kw):
+    """The sessile drop with theta_eq = theta, delta_theta = delta (Eq. 27) and the method of `OLD_DEFAULT`
+    (Eq. 21, h = dx, 3 dummy layers), or of the preset named `preset`; kw: case fields."""
+    sc = builtin_scene("sessile", preset) if preset else old_default(builtin_scene("sessile"))
+    sc = sc.replace(nx=nx, theta_eq_deg=theta, gravity=gravity, **kw)
+    return apply_overrides(sc, [f"contact.delta_theta_deg={float(delta)!r}"]) if sc.method.contact else sc
 
 
 def angles(sim):
@@ -146,8 +156,9 @@ def run_case(scene, t_end, samples=200, history_csv=None, checkpoint=None, check
     cap_i_mean = float(np.nanmean(cap_i)) if len(cap_i) and np.isfinite(cap_i).any() else float("nan")
     liq = sim.fluid_props["phase"] == LIQUID
     xl = sim.x[liq]
-    return dict(theta_eq=scene.theta_eq_deg, delta=scene.delta_theta_deg, nx=scene.nx, gravity=scene.gravity,
-                variant=scene.adjust_variant if hasattr(scene, "adjust_variant") else "paper",
+    c = scene.method.contact
+    return dict(theta_eq=scene.theta_eq_deg, delta=c.delta_theta_deg if c else 0.0, nx=scene.nx,
+                gravity=scene.gravity, variant=(c.adjust.kind if c and c.adjust else "none") if c else "no contact model",
                 status=status, steps=sim.step_count, sim_time=sim.time, wall_time=wall,
                 theta_left=tl, theta_right=tr, err_left=tl - scene.theta_eq_deg, err_right=tr - scene.theta_eq_deg,
                 asym=tl - tr, t_equilibrium=equilibrium_time(hist),
@@ -155,8 +166,7 @@ def run_case(scene, t_end, samples=200, history_csv=None, checkpoint=None, check
                 height=float(xl[:, 1].max() + 0.5 * scene.dx),
                 theta_cap=shape_angles(sim)[0],
                 theta_cap_mean=cap_mean, theta_circle_mean=circle_mean, theta_cap_interface_mean=cap_i_mean,
-                h_factor=scene.h_factor,
-                wall_layers=scene.wall_layers, mu_l=scene.mu_l,
+                h_factor=scene.numerics.h_factor, wall_layers=scene.method.wall.layers, mu_l=scene.mu_l,
                 history=hist.tolist(),
                 liquid_positions=xl.tolist()), sim
 
@@ -168,7 +178,10 @@ def main(argv=None):
     p.add_argument("--nx", type=int, default=50)
     p.add_argument("--g", type=float, default=9.81)
     p.add_argument("--t-end", type=float, default=0.08)
-    p.add_argument("--set", action="append", default=[], metavar="FIELD=VALUE")
+    p.add_argument("--preset", default=None, help="start from this method preset (paper, refsph) instead of the "
+                   "method of the reference drops (Eq. 21, h = dx, 3 dummy layers)")
+    p.add_argument("--set", action="append", default=[], metavar="FIELD=VALUE",
+                   help="as refsph run --set, e.g. numerics.h_factor=1.5, wall.layers=5, mu_l=0.1")
     p.add_argument("--out", default="logs/verification/sessile.jsonl")
     p.add_argument("--tag", default=None, help="also write OUT_DIR/TAG_history.csv (as it runs) and "
                    "OUT_DIR/TAG_state.npz (the final state, format of state.npz)")
@@ -183,13 +196,12 @@ def main(argv=None):
         p.error("--checkpoint-every and --resume need --tag")
     if a.samples < 1:
         p.error(f"--samples must be >= 1, got {a.samples}")
-    from refsph.scene import apply_overrides
-    sc = apply_overrides(sessile_scene(a.theta, a.delta, a.nx, a.g), a.set)
+    sc = apply_overrides(sessile_scene(a.theta, a.delta, a.nx, a.g, preset=a.preset), a.set)
     stem = Path(a.out).parent / a.tag if a.tag else None
     ckpt = f"{stem}_checkpoint.npz" if (a.checkpoint_every or a.resume) else None
     r, sim = run_case(sc, a.t_end, samples=a.samples, history_csv=None if stem is None else f"{stem}_history.csv",
                       checkpoint=ckpt, checkpoint_every=a.checkpoint_every or 5000, resume=a.resume)
-    r["overrides"] = a.set
+    r["overrides"], r["preset"] = a.set, a.preset
     if stem is not None:
         np.savez(f"{stem}_state.npz", **sim.state_arrays())
         r["state"] = f"{stem}_state.npz"

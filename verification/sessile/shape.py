@@ -32,6 +32,7 @@ from refsph.contact.measure import (contact_guesses, interface_points, measure_c
 from refsph.neighbours import find_pairs  # noqa: E402
 from refsph.scene import apply_overrides  # noqa: E402
 from verification.analytic.young_laplace import circular_cap, sessile_drop  # noqa: E402
+from verification.methods import new_assignments  # noqa: E402
 from verification.reference import write_rows  # noqa: E402
 from verification.sessile.sessile import cap_angle_deg, sessile_scene  # noqa: E402
 
@@ -66,9 +67,11 @@ def compare_state(scene, positions, phase):
 
 
 def run_key(c):
-    """Name of a compared run in the reference file: resolution, angles, gravity, end time, overrides."""
+    """Name of a compared run in the reference file: resolution, angles, gravity, end time, overrides (and the
+    preset the run started from, if any)."""
+    extra = sorted(c["overrides"]) + ([f"preset {c['preset']}"] if c.get("preset") else [])
     return (f"nx {c['nx']} theta {c['theta_eq']:g} delta {c['delta']:g} g {c['gravity']:g} t {c['t']:.3f} "
-            f"{' '.join(sorted(c['overrides']))}")
+            f"{' '.join(extra)}")
 
 
 def main(argv=None):
@@ -85,11 +88,13 @@ def main(argv=None):
             r = json.loads(line)
             if "state" not in r or not Path(r["state"]).exists():
                 continue
-            sc = apply_overrides(sessile_scene(r["theta_eq"], r["delta"], r["nx"], r["gravity"]), r["overrides"])
+            ov = new_assignments(r["overrides"])            # records of older runs carry the old field names
+            sc = apply_overrides(sessile_scene(r["theta_eq"], r["delta"], r["nx"], r["gravity"],
+                                               preset=r.get("preset")), ov)
             st = np.load(r["state"])
             cmp_, ref, pts = compare_state(sc, st["positions"], st["phase"])
             cmp_.update(theta_eq=r["theta_eq"], delta=r["delta"], nx=r["nx"], gravity=r["gravity"],
-                        t=float(st["time"]), status=r["status"][:30], overrides=r["overrides"], dx=sc.dx,
+                        t=float(st["time"]), status=r["status"][:30], overrides=ov, preset=r.get("preset"), dx=sc.dx,
                         t_eq=r.get("t_equilibrium"), cap=r.get("theta_cap_mean", float("nan")),
                         ref_cap=cap_angle_deg(cmp_["area_mm2"] * 1e-6, ref["height"]))
             rows.append((cmp_, ref, pts, st))
