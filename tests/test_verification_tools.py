@@ -342,12 +342,13 @@ def test_groove_report_arc_readings_average_the_kept_states_of_the_last_fifth_on
     a = np.radians(8.0)
     rot = c + (x - c) @ np.array([[np.cos(a), np.sin(a)], [-np.sin(a), np.cos(a)]])
     shifted = x + np.array([0.3 * dx, 0.0])
+    band = scene.method.contact.adjust.curvature_band            # the measured-angle force's (refsph preset)
     (tmp_path / "states").mkdir()
     kept = {}
     for t_ms, pos in ((20.0, rot), (60.0, rot), (80.0, x), (100.0, shifted)):
         np.savez(tmp_path / "states" / f"state_{t_ms:08.4f}ms.npz", positions=pos, phase=ph)
         if t_ms >= 80.0:
-            m = measure_contact_angles_curved(pos, ph, curve, scene.h, dx, curvature_band=scene.young_curvature_band)
+            m = measure_contact_angles_curved(pos, ph, curve, scene.h, dx, curvature_band=band)
             kept[t_ms] = (m["left_deg"], m["right_deg"])
     r = {}
     arc_readings(tmp_path, scene, r, 0.1)
@@ -356,7 +357,7 @@ def test_groove_report_arc_readings_average_the_kept_states_of_the_last_fifth_on
     assert np.isclose(r["theta_arc_left_mean_deg"], v[:, 0].mean())
     assert np.isclose(r["theta_arc_right_mean_deg"], v[:, 1].mean())
     assert r["theta_arc_min_deg"] == v.min() and r["theta_arc_max_deg"] == v.max()
-    early = measure_contact_angles_curved(rot, ph, curve, scene.h, dx, curvature_band=scene.young_curvature_band)
+    early = measure_contact_angles_curved(rot, ph, curve, scene.h, dx, curvature_band=band)
     assert abs(early["left_deg"] - v[0, 0]) > 3.0 and abs(early["right_deg"] - v[0, 1]) > 3.0
     assert "targets_near_met" not in r                  # no comparison in r: no verdict
 

@@ -45,8 +45,7 @@ from refsph.contact.measure import (distance_to_polyline, interface_points, meas
                                     points_in_polygon)
 from refsph.neighbours import find_pairs  # noqa: E402
 from refsph.scene import apply_overrides  # noqa: E402
-from refsph.scenes import load_toml  # noqa: E402
-from refsph.scenes import builtin_scene, groove_walls  # noqa: E402
+from refsph.scenes import builtin_scene, groove_walls, load_toml  # noqa: E402
 from refsph.walls import project_on_curve  # noqa: E402
 from verification.analytic.young_laplace import groove_drop  # noqa: E402
 
@@ -55,6 +54,15 @@ TARGET_CONTACT_DX, TARGET_ANGLE_DEG, TARGET_CENTRE_DX = 1.5, 3.0, 1.0
 
 def load_scene(arg):
     return load_toml(arg) if arg.endswith(".toml") else builtin_scene(arg)
+
+
+def curvature_band(scene) -> float:
+    """Upper edge (dx) of the band whose curvature the arc reading (D22) uses: the measured-angle force's own,
+    else that model's default."""
+    from refsph.method import MeasuredAngleForce
+    c = scene.method.contact
+    a = c.adjust if c is not None else None
+    return a.curvature_band if isinstance(a, MeasuredAngleForce) else MeasuredAngleForce().curvature_band
 
 
 def profile_relative(points, prof, dx, curve, band=(1.5, 6.0), s_max=10.0):
@@ -159,7 +167,7 @@ def compare(scene, positions, phase, wall_positions=None, wall_colour=None):
     out.update(theta_model_dx_left_deg=model2[0], theta_model_dx_right_deg=model2[1],
                line_offset_dx_left_dx=rel2[0][1], line_offset_dx_right_dx=rel2[1][1])
     # the fixed-curvature reading of D22 (the drop's own curvature, no analytic profile) and its wall crossings
-    arc = measure_contact_angles_curved(positions, phase, curve, h, dx, curvature_band=scene.young_curvature_band)
+    arc = measure_contact_angles_curved(positions, phase, curve, h, dx, curvature_band=curvature_band(scene))
     ql, qr = np.array(arc["p_left"]), np.array(arc["p_right"])
     out.update(theta_arc_left_deg=arc["left_deg"], theta_arc_right_deg=arc["right_deg"],
                contact_err_arc_left_dx=float(np.linalg.norm(ql - np.array([xc - x0, yc])) / dx),
@@ -221,11 +229,11 @@ class History:
 
     def _adjust_rows(self, sim):
         """One row per contact point to out/adjust.csv: p', the measured angle the measured-angle force used
-        (D20), that force F (N/m) and the integral I of D21 (nan where the variant does not use them)."""
+        (D20), that force F (N/m) and the integral I of D21 (nan where the contact model does not use them)."""
         ev = getattr(sim, "last_eval", None)
-        extra = ev.extra if ev is not None else {}
-        th = extra.get("adjust_theta_measured")
-        fo = extra.get("adjust_young_force")
+        adj = ev.out.get("adjusting_force", {}) if ev is not None else {}
+        th = adj.get("theta_measured")
+        fo = adj.get("young_force")
         integral = getattr(sim, "young_integral", None)
         rows = []
         for k, c in enumerate(sim.contacts or []):

@@ -19,7 +19,7 @@ The first table judges the angle by the free local fit ("targets (fit)"); that r
   theta model     the near-line model of the final state (the interface against the analytic profile rotated
                   by d and shifted by a, `groove.profile_relative`), on the profile's interface points (pairs
                   < 1.5 h) and on those of contact.measure (pairs < 1.5 dx); the second is judged
-  arc (D22)       the fixed-curvature reading (young_sensor = 'arc'; the drop's own curvature, no analytic
+  arc (D22)       the fixed-curvature reading (contact.adjust.sensor = 'arc'; the drop's own curvature, no analytic
                   profile), averaged over the kept states of the last 20% (groove.py --keep-states), else the
                   final state's; its wall crossings give the contact errors and the centre judged there
 
@@ -41,10 +41,13 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[2]
 
 from refsph import WALL  # noqa: E402
+from refsph.method import Eq21, MeasuredAngleForce  # noqa: E402
 from refsph.scene import Scene  # noqa: E402
 from refsph.rest import equilibrium_time as rest_time  # noqa: E402
+from verification.methods import scene_from_dict  # noqa: E402
 from verification.reference import write_rows  # noqa: E402
-from verification.groove.groove import TARGET_ANGLE_DEG, TARGET_CENTRE_DX, TARGET_CONTACT_DX, compare  # noqa: E402
+from verification.groove.groove import (TARGET_ANGLE_DEG, TARGET_CENTRE_DX, TARGET_CONTACT_DX, compare,  # noqa: E402
+                                       curvature_band)
 
 DRIFT_KEYS = ("contact_err_left_dx", "contact_err_right_dx", "theta_left_mean_deg", "theta_right_mean_deg",
               "profile_rms_dx", "centre_offset_dx", "theta_model_left_deg", "theta_model_right_deg",
@@ -57,7 +60,7 @@ def load_scene(folder: Path) -> Scene:
         f = folder / name
         if f.exists():
             d = json.loads(f.read_text())
-            return Scene(**(d["scene"] if name == "summary.json" else d))
+            return scene_from_dict(d["scene"] if name == "summary.json" else d)     # either scene form
     raise FileNotFoundError(f"{folder}: no scene.json or summary.json")
 
 
@@ -67,24 +70,37 @@ def equilibrium_time(h, dx, ke_frac=1e-3, dmove=0.5, window=5e-3):
                      allow_nan=False)
 
 
+def method_fields(scene: Scene) -> dict:
+    """The contact-model settings of a run that its reference key and table row name: adjust ('eq21',
+    'measured-angle' or 'none': no adjusting force, as Eq. 21 with delta = 0), delta (Eq. 21's, in sigma),
+    integral_time, integral_deadband, sensor (measured-angle force), anchor, delta_theta_deg."""
+    c = scene.method.contact
+    a = c.adjust if c is not None else None
+    d = dict(adjust="none" if a is None or (isinstance(a, Eq21) and a.delta == 0) else a.kind,
+             delta=a.delta if isinstance(a, Eq21) else 1.0, anchor=c.anchor if c is not None else "p",
+             delta_theta_deg=c.delta_theta_deg if c is not None else 0.0)
+    if isinstance(a, MeasuredAngleForce):
+        d.update(integral_time=a.integral_time, integral_deadband=a.integral_deadband, sensor=a.sensor)
+    return d
+
+
 def run_key(r) -> str:
     """The reference entry of a run: case, delta_theta, end time (a run extended with --resume is another) and
-    the adjusting-force variant when it is not the paper's, the liquid viscosity when it is not 0.1 Pa s, the
-    box when it is neither the 7.3 mm nor the 12 mm one (the settings of RESULTS' groove runs)."""
-    v = r.get("adjust_variant", "paper")
+    the adjusting force when it is not the paper's Eq. 21 ("young": the measured-angle force; "no adjusting
+    force"), the liquid viscosity when it is not 0.1 Pa s, the box when it is neither the 7.3 mm nor the 12 mm
+    one (the settings of RESULTS' groove runs)."""
+    v = r.get("adjust", "eq21")
     mu = r.get("mu_l", 0.1)
-    tau = r.get("young_integral_time", 0.0)
-    return (f"{r['case']} delta {r['delta_theta_deg']:g} t {r['time']:.3f}" + ("" if v == "paper" else f" {v}")
+    tau = r.get("integral_time", 0.0)
+    return (f"{r['case']} delta {r['delta_theta_deg']:g} t {r['time']:.3f}" + (" young" if v == "measured-angle" else "")
             + ("" if mu == 0.1 else f" mu_l {mu:g}")
-            + ("" if not tau else f" integral {tau:g} s / {r.get('young_integral_deadband', 0.0):g} deg")
-            + ("" if not r.get("young_line_friction") else f" friction {r['young_line_friction']:g} Pa s")
-            + ("" if r.get("young_gain", 1.0) == 1.0 else f" gain {r['young_gain']:g}")
-            + ("" if r.get("young_sensor", "fit") == "fit" else f" sensor {r['young_sensor']}")
-            + ("" if r.get("virtual_line_anchor", "p") == "p" else f" anchor {r['virtual_line_anchor']}")
+            + ("" if not tau else f" integral {tau:g} s / {r.get('integral_deadband', 0.0):g} deg")
+            + ("" if r.get("sensor", "fit") == "fit" else f" sensor {r['sensor']}")
+            + ("" if r.get("anchor", "p") == "p" else f" anchor {r['anchor']}")
             + ("" if r.get("nx", 73) in (73, 120, 200) else f" nx {r['nx']}")
             + ("" if r.get("box_x", 7.3e-3) in (7.3e-3, 12e-3)
                else f" box {r['box_x'] * 1e3:g} x {r.get('box_y', 0.0) * 1e3:g} mm")
-            + (" no adjusting force" if v == "paper" and r.get("adjust_delta", 1.0) == 0 else ""))
+            + (" no adjusting force" if v == "none" else ""))
 
 
 def analyse(folder: Path) -> dict:
@@ -99,11 +115,7 @@ def analyse(folder: Path) -> dict:
              t_eq=equilibrium_time(h, scene.dx), ke_end=float(h[-1, 1]), ke_peak=float(np.nanmax(h[:, 1])),
              theta_left_mean_deg=float(np.nanmean(last[:, 2])), theta_right_mean_deg=float(np.nanmean(last[:, 3])),
              theta_min_deg=float(np.nanmin(last[:, 2:4])), theta_max_deg=float(np.nanmax(last[:, 2:4])),
-             umax_liquid_end=float(last[-1, 6]), delta_theta_deg=scene.delta_theta_deg, h_factor=scene.h_factor,
-             adjust_variant=scene.adjust_variant, young_integral_time=scene.young_integral_time,
-             young_integral_deadband=scene.young_integral_deadband,
-             young_line_friction=scene.young_line_friction, virtual_line_anchor=scene.virtual_line_anchor,
-             adjust_delta=scene.adjust_delta, young_gain=scene.young_gain, young_sensor=scene.young_sensor,
+             umax_liquid_end=float(last[-1, 6]), h_factor=scene.numerics.h_factor, **method_fields(scene),
              mu_l=scene.mu_l, nx=scene.nx, box_x=scene.box_x, box_y=scene.box_y, history=h)
     arc_readings(folder, scene, r, float(h[-1, 0]))
     if "x0_mm" in r:
@@ -131,7 +143,7 @@ def arc_readings(folder: Path, scene, r, t_end):
             st = np.load(f)
             fl = st["phase"] != WALL
             m = measure_contact_angles_curved(st["positions"][fl], st["phase"][fl], curve, scene.h, scene.dx,
-                                              curvature_band=scene.young_curvature_band)
+                                              curvature_band=curvature_band(scene))
             vals.append((m["left_deg"], m["right_deg"]))
     elif "theta_arc_left_deg" in r:
         vals.append((r["theta_arc_left_deg"], r["theta_arc_right_deg"]))
@@ -166,17 +178,15 @@ HEADER = ("| case | delta_theta | t (s) | t_eq (s) | area mm^2 | analytic x0 mm 
 def row(r):
     te = r["theta_eq_deg"]
     dt = f"{r['delta_theta_deg']:g}"
-    if r.get("adjust_variant", "paper") == "paper" and r.get("adjust_delta", 1.0) == 0:
+    v = r.get("adjust", "eq21")
+    if v == "none":
         dt += ", typing only"
-    if r.get("adjust_variant") != "young" and r.get("virtual_line_anchor", "p") == "p_wall":
+    if v != "measured-angle" and r.get("anchor", "p") == "p_wall":
         dt += ", line at p'"
-    if r.get("adjust_variant") == "young":
-        dt = "D20 + D21 (none)" if r.get("young_integral_time", 0.0) > 0 else "D20 (none)"
-        anchor = r.get("virtual_line_anchor", "p")
-        dt = (dt.replace(" (none)", "") + (" + D26" if r.get("young_line_friction") else "")
-              + (f", gain {r['young_gain']:g} (D28)" if r.get("young_gain", 1.0) != 1.0 else "")
-              + (", arc sensor (D22)" if r.get("young_sensor", "fit") == "arc" else "")
-              + {"p": "", "fit": " + D27", "p_wall": ", line at p'"}[anchor] + " (none)")
+    if v == "measured-angle":
+        dt = ("D20 + D21" if r.get("integral_time", 0.0) > 0 else "D20")
+        dt += ((", arc sensor (D22)" if r.get("sensor", "fit") == "arc" else "")
+               + (", line at p'" if r.get("anchor", "p") == "p_wall" else "") + " (none)")
     return (f"| {r['case']} | {dt} | {r['time']:.4f} | {fmt(r, 't_eq', '{:.4f}')} | "
             f"{fmt(r, 'area_mm2', '{:.3f}')} | {fmt(r, 'x0_mm', '{:.3f}')} | {fmt(r, 'contact_err_left_dx')} / "
             f"{fmt(r, 'contact_err_right_dx')} | {fmt(r, 'theta_left_mean_deg', '{:.1f}')} / "
