@@ -1,7 +1,9 @@
 """Step benchmark: microseconds per particle-step (fluid + dummies), pairs per particle and neighbour
 rebuilds per 100 steps, median over timed steps after a warm-up, for the floor-lump scene at about 1.5k,
 6k and 24k particles and the periodic square droplet at 80 x 80 (density ratio 1, a 0.3 x 0.3 lump in a
-1 x 1 box), with both integrators.
+1 x 1 box), with both integrators.  The method is the one of the earlier measurements (and of
+`bench_versions.py`): h = dx, and on the floor 3 dummy layers with Eq. 21 (`OLD_DEFAULT` of
+verification/methods.py), not the `refsph` preset.
 
     python -m verification.bench_step [--steps 100] [--warmup 20] [--quick] [--repeat 1] [--log-every 50]
                                       [--no-recording | --recording-only]
@@ -28,19 +30,21 @@ import time
 
 import numpy as np
 
-from refsph.scene import Scene
+from refsph.scene import Scene, apply_overrides
 from refsph.scenes import builtin_scene
 from refsph.simulation import Simulation
+from verification.methods import old_default
 
 
 def square_droplet(integrator):
-    return Scene(kind="square-drop", name="square-droplet-80", boundary="periodic", box_x=1.0, box_y=1.0, nx=80,
-                 lump_x=0.3, lump_y=0.3, rho_l=1.0, rho_g=1.0, mu_l=0.05, mu_g=0.05, sigma=1.0, gravity=0.0,
-                 c_l=10.0, integrator=integrator)
+    s = Scene(kind="square-drop", name="square-droplet-80", boundary="periodic", box_x=1.0, box_y=1.0, nx=80,
+              lump_x=0.3, lump_y=0.3, rho_l=1.0, rho_g=1.0, mu_l=0.05, mu_g=0.05, sigma=1.0, gravity=0.0)
+    return apply_overrides(s, ["contact=none", "numerics.h_factor=1.0", "numerics.c_l=10.0",
+                               f"numerics.integrator={integrator}"])
 
 
 def floor_lump(nx, integrator):
-    return builtin_scene("sessile").replace(nx=nx, integrator=integrator)
+    return apply_overrides(old_default(builtin_scene("sessile").replace(nx=nx)), [f"numerics.integrator={integrator}"])
 
 
 def bench(scene, steps, warmup):
@@ -102,7 +106,7 @@ def bench_recording(scene, steps, warmup, log_every, folder):
                 bytes_frame=float(np.mean(grow)), total=os.path.getsize(path), total_steps=on.step_count)
 
 
-def main():
+def main(argv=None):
     p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     p.add_argument("--steps", type=int, default=100)
     p.add_argument("--warmup", type=int, default=20)
@@ -115,7 +119,7 @@ def main():
     p.add_argument("--profile", action="store_true",
                    help="only the profile table: where a plain force evaluation and a pair-list rebuild of the "
                         "periodic square droplet (kdk) spend their time")
-    a = p.parse_args()
+    a = p.parse_args(argv)
     print(f"machine: {platform.machine()}, {os.cpu_count()} cores, Python {platform.python_version()}, "
           f"numpy {np.__version__}; median of {a.steps} steps after {a.warmup} warm-up steps")
     if a.recording_only:
