@@ -404,3 +404,39 @@ def test_laplace_table_reads_h_over_dx_from_the_record_or_its_override():
     assert h_over_dx(dict(overrides=["background_pressure=0.02"])) == 1.0 and h_over_dx({}) == 1.0
 
 
+
+
+def test_old_flat_scene_records_are_read_with_the_method_they_ran():
+    """verification/methods.py: overrides and scene dicts of the flat scene (before the case + method split) map
+    to the dotted method fields; a removed option at its old default is dropped, set otherwise an error; a flat
+    scene's method starts from OLD_DEFAULT (Eq. 21, h = dx, 3 layers, line through p)."""
+    from refsph.method import Eq21, MeasuredAngleForce
+    from refsph.scene import SceneError
+    from verification.groove.report import method_fields
+    from verification.methods import new_assignments, old_default, scene_from_dict
+    assert new_assignments(["h_factor=1.5", "wall_layers=5", "young_sensor=arc", "adjust_variant=young", "mu_l=0.1",
+                            "typing_samples=1", "curvature_scheme=paper"]) == [
+        "contact.adjust=measured-angle", "numerics.h_factor=1.5", "wall.layers=5", "contact.adjust.sensor=arc",
+        "mu_l=0.1", "numerics.curvature=printed"]
+    assert new_assignments(["numerics.h_factor=1.5"]) == ["numerics.h_factor=1.5"]
+    for bad in ("young_gain=4", "adjust_variant=kink"):
+        with pytest.raises(SceneError):
+            new_assignments([bad])
+    old = dict(kind="groove", name="g", boundary="box", box_x=7.3e-3, box_y=4.5e-3, nx=73, lump_x=3e-3, lump_y=2e-3,
+               groove_amplitude=1e-3, groove_wavelength=3.63e-3, theta_eq_deg=60.0, mu_l=0.3, h_factor=1.5,
+               wall_layers=5, contact_angle=True, adjust_variant="young", young_sensor="arc",
+               young_integral_time=0.02, adjust_delta=1.0, young_gain=1.0, curvature_correction=True,
+               wall_pressure="summation", virtual_line_anchor="p")
+    sc = scene_from_dict(old)
+    a = sc.method.contact.adjust
+    assert isinstance(a, MeasuredAngleForce) and a.sensor == "arc" and a.integral_time == 0.02
+    assert (sc.numerics.h_factor, sc.method.wall.layers, sc.method.contact.anchor) == (1.5, 5, "p")
+    assert scene_from_dict(sc.to_dict()) == sc
+    assert method_fields(sc) == dict(adjust="measured-angle", delta=1.0, anchor="p", delta_theta_deg=0.0,
+                                     integral_time=0.02, integral_deadband=1.0, sensor="arc")
+    none = scene_from_dict(dict(old, adjust_variant="paper", adjust_delta=0.0, delta_theta_deg=-2.0))
+    assert isinstance(none.method.contact.adjust, Eq21) and method_fields(none)["adjust"] == "none"
+    assert none.method.contact.delta_theta_deg == -2.0
+    assert scene_from_dict(dict(old, contact_angle=False, young_integral_time=0.5)).method.contact is None
+    od = old_default(sc).method
+    assert (od.numerics.h_factor, od.wall.layers, type(od.contact.adjust)) == (1.0, 3, Eq21)
