@@ -92,7 +92,8 @@ def run_key(r) -> str:
     v = r.get("adjust", "eq21")
     mu = r.get("mu_l", 0.1)
     tau = r.get("integral_time", 0.0)
-    return (f"{r['case']} delta {r['delta_theta_deg']:g} t {r['time']:.3f}" + (" young" if v == "measured-angle" else "")
+    return (f"{r['case']} delta {r['delta_theta_deg']:g} t {r['time']:.3f}"
+            + (" young" if v == "measured-angle" else "")
             + ("" if mu == 0.1 else f" mu_l {mu:g}")
             + ("" if not tau else f" integral {tau:g} s / {r.get('integral_deadband', 0.0):g} deg")
             + ("" if r.get("sensor", "fit") == "fit" else f" sensor {r['sensor']}")

@@ -2,8 +2,9 @@
 
 The 60 deg drop with gravity (2.6 x 1.3 mm lump, capillary length 2.7 mm) as a static run (mu_l = 0.1 Pa s,
 h = 1.5 dx, 5 layers, delta_theta = -13 and the paper's Eq. 21, the method of `verification.sessile.sessile`:
-the Fig. 13(b) settings), varied one choice at a time from a base point: resolution, time-step factors (CFL_c, CFL_s, CFL_mu of Eqs. 15-17 scaled together), liquid sound
-speed, background pressure, integrator, the size of the gas region (the box around the drop).  Per run:
+the Fig. 13(b) settings), varied one choice at a time from a base point: resolution, time-step factors
+(CFL_c, CFL_s, CFL_mu of Eqs. 15-17 scaled together), liquid sound speed, background pressure, integrator,
+the size of the gas region (the box around the drop).  Per run:
 
   cost     steps x median wall time per step, the median over `--repeats` timed blocks of 50 steps taken
            from the final state (runs share the machine; a median of repeated blocks is steadier than one
@@ -176,7 +177,8 @@ def adopt(name, record_jsonl, out):
     for line in open(record_jsonl):
         r = json.loads(line)
         if (r["theta_eq"], r["delta"], r["nx"], r["gravity"]) == (THETA, DELTA, sc.nx, 9.81) \
-                and sorted(new_assignments(r["overrides"])) == sorted(ov) and abs(r["sim_time"] - T_END) < 1e-3 and "state" in r:
+                and sorted(new_assignments(r["overrides"])) == sorted(ov) \
+                and abs(r["sim_time"] - T_END) < 1e-3 and "state" in r:
             break
     else:
         raise SystemExit(f"{record_jsonl}: no run with the settings of {name!r} ({ov}, t_end {T_END})")

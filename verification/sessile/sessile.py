@@ -158,7 +158,8 @@ def run_case(scene, t_end, samples=200, history_csv=None, checkpoint=None, check
     xl = sim.x[liq]
     c = scene.method.contact
     return dict(theta_eq=scene.theta_eq_deg, delta=c.delta_theta_deg if c else 0.0, nx=scene.nx,
-                gravity=scene.gravity, variant=(c.adjust.kind if c and c.adjust else "none") if c else "no contact model",
+                gravity=scene.gravity,
+                variant=(c.adjust.kind if c.adjust else "none") if c else "no contact model",
                 status=status, steps=sim.step_count, sim_time=sim.time, wall_time=wall,
                 theta_left=tl, theta_right=tr, err_left=tl - scene.theta_eq_deg, err_right=tr - scene.theta_eq_deg,
                 asym=tl - tr, t_equilibrium=equilibrium_time(hist),

@@ -7,9 +7,10 @@
 Layouts: 'floor' (layer filling the width of the 10 x 5 mm sessile box, 1.3 mm deep, resting on the floor),
 'floating' (a 4 x 2 mm slab across a closed 4 x 4 mm box, not touching floor or ceiling), 'periodic' (the same
 slab in a periodic box). sigma = 0, no contact-angle method, h = dx with 3 dummy layers (the method the
-reference was measured with; `--set numerics.h_factor=1.5 --set wall.layers=5` for the refsph preset's). Prints max |u| per phase every --every seconds
-with where the fastest liquid particle is, and a final line; a layer at rest must stay at rest.  Each run
-appends one JSON line to --out (the input of `python -m verification.walls.compare`).
+reference was measured with; `--set numerics.h_factor=1.5 --set wall.layers=5` for the refsph preset's).
+Prints max |u| per phase every --every seconds with where the fastest liquid particle is, and a final line; a
+layer at rest must stay at rest.  Each run appends one JSON line to --out (the input of
+`python -m verification.walls.compare`).
 """
 from __future__ import annotations
 
@@ -71,7 +72,8 @@ def main(argv=None):
                       f"{(sim.x[k, 1] - top) / sc.dx:+.1f} dx from the surface)  gas {umax[0]:.4f} m/s", flush=True)
     except InstabilityError as e:
         status = f"unstable: {e}"
-    print(f"{a.layout} layer, {a.wall} wall, ratio {a.ratio:g}, nx {a.nx}, h {sc.numerics.h_factor:g} dx, g {a.gravity:g}, "
+    print(f"{a.layout} layer, {a.wall} wall, ratio {a.ratio:g}, nx {a.nx}, h {sc.numerics.h_factor:g} dx, "
+          f"g {a.gravity:g}, "
           f"perturbation {a.perturbation:g} dx: {status[:100]}; t = {sim.time * 1e3:.2f} ms, max|u| liquid "
           f"{umax[1]:.4f} gas {umax[0]:.4f} m/s, {sim.step_count} steps, {time.perf_counter() - t0:.0f} s")
     rec = dict(layout=a.layout, wall=a.wall, ratio=a.ratio, nx=a.nx, h_factor=sc.numerics.h_factor, gravity=a.gravity,
