@@ -21,7 +21,8 @@ groove_drop for the SPH drop's liquid area (buoyant density rho_l - rho_g, angle
                   one takes the curvature from the analytic profile and fits only a line
 
 Targets (issue): contact points within 1.5 dx, local angle within 3 deg, off-centre lump centred within 1 dx.
-A run also writes <out>/adjust.csv (per contact point: p', the measured angle, F and I of D20/D21) and, with
+The cases (`base = "groove"`) start from the `refsph` preset; the README's commands set the contact model each
+reference row was measured with (--set contact.adjust=..., as refsph run --set).  A run also writes <out>/adjust.csv (per contact point: p', the measured angle, F and I of D20/D21) and, with
 --keep-states, every sample's state under <out>/states/ (compared by verification/groove/creep.py).
 Writes <out>/groove_compare.json and <out>/groove_compare.png (particles, dummies by colour type, analytic
 profile, wall) and prints a markdown table row.

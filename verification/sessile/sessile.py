@@ -3,7 +3,7 @@
 One case per call; results are appended as JSON lines (history of kinetic energy and contact angles, final
 angles, time to equilibrium, wall time) to --out.
 
-    python -m verification.sessile.sessile --theta 60 --delta 0 --nx 50 --t-end 0.08 [--g 0] [--variant scaled]
+    python -m verification.sessile.sessile --theta 60 --delta 0 --nx 50 --t-end 0.08 [--g 0] [--preset refsph]
 
 The method is the one the reference drops were measured with: the paper's adjusting force Eq. 21 with the
 desired line through p, on `OLD_DEFAULT` of verification/methods.py (h = dx, 3 dummy layers; the Fig. 13-15
