@@ -33,7 +33,7 @@ def summation_density(mass, number_dens):
 def reference_density(rho_nominal, dx, lattice_sum):
     """Reference density rho_0 of Eq. (5) for a phase: m sum W on the initial lattice = rho_nom dx^2 lattice_sum.
 
-    Deviation D4: the paper takes rho_0 = the nominal density; the kernel's lattice sum (1.00027/dx^2 at
+    Deviation D5: the paper takes rho_0 = the nominal density; the kernel's lattice sum (1.00027/dx^2 at
     h = dx) then puts a spurious pressure jump of B_l(s^7 - 1) - B_g(s^1.4 - 1), s = dx^2 sum W (about 14-20 Pa
     for water/air at c_l = 10 m/s, i.e. 20% of sigma/R at R = 1.1 mm) across a flat interface at rest.
     """
@@ -49,7 +49,7 @@ def tait_internal_energy(n, n0, B, gamma, p_b):
     """Internal energy per particle (J/m in 2D) of the Eq. (5) law in number-density form,
     P = B ((n/n0)^gamma - 1) + P_b:   u(n) = int P/n^2 dn = B n0^-gamma n^(gamma-1)/(gamma - 1) + (B - P_b)/n.
 
-    du/dn = P/n^2, so Eq. (7) with V = 1/n is -grad of sum_k u(n_k): with the summation wall (D15) the
+    du/dn = P/n^2, so Eq. (7) with V = 1/n is -grad of sum_k u(n_k): with the summation wall (D12) the
     inviscid system conserves kinetic + internal (+ gravitational) energy; `tests/test_energy.py` checks it.
     """
     return B * n0 ** (-gamma) * n ** (gamma - 1.0) / (gamma - 1.0) + (B - p_b) / n
@@ -102,7 +102,7 @@ def viscous_pair_forces(pairs, F, r2, mu_ij, V2, ux, uy, eta2):
 
     with mu_ij = 2 mu_i mu_j/(mu_i + mu_j) (per pair, given), V2 = V^2, u_ij = (ux, uy) = u_i - u_j and
     r_ij . grad_i W_ij = F r^2 < 0, so the force on i opposes u_ij (diffusive).
-    Deviation D3: eta^2 = 0.01 h^2 (Morris 1997); the paper prints (0.01 h)^2.  In Eq. (8) the paper's
+    Deviation D6: eta^2 = 0.01 h^2 (Morris 1997); the paper prints (0.01 h)^2.  In Eq. (8) the paper's
     "v_i^2 + v_j^2" are the volumes V_i^2 + V_j^2.
     """
     v = viscous_pair_coefficient(pairs, F, r2, mu_ij, V2, eta2)

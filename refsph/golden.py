@@ -61,8 +61,8 @@ def disk_particles(radius: float):
     return make
 
 
-# The method of the first canonical cases: Eq. 21 with the line through p (D17), h = dx, three dummy layers,
-# the renormalised curvature referred to the interface (D7, D8), KDK
+# The method of the first canonical cases: Eq. 21 with the line through p (D14), h = dx, three dummy layers,
+# the renormalised curvature referred to the interface (D8, D9), KDK
 EQ21 = ("numerics.h_factor=1.0", "wall.layers=3", "contact.adjust=eq21")
 
 
@@ -83,13 +83,13 @@ CASES: tuple[GoldenCase, ...] = (
         "sessile-mid",
         "sessile drop relaxing from the square lump (90 deg) towards theta_eq = 60 deg: 2.6 x 1.3 mm lump in a "
         "5 x 2.5 mm box at 40 x 20 (800 fluid particles, 3 dummy layers), gravity, contact model: virtual "
-        "interface through p (D17) with Eq. 21, h = dx; state after 400 steps (0.35 ms): the contact line has "
-        "started to move, the angle is still far from theta_eq; summation wall (D15)",
+        "interface through p (D14) with Eq. 21, h = dx; state after 400 steps (0.35 ms): the contact line has "
+        "started to move, the angle is still far from theta_eq; summation wall (D12)",
         _scene("sessile", overrides=EQ21, name="golden-sessile", box_x=5e-3, box_y=2.5e-3, nx=40),
         steps=400),
     GoldenCase(
         "sessile-adami",
-        "the sessile-mid scene with the Adami wall (wall = 'adami': extrapolated dummy pressure, D10/D14) "
+        "the sessile-mid scene with the Adami wall (wall = 'adami': extrapolated dummy pressure, D18/D13) "
         "instead of the summation wall, after the same 400 steps",
         _scene("sessile", overrides=EQ21 + ("wall=adami",), name="golden-sessile-adami", box_x=5e-3, box_y=2.5e-3,
                nx=40),
@@ -104,7 +104,7 @@ CASES: tuple[GoldenCase, ...] = (
         steps=200),
     GoldenCase(
         "sessile-paper",
-        "the sessile-mid case with the `paper` preset: Eq. 13 as printed, no D7, the desired line through p' "
+        "the sessile-mid case with the `paper` preset: Eq. 13 as printed, no D8, the desired line through p' "
         "(Eq. 27 as printed), Eq. 21, h = dx, three dummy layers; state after 400 steps",
         _scene("sessile", "paper", name="golden-sessile-paper", box_x=5e-3, box_y=2.5e-3, nx=40),
         steps=400),
@@ -194,7 +194,7 @@ def capture_step(sim) -> tuple[dict, dict]:
         gamma=fp["gamma"][order].astype(np.float64), viscosity=fp["mu"][order].astype(np.float64),
         wall_colour=sim.wall_colour.astype(np.int8).copy(), time=np.float64(sim.time),
         step=np.int64(sim.step_count))}
-    if sim.summation_wall:                      # the dummy Tait law's constants (D15)
+    if sim.summation_wall:                      # the dummy Tait law's constants (D12)
         out["input"].update(wall_n0=np.array(sim.wall_n0, np.float64),
                             wall_static_number_density=np.array(sim.wall_nd_static, np.float64),
                             wall_B=np.float64(sim.wall_B))
@@ -208,7 +208,7 @@ def capture_step(sim) -> tuple[dict, dict]:
     if ev.x is not sim.x:
         raise AssertionError("the last evaluation is not the integrator's evaluation at x^{n+1}")
     pg = ev.pairs
-    pm = _PairMap(pg.index.i, pg.index.j, pg.F < 0, orig)          # F < 0 exactly inside the cutoff (D9)
+    pm = _PairMap(pg.index.i, pg.index.j, pg.F < 0, orig)          # F < 0 exactly inside the cutoff (D4)
     outputs = sim.outputs()
     if sim.contact_on:
         di, dj, rx, ry, r2, W, Fd = sim.dd_pairs
@@ -334,7 +334,7 @@ def write_golden(out_dir, cases=CASES, progress=None) -> dict:
             pairs="one row per pair (pair_i, pair_j), pair_i < pair_j, original ids, sorted by (pair_i, pair_j); "
                   "r_ij = r_i - r_j (periodic: minimum image); grad_i W_ij = F_ij r_ij; 'odd' arrays flip sign "
                   "when i and j swap",
-            pair_set="pairs with (|r_ij|/h)^2 < 9 (1 - 1e-9) (D9): fluid-fluid and fluid-dummy in 'neighbours'; "
+            pair_set="pairs with (|r_ij|/h)^2 < 9 (1 - 1e-9) (D4): fluid-fluid and fluid-dummy in 'neighbours'; "
                      "dummy-dummy in 'wall_pairs'",
             normals="gradC and n point out of the particle's own phase (liquid normals out of the liquid)",
             curvature="kappa = +div n: positive on the liquid of a liquid drop, negative on its gas side",

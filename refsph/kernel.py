@@ -1,5 +1,5 @@
 """Renormalised Gaussian kernel, paper section 2.2 (Colagrossi & Landrini 2003), 2D, cutoff 3h, truncated so
-that W and its gradient both vanish at the cutoff (deviation D12):
+that W and its gradient both vanish at the cutoff (deviation D3):
 
     q = d/h,  A = 1/(pi h^2 (1 - 50.5 e^-9))
     W(d)  = A (exp(-q^2) - e^-9 (10 - q^2))        for q < 3, else 0
@@ -29,7 +29,7 @@ def kernel_normalisation(h: float) -> float:
 
 
 def kernel(d, h: float):
-    """W(d) of the truncated renormalised Gaussian (section 2.2, D12) for distances d (any shape)."""
+    """W(d) of the truncated renormalised Gaussian (section 2.2, D3) for distances d (any shape)."""
     d = np.asarray(d, dtype=np.float64)
     q2 = (d / h) ** 2
     return kernel_normalisation(h) * np.where(q2 < CUTOFF_Q2, np.exp(-q2) - E9 * (10.0 - q2), 0.0)

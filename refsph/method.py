@@ -58,7 +58,7 @@ class Numerics(Model):
     """Kernel, equation of state, time step and integrator settings (Eqs. 5, 13, 15-17; section 2)."""
     slot: ClassVar[str] = "numerics"
     h_factor: float = _f(1.0, "dx", "smoothing length h/dx (paper: 1.0)", lo=0.5, hi=2.0)
-    integrator: str = _f("kdk", "-", "'kdk' (kick-drift-kick, one force evaluation a step, D6) or 'pc' (midpoint "
+    integrator: str = _f("kdk", "-", "'kdk' (kick-drift-kick, one force evaluation a step, D11) or 'pc' (midpoint "
                          "predictor-corrector)", choices=("kdk", "pc"))
     cfl_c: float = _f(1.0, "-", "CFL_c of Eq. 15 (paper 1.0)", lo=0.0, hi=2.0, lo_open=True)
     cfl_s: float = _f(0.5, "-", "CFL_s of Eq. 16 (paper 0.5)", lo=0.0, hi=2.0, lo_open=True)
@@ -66,8 +66,8 @@ class Numerics(Model):
     skin: float = _f(0.3, "h", "Verlet skin; the list is rebuilt once a particle moved more than skin/2", lo=0.0,
                      hi=3.0)
     curvature: str = _f("renormalised", "-", "'printed' (Eq. 13 as printed) or 'renormalised' (tensor "
-                        "normalisation, D8)", choices=("printed", "renormalised"))
-    interface_curvature: bool = _f(True, "-", "refer the Eq. 13 curvature to the interface (D7)")
+                        "normalisation, D9)", choices=("printed", "renormalised"))
+    interface_curvature: bool = _f(True, "-", "refer the Eq. 13 curvature to the interface (D8)")
     viscosity_eta2: float = _f(0.01, "h^2", "eta^2 in Eq. 8 (Morris: 0.01 h^2; paper text (0.01h)^2)", lo=0.0,
                                hi=1.0, lo_open=True)
     c_l: float = _f(10.0, "m/s", "liquid artificial sound speed", lo=0.0, lo_open=True)
@@ -79,7 +79,7 @@ class Numerics(Model):
 
     def describe(self) -> str:
         return (f"numerics: h = {self.h_factor:g} dx, {self.integrator}, CFL {self.cfl_c:g}/{self.cfl_s:g}/"
-                f"{self.cfl_mu:g}, curvature {self.curvature}{' referred to the interface (D7)' if self.interface_curvature else ''}, "
+                f"{self.cfl_mu:g}, curvature {self.curvature}{' referred to the interface (D8)' if self.interface_curvature else ''}, "
                 f"c_l = {self.c_l:g} m/s, c_g = {'equal B' if self.c_g == 0 else f'{self.c_g:g} m/s'}, "
                 f"P_b = {self.background_pressure:g} B_l")
 
@@ -95,16 +95,16 @@ class _Wall(Model):
 
 @dataclass(frozen=True)
 class SummationWall(_Wall):
-    """Fixed dummy particles with their own summation density and Tait law (energy-conserving, D15)."""
+    """Fixed dummy particles with their own summation density and Tait law (energy-conserving, D12)."""
     kind: ClassVar[str] = "summation"
-    equation: ClassVar[str] = "D15"
+    equation: ClassVar[str] = "D12"
 
 
 @dataclass(frozen=True)
 class AdamiWall(_Wall):
-    """Adami, Hu & Adams 2012 extrapolated dummy pressure, per fluid phase (D10, D14)."""
+    """Adami, Hu & Adams 2012 extrapolated dummy pressure, per fluid phase (D18, D13)."""
     kind: ClassVar[str] = "adami"
-    equation: ClassVar[str] = "Adami 2012, D14"
+    equation: ClassVar[str] = "Adami 2012, D13"
 
 
 @dataclass(frozen=True)
@@ -119,23 +119,23 @@ class Eq21(Model):
 
 @dataclass(frozen=True)
 class MeasuredAngleForce(Model):
-    """Eq. 19 at the measured angle as the adjusting force, spread over Omega_tri (D19), read by a local fit
-    ('fit') or the fixed-curvature sensor ('arc', D27), with an optional integral action (D23)."""
+    """Eq. 19 at the measured angle as the adjusting force, spread over Omega_tri (D20), read by a local fit
+    ('fit') or the fixed-curvature sensor ('arc', D22), with an optional integral action (D21)."""
     kind: ClassVar[str] = "measured-angle"
     slot: ClassVar[str] = "contact.adjust"
-    equation: ClassVar[str] = "Eq. 19, D19"
+    equation: ClassVar[str] = "Eq. 19, D20"
     radius: float = _f(3.0, "h", "radius r_v of the force region around p'", lo=0.5, hi=6.0)
     band: float = _f(1.5, "dx", "lower edge above the wall of the 4.5 dx tall band that measures the angle", lo=0.5,
                      hi=20.0)
-    sensor: str = _f("fit", "-", "'fit' (free quadratic of the band, D19) or 'arc' (the quadratic's curvature fixed "
-                     "to that of the interface up to curvature_band, D27)", choices=("fit", "arc"))
+    sensor: str = _f("fit", "-", "'fit' (free quadratic of the band, D20) or 'arc' (the quadratic's curvature fixed "
+                     "to that of the interface up to curvature_band, D22)", choices=("fit", "arc"))
     curvature_band: float = _f(12.0, "dx", "upper edge of the band whose quadratic gives the curvature of the "
-                               "'arc' sensor (D27)", lo=6.0, hi=40.0)
-    integral_time: float = _f(0.0, "s", "integral time tau_I of the integral action (D23): dI/dt = (cos theta_eq "
+                               "'arc' sensor (D22)", lo=6.0, hi=40.0)
+    integral_time: float = _f(0.0, "s", "integral time tau_I of the integral action (D21): dI/dt = (cos theta_eq "
                               "- cos theta)/tau_I, F = sigma (cos theta_eq - cos theta + I); 0: off", lo=0.0, hi=10.0)
-    integral_window: float = _f(10.0, "deg", "D23 integrates only while |theta - theta_eq| is below this", lo=0.0,
+    integral_window: float = _f(10.0, "deg", "D21 integrates only while |theta - theta_eq| is below this", lo=0.0,
                                 lo_open=True, hi=90.0)
-    integral_deadband: float = _f(1.0, "deg", "D23 holds I while |theta - theta_eq| is below this", lo=0.0, hi=10.0)
+    integral_deadband: float = _f(1.0, "deg", "D21 holds I while |theta - theta_eq| is below this", lo=0.0, hi=10.0)
 
     def check(self):
         if self.sensor == "arc" and self.curvature_band <= self.band + 4.5:
@@ -155,7 +155,7 @@ class VirtualInterface(Model):
     equation: ClassVar[str] = "section 3, Eq. 27"
     delta_theta_deg: float = _f(0.0, "deg", "correction angle of Eq. 27 (theta'_eq = theta_eq + delta)", lo=-30.0,
                                 hi=30.0)
-    anchor: str = _f("p", "-", "where the desired contact line is anchored: 'p' (through p, the l-g midpoint, D17) "
+    anchor: str = _f("p", "-", "where the desired contact line is anchored: 'p' (through p, the l-g midpoint, D14) "
                      "or 'p_wall' (through p', as printed)", choices=("p", "p_wall"))
     detection: str = _f("first-layer", "-", "how l and g are found: the 'first-layer' rule or 'dilts' (arc "
                         "coverage, section 3.3)", choices=("first-layer", "dilts"))
@@ -184,7 +184,7 @@ class ContinuousVirtualInterface(Model):
     delta_theta_deg: float = _f(0.0, "deg", "correction angle of Eq. 27 (theta'_eq = theta_eq + delta)", lo=-30.0,
                                 hi=30.0)
     anchor: str = _f("smooth", "-", "where the desired line is anchored: 'smooth' (the smoothed colour's 1/2 crossing "
-                     "half a dx above the wall, continuous in the positions) or 'p' (through p, D17)",
+                     "half a dx above the wall, continuous in the positions) or 'p' (through p, D14)",
                      choices=("smooth", "p"))
     width: float = _f(2.0, "dx", "full width of the dummies' colour step across the desired line", lo=0.0,
                       lo_open=True, hi=6.0)
@@ -239,14 +239,14 @@ MODELS = {
 
 # The fixes the printed method cannot run without (each a deviation, docs/deviations.md).
 PAPER_FIXES = (
-    "D15: the wall is fixed dummies with their own summation density and Tait law (the paper does not give its wall "
+    "D12: the wall is fixed dummies with their own summation density and Tait law (the paper does not give its wall "
     "model; the Adami extrapolation does not conserve energy)",
-    "D4: reference densities referred to the lattice sum (a nominal rho0 gives a spurious initial jump)",
-    "D5: rho = rho_min (the gas) in Eq. 16 (rho_avg blows up)",
-    "D9/D12: the kernel shifted to vanish at 3h with its value and slope (the printed one is discontinuous)",
-    "D11: normals on particles with an other-phase neighbour (an absolute |grad C| threshold drops every gas "
+    "D5: reference densities referred to the lattice sum (a nominal rho0 gives a spurious initial jump)",
+    "D10: rho = rho_min (the gas) in Eq. 16 (rho_avg blows up)",
+    "D4/D3: the kernel shifted to vanish at 3h with its value and slope (the printed one is discontinuous)",
+    "D7: normals on particles with an other-phase neighbour (an absolute |grad C| threshold drops every gas "
     "particle at 1000:1)",
-    "D6: kick-drift-kick time integration (the paper's modified predictor-corrector is not given; KDK measured as "
+    "D11: kick-drift-kick time integration (the paper's modified predictor-corrector is not given; KDK measured as "
     "stable and as accurate as our predictor-corrector at half the cost)",
 )
 

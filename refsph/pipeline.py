@@ -12,7 +12,7 @@ One KDK step n -> n+1:
   at x^n:      boundary_particles -> triple_points -> dummy_typing              (a contact model only)
                time_step (Eqs. 15-17) -> integrator_drift (u^{n+1/2}, x^{n+1})
   at x^{n+1}:  neighbours -> kernel -> [wall_summation] -> density (Eq. 6) -> pressure (Eq. 5) -> [wall_extrapolation]
-               -> colour_gradient (Eqs. 10, 12) -> normals (Eq. 11) -> curvature (Eqs. 13-14, D7/D8)
+               -> colour_gradient (Eqs. 10, 12) -> normals (Eq. 11) -> curvature (Eqs. 13-14, D8/D9)
                -> surface_tension (Eq. 9) -> adjusting_force (Eq. 21 | Eq. 19) -> pair_forces (Eqs. 7-8)
                -> acceleration
                -> integrator_kick (u^{n+1})
@@ -101,14 +101,14 @@ def run_triple_points(sim, ctx):
 
 def run_dummy_typing(sim, ctx):
     """Eq. 27 and Fig. 4: the dummies typed liquid or gas by the desired line at theta_eq + delta_theta from
-    each contact point (through p', as printed, or through p, D17)."""
+    each contact point (through p', as printed, or through p, D14)."""
     from .contact.curved import anchor_through_p_curved, type_dummies_curved
     s = sim.scene
     c = s.method.contact
     theta_in = s.theta_eq_deg + c.delta_theta_deg                 # Eq. 27
     lines = sim.contacts
     curve = sim.walls.curve
-    if c.anchor == "p":                                           # deviation D17: the line passes through p
+    if c.anchor == "p":                                           # deviation D14: the line passes through p
         lines = [anchor_through_p_curved(k, theta_in, curve) for k in sim.contacts]
     sim.contact_lines = lines
     sim.set_wall_colour(type_dummies_curved(sim.walls, lines, theta_in, sim.typing_reach()))
@@ -117,7 +117,7 @@ def run_dummy_typing(sim, ctx):
 
 def run_dummy_fraction(sim, ctx):
     """The continuous virtual interface (`contact.continuous_typing`): the paper's typing of the dummies by the
-    desired line through p (D17), then the desired line anchored continuously ('smooth': where the Shepard-smoothed
+    desired line through p (D14), then the desired line anchored continuously ('smooth': where the Shepard-smoothed
     colour crosses 1/2 half a dx above the wall) and each dummy's liquid fraction from its signed distance to it,
     a C1 step `width` dx wide (no dummy changes colour in one step)."""
     from .contact.continuous_typing import fractional_colour, smooth_anchor
@@ -127,7 +127,7 @@ def run_dummy_fraction(sim, ctx):
     c = s.method.contact
     theta_in = s.theta_eq_deg + c.delta_theta_deg
     curve = sim.walls.curve
-    lines = [anchor_through_p_curved(k, theta_in, curve) for k in sim.contacts]       # D17
+    lines = [anchor_through_p_curved(k, theta_in, curve) for k in sim.contacts]       # D14
     reach = sim.typing_reach()
     sim.set_wall_colour(type_dummies_curved(sim.walls, lines, theta_in, reach))
     if c.anchor == "smooth" and sim.contacts:
@@ -142,7 +142,7 @@ def run_dummy_fraction(sim, ctx):
 
 
 def run_integral_update(sim, ctx):
-    """D23: the measured-angle force's integral I, advanced with the last step's measured angles and dt, then
+    """D21: the measured-angle force's integral I, advanced with the last step's measured angles and dt, then
     carried to this step's contact points (before the triple points are replaced: it runs first)."""
     from .contact.virtual_interface import young_integral_step
     a = sim.scene.method.contact.adjust
@@ -155,7 +155,7 @@ def run_integral_update(sim, ctx):
 
 
 def run_integral_carry(sim, ctx):
-    """D23: the integral of each old contact point carried to the nearest new one on the same side."""
+    """D21: the integral of each old contact point carried to the nearest new one on the same side."""
     from .contact.virtual_interface import carry_young_integral
     sim.young_integral = carry_young_integral(ctx.old_contacts, sim.young_integral, sim.contacts, 3.0 * sim.dx)
 
@@ -174,7 +174,7 @@ def run_time_step(sim, ctx):
 
 
 def run_integrator_drift(sim, ctx):
-    """KDK (D6): u^{n+1/2} = u^n + dt/2 a^n; x^{n+1} = x^n + dt u^{n+1/2}; the evaluation at (x^{n+1}, u^{n+1/2})."""
+    """KDK (D11): u^{n+1/2} = u^n + dt/2 a^n; x^{n+1} = x^n + dt u^{n+1/2}; the evaluation at (x^{n+1}, u^{n+1/2})."""
     if sim.a is None:
         sim.a = sim.current_evaluation().acceleration     # the first step: a^n of the evaluation at x^n
     dt = ctx.dt
@@ -234,8 +234,8 @@ def run_kernel(sim, ev):
 
 def run_density(sim, ev):
     """Eq. 6: number density n_i = sum_j W_ij (self term included), rho_i = m_i n_i, V_i = 1/n_i; dummies
-    V_w = 1/n_w with the summation wall (D15, stage wall_summation, which runs first), else 1/(lattice sum)
-    (D10)."""
+    V_w = 1/n_w with the summation wall (D12, stage wall_summation, which runs first), else 1/(lattice sum)
+    (D18)."""
     nf, n = sim.nf, sim.n
     nd = ev.number_density if ev.number_density is not None else _number_density(sim, ev)
     rho_f = summation_density(sim.fluid_props["mass"], nd[:nf])
@@ -245,7 +245,7 @@ def run_density(sim, ev):
         V[nf:] = 1.0 / ev.wall_number_density
     else:
         V[nf:] = 1.0 / sim.lattice_sum   # V_w = the lattice volume 1/sum W (not dx^2: a 2.7e-4 mismatch of P V^2
-        #                                  at P_b pushes near-wall gas; deviation D10)
+        #                                  at P_b pushes near-wall gas; deviation D18)
     ev.volume = V
     ev.density = np.concatenate([rho_f, sim.wall_rho])
     ev.rho_f = rho_f
@@ -277,7 +277,7 @@ def run_pressure(sim, ev):
 
 
 def _ghost(sim, ev, swl, swg, out):
-    """No-slip ghost velocity per fluid phase (Adami 2012, D14), used in the viscous term only."""
+    """No-slip ghost velocity per fluid phase (Adami 2012, D13), used in the viscous term only."""
     c = sim.fw_sets
     W_l, W_g = ev.pairs.W[c["fw_l"]], ev.pairs.W[c["fw_g"]]
     nf, nw = sim.nf, sim.nw
@@ -292,9 +292,9 @@ def _ghost(sim, ev, swl, swg, out):
 
 
 def run_wall_summation(sim, ev, no_slip):
-    """D15: dummies are fixed particles with their own number density n_w = sum_j W_wj (fluid neighbours and the
+    """D12: dummies are fixed particles with their own number density n_w = sum_j W_wj (fluid neighbours and the
     other dummies, self term included) and Tait law P_w = B_w ((n_w/n0_w)^gamma_g - 1) + P_b (their volume
-    V_w = 1/n_w is set by the density stage); plus the no-slip ghost velocity (D14).  Runs before the density."""
+    V_w = 1/n_w is set by the density stage); plus the no-slip ghost velocity (D13).  Runs before the density."""
     s, nf, nw = sim.scene, sim.nf, sim.nw
     nd = _number_density(sim, ev)
     n_w = nd[nf:] + sim.wall_nd_static
@@ -312,7 +312,7 @@ def run_wall_summation(sim, ev, no_slip):
 
 def run_wall_extrapolation(sim, ev, no_slip):
     """Adami, Hu & Adams 2012: the dummy pressure extrapolated from the fluid with the gravity term, one per fluid
-    phase (D14; each fluid particle sees its own phase's); plus the no-slip ghost velocity."""
+    phase (D13; each fluid particle sees its own phase's); plus the no-slip ghost velocity."""
     nf, nw = sim.nf, sim.nw
     c, pg = sim.fw_sets, ev.pairs
     fw = sim.fw
@@ -342,7 +342,7 @@ def run_colour_gradient(sim, ev):
 
 
 def run_normals(sim, ev):
-    """Eq. 11: n_i = grad C_i/|grad C_i| on the particles with an other-colour neighbour (D11)."""
+    """Eq. 11: n_i = grad C_i/|grad C_i| on the particles with an other-colour neighbour (D7)."""
     b = ev.band
     b.has = interface_particles(b.index, b.cross)
     b.normals, _ = unit_normals(b.gradC, b.has)
@@ -365,14 +365,14 @@ def run_curvature_printed(sim, ev, at_interface):
 
 
 def run_curvature_renormalised(sim, ev, at_interface):
-    """Eqs. 13-14 with the tensor normalisation of the divergence (D8)."""
+    """Eqs. 13-14 with the tensor normalisation of the divergence (D9)."""
     b, use = _curvature_common(sim, ev, curvature_renormalised)
     kappa = curvature_renormalised(b.index.subset(use), b.F[use], b.rx[use], b.ry[use], b.normals, b.has, b.col, b.V)
     _finish_curvature(sim, ev, kappa, at_interface)
 
 
 def _finish_curvature(sim, ev, kappa, at_interface):
-    """D7 (at_interface): the curvature referred to the interface by the other-phase fraction's distance."""
+    """D8 (at_interface): the curvature referred to the interface by the other-phase fraction's distance."""
     b, n = ev.band, sim.n
     out = dict(curvature_raw=_spread(kappa, b.nodes, n))
     ev.curvature_raw = out["curvature_raw"]
@@ -399,7 +399,7 @@ def run_surface_tension(sim, ev):
 def run_fractional_surface_tension(sim, ev, at_interface):
     """Eqs. 10-14 and 9 with the dummies' fractional colour (`contact.continuous_typing.fractional_surface_tension`):
     a dummy of fraction c is read as c parts liquid and 1 - c parts gas, Eq. 12 is linear in c, the renormalised
-    curvature (D8) weighs each dummy by its share of differently coloured kernel."""
+    curvature (D9) weighs each dummy by its share of differently coloured kernel."""
     from .contact.continuous_typing import fractional_surface_tension
     b = sim.band_view(ev)
     nf, n = sim.nf, sim.n
@@ -445,8 +445,8 @@ def run_adjusting_force_eq21(sim, ev):
 
 
 def run_adjusting_force_measured(sim, ev):
-    """Eq. 19 at the measured angle as the force (D19): F = sigma (cos theta_eq - cos theta) (+ sigma I, D23)
-    spread over Omega_tri by |grad C|; the angle from the fit band (D19) or the fixed-curvature sensor (D27)."""
+    """Eq. 19 at the measured angle as the force (D20): F = sigma (cos theta_eq - cos theta) (+ sigma I, D21)
+    spread over Omega_tri by |grad C|; the angle from the fit band (D20) or the fixed-curvature sensor (D22)."""
     from .contact.virtual_interface import contact_angles_at_curved, young_adjusting_force
     if not sim.contacts:
         return
@@ -454,10 +454,10 @@ def run_adjusting_force_measured(sim, ev):
     xall, liq = _adjust_inputs(sim, ev)
     pts = sim.young_interface_points(ev)
     band = (a.band, a.band + 4.5)
-    kband = a.curvature_band if a.sensor == "arc" else None         # deviation D27
+    kband = a.curvature_band if a.sensor == "arc" else None         # deviation D22
     th = contact_angles_at_curved(pts, sim.contacts, sim.walls.curve, sim.dx, band=band, curvature_band=kband)
     integral = None
-    if a.integral_time > 0:                                          # deviation D23
+    if a.integral_time > 0:                                          # deviation D21
         integral = sim.young_integral if len(sim.young_integral) == len(sim.contacts) else np.zeros(len(sim.contacts))
     fa, members, forces = young_adjusting_force(xall, liq, ev.has_normal, np.sqrt(row_norm2(ev.grad_c)),
                                                 ev.volume, sim.contacts, a.radius * sim.h, s.sigma,
@@ -533,7 +533,7 @@ def evaluation_stages(scene, has_walls: bool) -> tuple:
     m = scene.method
     st = [_eval_stage("neighbours", run_neighbours), _eval_stage("kernel", run_kernel)]
     no_slip = m.wall.slip == "no-slip"
-    if has_walls and isinstance(m.wall, SummationWall):       # D15: the dummies' own density first
+    if has_walls and isinstance(m.wall, SummationWall):       # D12: the dummies' own density first
         st.append(_eval_stage("wall_summation", run_wall_summation, no_slip=no_slip))
     st += [_eval_stage("density", run_density), _eval_stage("pressure", run_pressure)]
     if has_walls and isinstance(m.wall, AdamiWall):            # extrapolated from the fluid's pressure

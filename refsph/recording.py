@@ -25,7 +25,7 @@ every step
 every K steps (--log-every; the fields are those of the step's last force evaluation)
   particles                /particles: positions, class id = phase; density, pressure, curvature,
                            grad_c (= |grad C|, Eq. 12), ids.  Step 0: the initial positions only
-  interface                /stages/interface (particles with a normal, D11), /stages/boundary (the contact
+  interface                /stages/interface (particles with a normal, D7), /stages/boundary (the contact
                            detection's interface particles: first-layer rule or Dilts, section 3.3)
   normals                  /stages/normals: n dx (Eq. 11) as arrows
   surface_tension          /stages/surface_tension: f^S/rho (Eq. 9, Eq. 21 included) as arrows, times `scale`

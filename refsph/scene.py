@@ -166,7 +166,7 @@ class Scene:
         if 2.0 * b > 0.5 * self.box_y:
             raise SceneError(f"groove_amplitude = {b!r} m: the crests (2b high) must stay in the lower half of the box "
                              f"(allowed range [0, {0.25 * self.box_y:.6g}] m)")
-        # the surface points (spacing dx) must resolve the crests; deeper dummy layers are cut there (D20)
+        # the surface points (spacing dx) must resolve the crests; deeper dummy layers are cut there (D15)
         if b > 0 and L * L / (4.0 * math.pi ** 2 * b) < self.dx * (1 - 1e-9):
             bmax = L * L / (4.0 * math.pi ** 2 * self.dx)
             raise SceneError(f"groove_amplitude = {b!r} m: the crest radius of curvature L^2/(4 pi^2 b) = "

@@ -51,7 +51,7 @@ def builtin_scene(name: str, preset_name: str | None = None) -> Scene:
     return Scene(method=m, **d)
 
 
-FLUID_LAYERS = 2            # body-fitted fluid rows over a curved floor (curved_floor_fluid, D21)
+FLUID_LAYERS = 2            # body-fitted fluid rows over a curved floor (curved_floor_fluid, D16)
 
 COLOUR = {"none": -1, "gas": GAS, "liquid": LIQUID}
 
@@ -92,7 +92,7 @@ def build(scene: Scene):
 
 
 def curved_floor_fluid(lattice, curve, box_x: float, dx: float, layers: int = FLUID_LAYERS):
-    """Initial fluid over a curved floor (deviation D21): `layers` body-fitted rows on the offset curves at
+    """Initial fluid over a curved floor (deviation D16): `layers` body-fitted rows on the offset curves at
     (k - 1/2) dx above the floor (`walls.curve_offset_layers`, spacing about dx along each), then the lattice
     points at least `layers` dx from the floor, sorted by (y, x) rows.  A lattice cut at a clearance c from a
     curve holds (A - c S)/dx^2 particles on average, so a plain cut leaves the fluid short of c dx per unit of

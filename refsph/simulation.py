@@ -65,14 +65,14 @@ class Evaluation:
     pairs: PairGeometry | None = None
     number_density: np.ndarray | None = None    # sum_j W_ij (1/m^2)
     density: np.ndarray | None = None           # fluid: Eq. 6; dummies: colour density (rho_l/rho_g) or 0
-    volume: np.ndarray | None = None            # V_i = 1/n_i (m^2); dummies: 1/n_w (D15) or 1/lattice sum (D10)
-    pressure: np.ndarray | None = None          # fluid: Eq. 5; dummies: own Tait law (D15) or extrapolation
+    volume: np.ndarray | None = None            # V_i = 1/n_i (m^2); dummies: 1/n_w (D12) or 1/lattice sum (D18)
+    pressure: np.ndarray | None = None          # fluid: Eq. 5; dummies: own Tait law (D12) or extrapolation
     ghost_velocity: np.ndarray | None = None    # (Nw, 2) no-slip ghost velocity of dummies
     grad_c: np.ndarray | None = None            # (N, 2) Eq. 12
     has_normal: np.ndarray | None = None
     normals: np.ndarray | None = None           # (N, 2) Eq. 11
-    curvature: np.ndarray | None = None         # Eq. 13 (referred to the interface with D7)
-    curvature_raw: np.ndarray | None = None     # Eq. 13 before D7
+    curvature: np.ndarray | None = None         # Eq. 13 (referred to the interface with D8)
+    curvature_raw: np.ndarray | None = None     # Eq. 13 before D8
     f_surface: np.ndarray | None = None         # (N, 2) Eq. 9 (+ the adjusting force), force per volume
     f_adjust: np.ndarray | None = None          # (N, 2) adjusting force per volume (included in f_surface)
     f_pair: np.ndarray | None = None            # (N, 2) pressure + viscous force (N/m) from Eqs. 7-8
@@ -131,7 +131,7 @@ class Simulation:
         rho_nom = np.where(liq, s.rho_l, s.rho_g)
         c = np.where(liq, num.c_l, s.c_gas)
         gamma = np.where(liq, num.gamma_l, num.gamma_g)
-        rho0 = reference_density(rho_nom, self.dx, self.lattice_sum)   # deviation D4
+        rho0 = reference_density(rho_nom, self.dx, self.lattice_sum)   # deviation D5
         self.fluid_props = dict(
             mass=rho_nom * self.dx ** 2, rho0=rho0, gamma=gamma, c=c,
             mu=np.where(liq, s.mu_l, s.mu_g), phase=phase_f.astype(np.int8), ids=np.arange(nf))
@@ -152,7 +152,7 @@ class Simulation:
         from .method import SummationWall
         self.summation_wall = walls is not None and isinstance(s.method.wall, SummationWall)
         if self.summation_wall:
-            # deviation D15: dummies are fixed particles with their own number density and Tait law
+            # deviation D12: dummies are fixed particles with their own number density and Tait law
             self.wall_nd_static = dummy_static_number_density(self.wall_x, self.h)
             self.wall_n0 = self._initial_dummy_number_density(pos_f)
             self.wall_B = s.rho_g * s.c_gas ** 2 / num.gamma_g
@@ -166,7 +166,7 @@ class Simulation:
         self.contact_on = bool(s.contact_on and walls is not None)
         self.contacts, self.contact_lines = [], []
         self.wall_fraction = np.zeros(nw)          # the continuous virtual interface's dummy liquid fractions
-        self.young_integral = np.zeros(0)          # D23: per contact point, in units of sigma
+        self.young_integral = np.zeros(0)          # D21: per contact point, in units of sigma
         if self.contact_on:
             from .neighbours import find_pairs
             dd = find_pairs(self.wall_x, SUPPORT * self.h)
@@ -377,7 +377,7 @@ class Simulation:
         return self.last_eval if self.last_eval is not None else self.evaluate(self.x, self.u)
 
     def young_interface_points(self, ev):
-        """The interface points the measured-angle force (D19) reads its angles from: midpoints of this
+        """The interface points the measured-angle force (D20) reads its angles from: midpoints of this
         evaluation's fluid liquid-gas pairs closer than 1.5 dx (`contact.measure.interface_points`)."""
         from .contact.measure import interface_points
         nf, pg = self.nf, ev.pairs
@@ -533,7 +533,7 @@ class Simulation:
         """Energy per unit depth (J/m) at the current state: kinetic, internal (Tait law of every fluid particle
         and, with the summation wall, every dummy), gravitational (m g y).  Surface energy is not included.
         Without viscosity, surface tension and contact forces the sum is conserved up to the integrator's
-        O(dt^2) error when the walls are 'summation' (D15); the Adami extrapolation does not conserve it.
+        O(dt^2) error when the walls are 'summation' (D12); the Adami extrapolation does not conserve it.
         For tests and verification: it runs one extra force evaluation (last_eval, the evaluation count and a
         pending neighbour rebuild may change), so a run that calls it is not bit-identical to one that does not."""
         ev = self.evaluate(self.x, self.u)

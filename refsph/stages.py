@@ -6,7 +6,7 @@ stage's outputs (`Simulation.outputs()`) by the arrays declared here; it compute
 Array kinds (rows): "particle" N = Nf + Nw (fluid by id, then dummies), "fluid" Nf, "dummy" Nw,
 "pair" P (one row per pair (i, j), i < j, original ids; keys `pair_i`, `pair_j`), "contact" K (contact
 points, left to right), "scalar" ().  Exactly one of the two wall stages runs: `wall_summation` (wall model
-'summation', D15) or `wall_extrapolation` ('adami', D10/D14).  Pair arrays have a parity: "odd" ones (r_ij)
+'summation', D12) or `wall_extrapolation` ('adami', D18/D13).  Pair arrays have a parity: "odd" ones (r_ij)
 change sign when i and j swap, "even" ones do not.
 """
 from __future__ import annotations
@@ -99,7 +99,7 @@ INPUT = Stage(
      Array("acceleration", "fluid", "m/s^2", "a^n, from the previous step's evaluation (KDK carries it)", cols=2),
      Array("phase", "particle", "-", "0 gas, 1 liquid, 2 wall dummy", dtype="int8"),
      Array("mass", "fluid", "kg/m", "mass per unit depth m_i = rho_nominal dx^2"),
-     Array("rho0", "fluid", "kg/m^3", "reference density of Eq. 5 (deviation D4: rho_nominal dx^2 lattice sum W)"),
+     Array("rho0", "fluid", "kg/m^3", "reference density of Eq. 5 (deviation D5: rho_nominal dx^2 lattice sum W)"),
      Array("sound_speed", "fluid", "m/s", "c of Eq. 5 (the particle's phase)"),
      Array("gamma", "fluid", "-", "gamma of Eq. 5"),
      Array("viscosity", "fluid", "Pa s", "dynamic viscosity mu_i"),
@@ -145,27 +145,27 @@ STEP: tuple[Stage, ...] = (
           ("timestep.time_step_criteria", "timestep.select_time_step"),
           ("input.velocities", "numerics.cfl_c", "numerics.cfl_s", "numerics.cfl_mu"),
           (Array("dt_acoustic", "scalar", "s", "Eq. 15, c = the largest phase sound speed, u_max = max |u^n|"),
-           Array("dt_capillary", "scalar", "s", "Eq. 16 with rho = the smallest (gas) density, beta = sigma (D5); "
+           Array("dt_capillary", "scalar", "s", "Eq. 16 with rho = the smallest (gas) density, beta = sigma (D10); "
                  "inf without surface tension"),
            Array("dt_viscous", "scalar", "s", "Eq. 17 with the smallest rho/mu (inf if inviscid)"),
            Array("dt", "scalar", "s", "min of the three")),
           at="x^n"),
-    Stage("integrator_drift", "half kick and drift", "section 2.4 (KDK, deviation D6)",
+    Stage("integrator_drift", "half kick and drift", "section 2.4 (KDK, deviation D11)",
           ("integrator.kick_drift_kick_step",),
           ("input.positions", "input.velocities", "input.acceleration", "time_step.dt"),
           (Array("u_half", "fluid", "m/s", "u^{n+1/2} = u^n + dt/2 a^n (the velocity the evaluation sees)", cols=2),
            Array("x_new", "fluid", "m", "x^{n+1} = x^n + dt u^{n+1/2} (not wrapped into a periodic box)", cols=2)),
           at="x^n"),
-    Stage("neighbours", "neighbour pairs and pair geometry", "section 2.2 (support 3h, D9)",
+    Stage("neighbours", "neighbour pairs and pair geometry", "section 2.2 (support 3h, D4)",
           ("neighbours.VerletList", "neighbours.find_pairs", "Simulation.pairs_for"),
           ("integrator_drift.x_new", "input.positions (dummies)", "numerics.h_factor"),
           P_KEYS + (Array("rx", "pair", "m", "x component of r_ij = r_i - r_j (periodic: minimum image)",
                           parity="odd"),
                     Array("ry", "pair", "m", "y component of r_ij", parity="odd"),
                     Array("r2", "pair", "m^2", "|r_ij|^2")),
-          notes="every pair with (|r_ij|/h)^2 < 9 (1 - 1e-9) (D9), fluid-fluid and fluid-dummy; dummy-dummy pairs "
+          notes="every pair with (|r_ij|/h)^2 < 9 (1 - 1e-9) (D4), fluid-fluid and fluid-dummy; dummy-dummy pairs "
                 "are in stage wall_pairs"),
-    Stage("kernel", "kernel values", "section 2.2, deviation D12",
+    Stage("kernel", "kernel values", "section 2.2, deviation D3",
           ("kernel.kernel_pair_values", "kernel.kernel"),
           ("neighbours.r2", "numerics.h_factor"),
           P_KEYS + (Array("W", "pair", "1/m^2", "W_ij = A (exp(-q^2) - e^-9 (10 - q^2)), A = 1/(pi h^2 (1 - 50.5 e^-9))"),
@@ -178,14 +178,14 @@ STEP: tuple[Stage, ...] = (
                     Array("F", "pair", "1/m^4", "F_ij")), at="static", notes="only the colour stages use them (re-typed dummies carry colour and "
                                              "normals)"),
     Stage("wall_summation", "summation wall: dummy number density, pressure and ghost velocity",
-          "D15 (dummy Tait law of the Eq. 5 form); ghost velocity Adami, Hu & Adams 2012, per phase (D14)",
+          "D12 (dummy Tait law of the Eq. 5 form); ghost velocity Adami, Hu & Adams 2012, per phase (D13)",
           ("fluid.number_density", "walls.dummy_static_number_density", "walls.dummy_pressure",
            "walls.wall_ghost_velocity"),
           ("kernel.W", "input.wall_static_number_density", "input.wall_n0", "input.wall_B", "numerics.gamma_g",
            "numerics.background_pressure", "integrator_drift.u_half", "input.phase"),
           (Array("wall_number_density", "dummy", "1/m^2", "n_w = W(0) + sum_f W_wf + sum_{w' != w} W_ww': over the "
                  "fluid neighbours (at x^{n+1}) and the other dummies, self term included"),
-           Array("pressure", "dummy", "Pa", "P_w = B_w ((n_w/n0_w)^gamma_g - 1) + P_b (D15; both phases see it)"),
+           Array("pressure", "dummy", "Pa", "P_w = B_w ((n_w/n0_w)^gamma_g - 1) + P_b (D12; both phases see it)"),
            Array("ghost_liquid", "dummy", "m/s", "no-slip ghost velocity -sum_f u_f W_wf/sum_f W_wf over liquid f "
                  "(0 without liquid neighbour)", cols=2),
            Array("ghost_gas", "dummy", "m/s", "the same over gas f", cols=2)),
@@ -197,14 +197,14 @@ STEP: tuple[Stage, ...] = (
           (Array("number_density", "fluid", "1/m^2", "sum_j W_ij + W(0) over all neighbours (fluid and dummies)"),
            Array("density", "particle", "kg/m^3", "fluid: rho_i = m_i sum_j W_ij (Eq. 6); dummy: colour density "
                  "(rho_l liquid-typed, rho_g gas-typed, 0 colourless)"),
-           Array("volume", "particle", "m^2", "fluid: V_i = 1/sum_j W_ij; dummy: 1/n_w (summation wall, D15: "
-                 "n_w = wall_summation.wall_number_density) or 1/lattice sum of W (Adami wall, D10)"))),
+           Array("volume", "particle", "m^2", "fluid: V_i = 1/sum_j W_ij; dummy: 1/n_w (summation wall, D12: "
+                 "n_w = wall_summation.wall_number_density) or 1/lattice sum of W (Adami wall, D18)"))),
     Stage("pressure", "equation of state", "Eq. 5",
           ("fluid.equation_of_state", "fluid.reference_density"),
           ("density.density", "input.rho0", "input.sound_speed", "input.gamma", "numerics.background_pressure"),
           (Array("pressure", "fluid", "Pa", "P = c^2 rho0/gamma ((rho/rho0)^gamma - 1) + P_b"),)),
     Stage("wall_extrapolation", "Adami wall: extrapolated wall pressure and ghost velocity",
-          "Adami, Hu & Adams 2012; D10, D14",
+          "Adami, Hu & Adams 2012; D18, D13",
           ("walls.wall_pressure_by_phase", "walls.wall_pressure", "walls.wall_ghost_velocity"),
           ("pressure.pressure", "density.density", "kernel.W", "neighbours.rx", "neighbours.ry", "scene.gravity",
            "integrator_drift.u_half"),
@@ -223,12 +223,12 @@ STEP: tuple[Stage, ...] = (
            "dummy_typing.wall_colour", "wall_pairs.*"),
           (Array("grad_c", "particle", "1/m", "gradC_i = (1/V_i) sum_{j other colour} (V_i^2 + V_j^2) "
                  "rho_i/(rho_i + rho_j) grad_i W_ij", cols=2),)),
-    Stage("normals", "interface particles and unit normals", "Eq. 11, deviation D11",
+    Stage("normals", "interface particles and unit normals", "Eq. 11, deviation D7",
           ("surface_tension.interface_particles", "surface_tension.unit_normals"),
           ("colour_gradient.grad_c", "kernel.W"),
           (Array("has_normal", "particle", "-", "particles with an other-colour neighbour (W > 0)", dtype="bool"),
            Array("normals", "particle", "-", "n_i = gradC_i/|gradC_i| (0 without normal)", cols=2))),
-    Stage("curvature", "curvature", "Eqs. 13-14; deviations D8 (tensor normalisation), D7 (referred to the interface)",
+    Stage("curvature", "curvature", "Eqs. 13-14; deviations D9 (tensor normalisation), D8 (referred to the interface)",
           ("surface_tension.curvature_renormalised", "surface_tension.curvature",
            "surface_tension.other_phase_fraction", "surface_tension.interface_distance",
            "surface_tension.curvature_at_interface"),
@@ -240,14 +240,14 @@ STEP: tuple[Stage, ...] = (
            Array("other_phase_fraction", "particle", "-", "sum_{j other colour} W_ij V_j (numerics.interface_curvature only)"),
            Array("interface_distance", "particle", "m", "h erfcinv(2 fraction), clipped to [1e-12, 1] "
                  "(numerics.interface_curvature only)"),
-           Array("curvature", "particle", "1/m", "kappa/(1 + kappa d) where 1 + kappa d > 0.2, else kappa (D7); "
+           Array("curvature", "particle", "1/m", "kappa/(1 + kappa d) where 1 + kappa d > 0.2, else kappa (D8); "
                  "= curvature_raw without the correction"))),
     Stage("surface_tension", "surface tension force", "Eq. 9",
           ("surface_tension.surface_tension_force",),
           ("curvature.curvature", "colour_gradient.grad_c", "normals.has_normal", "scene.sigma"),
           (Array("f_tension", "particle", "N/m^3", "f^S_i = -sigma kappa_i |gradC_i| n_i (0 on dummies), per volume "
                  "(D2)", cols=2),)),
-    Stage("adjusting_force", "adjusting force", "Eq. 21 (or Eq. 19 at the measured angle, D19)",
+    Stage("adjusting_force", "adjusting force", "Eq. 21 (or Eq. 19 at the measured angle, D20)",
           ("contact.virtual_interface.adjusting_force", "contact.virtual_interface.young_adjusting_force"),
           ("curvature.curvature", "colour_gradient.grad_c", "normals.has_normal", "triple_points.*",
            "integrator_drift.x_new", "contact.adjust.radius", "contact.adjust.delta"),
@@ -255,7 +255,7 @@ STEP: tuple[Stage, ...] = (
                  "normals within r_v of p' (one term per contact point)", cols=2),
            Array("adjust_count", "particle", "-", "number of contact points acting on the particle", dtype="int64"),
            Array("f_surface", "particle", "N/m^3", "f^S + f^a: the interfacial force of the accelerations", cols=2))),
-    Stage("pair_forces", "pressure and viscous pair forces", "Eqs. 7-8 (D1, D3)",
+    Stage("pair_forces", "pressure and viscous pair forces", "Eqs. 7-8 (D1, D6)",
           ("fluid.pressure_pair_coefficient", "fluid.viscous_pair_coefficient", "fluid.pair_velocity_difference",
            "fluid.harmonic_mean_viscosity", "fluid.scatter_pair_forces"),
           ("pressure.pressure", "wall_summation.* or wall_extrapolation.*", "density.volume", "kernel.F", "neighbours.*",
@@ -286,24 +286,24 @@ EXTRA = (
           ("contact.curved.type_dummies_curved", "contact.continuous_typing.smooth_anchor",
            "contact.continuous_typing.fractional_colour"),
           ("input.positions", "triple_points.*", "scene.theta_eq_deg", "contact.width", "contact.anchor"),
-          (Array("wall_colour", "dummy", "-", "the paper's typing through p (D17): the dummies' colour density",
+          (Array("wall_colour", "dummy", "-", "the paper's typing through p (D14): the dummies' colour density",
                  dtype="int8"),
            Array("wall_fraction", "dummy", "-", "liquid fraction c in [0, 1]: prod over the drop's lines of the C1 "
                  "step S(s/w), s the signed distance to the line, w = width dx / 2")), at="x^n"),
     Stage("fractional_surface_tension", "Eqs. 10-14 and 9 with fractional dummy colour",
-          "Eqs. 9-14 (contact.continuous_typing), D7, D8",
+          "Eqs. 9-14 (contact.continuous_typing), D8, D9",
           ("contact.continuous_typing.fractional_surface_tension",),
           ("dummy_fraction.wall_fraction", "kernel.*", "neighbours.*", "density.*", "wall_pairs.*"),
           (Array("grad_c", "particle", "1/m", "Eq. 12 linear in the dummies' fractions", cols=2),
            Array("has_normal", "particle", "-", "carriers of a normal", dtype="bool"),
            Array("normals", "particle", "-", "unit normals (Eq. 11)", cols=2),
            Array("curvature_raw", "particle", "1/m", "renormalised Eq. 13 with the dummies' carrier weights"),
-           Array("curvature", "particle", "1/m", "referred to the interface (D7)"),
+           Array("curvature", "particle", "1/m", "referred to the interface (D8)"),
            Array("f_tension", "particle", "N/m^3", "Eq. 9 (0 on dummies)", cols=2))),
-    Stage("integral_update", "integral of the measured-angle force", "D23",
+    Stage("integral_update", "integral of the measured-angle force", "D21",
           ("contact.virtual_interface.young_integral_step",),
           ("adjusting_force.theta_measured", "time_step.dt (of the last step)"), (), at="x^n"),
-    Stage("integral_carry", "integral carried to the new contact points", "D23",
+    Stage("integral_carry", "integral carried to the new contact points", "D21",
           ("contact.virtual_interface.carry_young_integral",), ("triple_points.*",), (), at="x^n"),
     Stage("pc_begin", "predictor-corrector: evaluation at x^n", "section 2.4 (method notes 5)", (), (), (),
           at="x^n"),

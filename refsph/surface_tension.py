@@ -51,7 +51,7 @@ def interface_particles(pairs, cross):
 def gradient_correction_matrix(pairs, F, rx, ry, V):
     """M_i = sum_j V_j r_ji (x) grad_i W_ij = -sum_j V_j F_ij r_ij (x) r_ij (the identity in the continuum; its
     normal part falls where the neighbours thin out).  Returns (n, 2, 2).  Used by `curvature_renormalised`
-    (D8) over the neighbours with normals."""
+    (D9) over the neighbours with normals."""
     Vi, Vj = pairs.gather_i(V), pairs.gather_j(V)
     L = np.empty((pairs.n, 2, 2))
     for (a, b), w in (((0, 0), F * rx * rx), ((0, 1), F * rx * ry), ((1, 1), F * ry * ry)):
@@ -97,7 +97,7 @@ def curvature(pairs, F, rx, ry, r2, normals, has_normal, cphase, V, dim=2):
 
 
 def curvature_renormalised(pairs, F, rx, ry, normals, has_normal, cphase, V):
-    """Eq. (13) with the full-tensor normalisation of the reproducing divergence (deviation D8):
+    """Eq. (13) with the full-tensor normalisation of the reproducing divergence (deviation D9):
 
         kappa_i = sum_j V_j (phi_ij n_j - n_i) . (M_i^-1 grad_i W_ij),   M_i = sum_j V_j r_ji (x) grad_i W_ij
 
@@ -145,7 +145,7 @@ def interface_distance(frac, h):
 
 
 def curvature_at_interface(kappa, dist):
-    """Deviation D7: refer the particle curvature (Eq. 13) to the interface it represents.
+    """Deviation D8: refer the particle curvature (Eq. 13) to the interface it represents.
 
     Eq. (13) returns div n at the particle, i.e. 1/r for a particle at radius r of a disk: liquid particles
     a distance d inside an interface of radius R see 1/(R - d), gas particles -1/(R + d).  At 1000:1 only

@@ -17,7 +17,7 @@ itself resampled uniformly at about dx along its own arc: on a convex crest the 
 and carry fewer dummies, under a trough longer and carry more, so the dummy spacing stays about dx instead
 of bunching up (crests) or opening gaps (troughs) as a dummy per surface point and layer would.  Where a
 layer is deeper than a convex crest's radius of curvature its offset curve folds; the fold is cut so that the
-layer is the set of points at distance d from the curve (deviation D20).  Every curved-floor
+layer is the set of points at distance d from the curve (deviation D15).  Every curved-floor
 dummy keeps the arc length of its foot on the curve (`CurvedSurface.dummy_s`), so that the contact-line
 stage can place it by (foot, depth) in a wall-tangent frame.  The flat floor (f = 0) gives box_walls'
 dummies (same positions to rounding, same order).
@@ -102,7 +102,7 @@ def wall_pressure(fluid_idx, wall_idx, W, rx, ry, P, rho, gravity_vec, n_wall, w
 
 def wall_pressure_by_phase(fluid_idx, wall_idx, W, rx, ry, P, rho, gravity_vec, n_wall, wall_offset, fluid_phase,
                            phases=(0, 1)):
-    """Adami 2012 extrapolation done separately for each fluid phase (deviation D14): a dummy has one
+    """Adami 2012 extrapolation done separately for each fluid phase (deviation D13): a dummy has one
     pressure per phase, extrapolated from that phase's particles only, and a fluid particle sees the value
     of its own phase.  With one average over both phases a dummy next to the contact line mixes the liquid's
     hydrostatic term rho_l g.r into what the gas sees; at 1000:1 a 1 Pa error accelerates the gas by
@@ -140,7 +140,7 @@ def dummy_static_number_density(wall_positions, h):
 
 
 def dummy_pressure(n_w, n0_w, B_w, gamma_w, p_b):
-    """Dummy pressure of the summation wall (deviation D15): the dummies are fixed particles of the Hu-Adams
+    """Dummy pressure of the summation wall (deviation D12): the dummies are fixed particles of the Hu-Adams
     system with their own number density n_w = sum_j W_wj (fluid and dummies) and a Tait law of the Eq. (5)
     form, P_w = B_w ((n_w/n0_w)^gamma_w - 1) + P_b, n0_w = n_w in the initial state (so P_w = P_b at t = 0).
 
@@ -243,7 +243,7 @@ def curve_offset_layers(curve, x0: float, x1: float, dx: float, offsets):
     length S_d.  Where the curve bends tighter than |d| on that side (radius R < |d|) the offset curve folds
     into a swallowtail; its points there lie closer than |d| to some other part of the curve and are cut, so
     the layer is the level set {distance to the curve = |d|} (two branches meeting in a corner), each
-    remaining piece resampled on its own (deviation D20).
+    remaining piece resampled on its own (deviation D15).
     Returns (positions (M, 2), foot arc length s (M,), |d| (M,))."""
     from scipy.spatial import cKDTree
     dense, arc = _dense_curve(curve, x0, x1, dx)
@@ -255,7 +255,7 @@ def curve_offset_layers(curve, x0: float, x1: float, dx: float, offsets):
     for off in offsets:
         d = abs(off)
         o = dense + off * nrm
-        # D20: cut the swallowtail, the offset points nearer than |d| to the curve (a fold of the layer)
+        # D15: cut the swallowtail, the offset points nearer than |d| to the curve (a fold of the layer)
         keep = tree.query(o)[0] >= d - 1e-6 * dx
         edges = np.flatnonzero(np.diff(np.concatenate([[0], keep.view(np.int8), [0]])))
         for a, b in zip(edges[::2], edges[1::2]):
@@ -279,7 +279,7 @@ def curve_offset_layers(curve, x0: float, x1: float, dx: float, offsets):
 
 def curve_dummy_layers(curve, x0: float, x1: float, dx: float, layers: int):
     """Dummy layers under a floor curve (module docstring): layer l = 1..layers is the offset curve
-    x(s) - (l - 1/2) dx n(s) (`curve_offset_layers`; folds under tight crests cut, D20).
+    x(s) - (l - 1/2) dx n(s) (`curve_offset_layers`; folds under tight crests cut, D15).
     Returns (positions (M, 2), foot arc length s (M,), depth (M,))."""
     return curve_offset_layers(curve, x0, x1, dx, [-(l - 0.5) * dx for l in range(1, layers + 1)])
 

@@ -1,16 +1,12 @@
 """Reference drop shapes in verification/analytic/young_laplace.py: circle limit, area, symmetry, puddle
 limit, elliptic (paper Eqs. 25-26 corrected) versus shooting, and the drop in a sinusoidal groove (Eq. 28)."""
 import math
-import sys
-from pathlib import Path
 
 import numpy as np
 import pytest
 from scipy.integrate import quad
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
-
-from verification.analytic import young_laplace as yl  # noqa: E402
+from verification.analytic import young_laplace as yl
 
 SIGMA, RHO = 0.072, 1000.0
 G_PAPER = SIGMA / (RHO * 2.7e-3**2)          # capillary length exactly 2.7 mm (paper, Fig. 13-15)

@@ -233,7 +233,7 @@ def test_smooth_anchor_vertical_interface_between_columns_is_exact():
 @pytest.mark.parametrize("theta", [45.0, 60.0, 120.0])
 def test_smooth_anchor_follows_a_rigid_translation_continuously(theta):
     """The fluid moved along the wall by s (p' fixed): the anchor moves by s (to 2% of dx) and continuously
-    (the D17 anchor through two particles' midpoint would stay put and then jump)."""
+    (the D14 anchor through two particles' midpoint would stay put and then jump)."""
     from refsph.contact.continuous_typing import smooth_anchor
     pos, liq, V, d, c, h, dx = _wedge(theta, 0.31e-4)
     a0 = smooth_anchor(pos, liq, V, d, c, theta, h, dx).p_wall[0]

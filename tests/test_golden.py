@@ -37,7 +37,7 @@ D7_ARRAYS = ("other_phase_fraction", "interface_distance")      # the curvature 
 
 
 def _produces(case, stage, array):
-    """Whether the case's method produces this stage array (D7's arrays only with numerics.interface_curvature)."""
+    """Whether the case's method produces this stage array (D8's arrays only with numerics.interface_curvature)."""
     return not (stage == "curvature" and array in D7_ARRAYS
                 and not CASE_BY_NAME[case].scene.numerics.interface_curvature)
 
@@ -130,7 +130,7 @@ def test_manifest_lists_stages_arrays_units_and_small_files(gold):
     assert walls == {"disk-periodic": [], "sessile-mid": ["wall_summation"], "sessile-adami": ["wall_extrapolation"],
                      "groove-mid": ["wall_summation"], "sessile-paper": ["wall_summation"],
                      "sessile-refsph": ["wall_summation"]}
-    # the methods tell the cases apart: the paper preset has no D7 arrays
+    # the methods tell the cases apart: the paper preset has no D8 arrays
     assert "other_phase_fraction" not in m["cases"]["sessile-paper"]["files"]["curvature"]["arrays"]
     assert "other_phase_fraction" in m["cases"]["sessile-mid"]["files"]["curvature"]["arrays"]
     constants = {"wall_n0", "wall_static_number_density", "wall_B"}
@@ -159,7 +159,7 @@ def test_perturbation_tests_cover_every_wall_stage_array():
 
 
 def _brute_number_density(targets, sources, h, exclude_self):
-    """sum over sources of W(|t - s|) for each target (numpy, all pairs, kernel formula of D12, cutoff D9)."""
+    """sum over sources of W(|t - s|) for each target (numpy, all pairs, kernel formula of D3, cutoff D4)."""
     d2 = ((targets[:, None, :] - sources[None, :, :]) ** 2).sum(-1) / h ** 2
     A = 1.0 / (np.pi * h * h * (1.0 - 50.5 * np.exp(-9.0)))
     W = np.where(d2 < 9.0 * (1 - 1e-9), A * (np.exp(-d2) - np.exp(-9.0) * (10.0 - d2)), 0.0)
@@ -169,7 +169,7 @@ def _brute_number_density(targets, sources, h, exclude_self):
 
 
 def test_summation_wall_golden_follows_its_equations(gold):
-    """The summation-wall data (D15) of sessile-mid against its definitions, from the golden files alone: n0_w is
+    """The summation-wall data (D12) of sessile-mid against its definitions, from the golden files alone: n0_w is
     n_w of the scene's initial lattice, the static sum is over the other dummies, P_w the dummy Tait law, the
     dummy volumes 1/n_w, and dummies with no fluid neighbour sit exactly at n0_w and P_b."""
     case = CASE_BY_NAME["sessile-mid"]
@@ -483,7 +483,7 @@ def test_loop_port_with_the_wrong_wall_model_fails_at_the_wall(gold, tmp_path):
 
 
 def test_loop_paper_curvature_variant(tmp_path):
-    """Eq. 13 as printed (numerics.curvature = 'printed', no D7 correction): a case is one GoldenCase entry."""
+    """Eq. 13 as printed (numerics.curvature = 'printed', no D8 correction): a case is one GoldenCase entry."""
     base = CASE_BY_NAME["disk-periodic"]
     case = dataclasses.replace(base, name="disk-paper-eq13",
                                scene=base.scene.override({"numerics.curvature": "printed",
@@ -495,7 +495,7 @@ def test_loop_paper_curvature_variant(tmp_path):
     loops.write_port(loops.run_step(*_loop_inputs(g, case.name, c)), tmp_path / "p", case.name)
     res = compare(g, tmp_path / "p")
     assert all(r.ok for r in res), format_report(res)
-    # and the kit tells the schemes apart: the loops' D8 curvature against Eq. 13 golden data fails there first
+    # and the kit tells the schemes apart: the loops' D9 curvature against Eq. 13 golden data fails there first
     inp, sc, contact = _loop_inputs(g, case.name, c)
     loops.write_port(loops.run_step(inp, dict(loops.flat_scene(sc), curvature_scheme="renormalised"), contact),
                      tmp_path / "q", case.name)
@@ -535,7 +535,7 @@ def test_contact_stage_reads_interface_flags_in_the_current_order():
 
 
 def test_porting_md_documents_every_stage_and_array():
-    text = (Path(refsph.__file__).parent.parent / "PORTING.md").read_text()
+    text = (Path(refsph.__file__).parent.parent / "docs" / "porting.md").read_text()
     for st in (STAGE_BY_NAME["input"],) + STEP:
         assert f"`{st.name}`" in text, st.name
         for a in st.arrays:

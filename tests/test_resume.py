@@ -40,7 +40,7 @@ MEASURED = {**EQ21, "contact.adjust": "measured-angle"}
 SCENES = {"periodic": periodic_drop(), "sessile-contact": walled_sessile(),
           "sessile-pc-dilts-adami": walled_sessile(**{"numerics.integrator": "pc", "contact.detection": "dilts",
                                                       "wall": "adami"}),
-          # D23: the integral of the measured-angle force is state that a checkpoint must carry
+          # D21: the integral of the measured-angle force is state that a checkpoint must carry
           "sessile-young-integral": walled_sessile(MEASURED, **{"contact.adjust.integral_time": 1e-5,
                                                                 "contact.adjust.integral_window": 90.0})}
 

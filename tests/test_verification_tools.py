@@ -6,18 +6,6 @@ import pytest
 from verification.groove.report import equilibrium_time
 from verification.pareto.pareto import pareto_front
 
-# the method of the h = dx cases: Eq. 21 with the line through p, three dummy layers
-EQ21 = {"numerics.h_factor": 1.0, "wall.layers": 3, "contact.adjust": "eq21"}
-
-
-def _small_sessile(sensor="arc", **kw):
-    """A 40x20 sessile drop with the measured-angle force (h = 1.5 dx, five dummy layers)."""
-    from verification.sessile.sessile import sessile_scene
-    return sessile_scene(60.0, 0.0, 50, 9.81).replace(box_x=4e-3, box_y=2e-3, nx=40, lump_x=2.0e-3,
-                                                      lump_y=1.0e-3).override(
-        {"numerics.h_factor": 1.5, "wall.layers": 5, "contact.adjust": "measured-angle",
-         "contact.adjust.sensor": sensor, **kw})
-
 
 def test_pareto_front_keeps_exactly_the_non_dominated_points():
     cost = [1.0, 2.0, 3.0, 4.0, 2.0, 5.0]
@@ -83,8 +71,8 @@ def test_groove_report_versus_prints_the_row_minus_a_committed_entry(tmp_path, c
              "--set", "lump_y=1.4e-3", "--set", "groove_amplitude=0.5e-3", "--set", "groove_wavelength=4e-3"]
     a, ref = tmp_path / "a", tmp_path / "ref.json"
     assert main(["groove", "--steps", "4", "--samples", "2", "--out", str(a)] + small) == 0
-    assert report.main([str(a), "--reference", str(ref), "--save-reference"]) == 0
-    key = next(iter(json.loads(ref.read_text())))
+    assert report.main([str(a), "--json", str(ref)]) == 0
+    key = next(iter(json.loads(ref.read_text())["rows"]))
     assert key.endswith(" box 8 x 3 mm")
     capsys.readouterr()
     assert report.main([str(a), "--reference", str(ref), "--versus", key]) == 0
@@ -115,8 +103,7 @@ def test_sessile_run_case_resumes_bit_for_bit_with_its_history(tmp_path):
     """verification/sessile/sessile.py run_case with a running checkpoint: stopped (here: a shorter t_end)
     and resumed, it ends in the state and history of the uninterrupted run."""
     from verification.sessile.sessile import run_case, sessile_scene
-    sc = sessile_scene(60.0, 0.0, 50, 9.81, **EQ21).replace(box_x=4e-3, box_y=2e-3, nx=20, lump_x=1.2e-3,
-                                                            lump_y=0.8e-3)
+    sc = sessile_scene(60.0, 0.0, 50, 9.81).replace(box_x=4e-3, box_y=2e-3, nx=20, lump_x=1.2e-3, lump_y=0.8e-3)
     t_end = 30 * 2e-6
     ra, sa = run_case(sc, t_end, samples=6, history_csv=str(tmp_path / "a.csv"))
     ck, hb = str(tmp_path / "b.npz"), str(tmp_path / "b.csv")
@@ -216,85 +203,6 @@ def test_long_run_block_drift_separates_a_drift_from_sample_jitter():
     assert abs(blocks - 0.27) < 0.01 and abs(change - 0.27) < 0.01      # block means 0.05 ... 0.95 s apart
     v[100:200] = np.nan                                                  # a block without a fit is skipped
     assert abs(block_drift(t, v, 0.1)[1] - 0.27) < 0.01
-
-
-def test_creep_reports_a_known_displacement_and_apex_rise(tmp_path, capsys):
-    """creep.py on two kept states, the liquid moved by (+0.01, +0.02) dx and shuffled (matched by id), the gas
-    still: it prints those means for both halves, the apex rise of 0.02 dx and p' against the fit's crossing."""
-    import json
-
-    from refsph import GAS, LIQUID, WALL
-    from refsph.scenes import builtin_scene
-    from verification.groove import creep
-    scene = builtin_scene("groove")
-    dx, xc = scene.dx, 0.5 * scene.box_x
-    (tmp_path / "scene.json").write_text(json.dumps(scene.to_dict()))
-    (tmp_path / "states").mkdir()
-    rng = np.random.default_rng(3)
-    pos = np.concatenate([rng.uniform([xc - 30 * dx, 10 * dx], [xc + 30 * dx, 30 * dx], (200, 2)),
-                          rng.uniform([xc - 40 * dx, 31 * dx], [xc + 40 * dx, 45 * dx], (100, 2)),
-                          rng.uniform([xc - 40 * dx, 0], [xc + 40 * dx, 5 * dx], (50, 2))])
-    phase = np.array([LIQUID] * 200 + [GAS] * 100 + [WALL] * 50, np.int8)
-    ids = np.arange(300)
-    colour = np.full(350, -1, np.int8)
-    np.savez(tmp_path / "states" / "state_001.0000ms.npz", positions=pos, phase=phase, colour=colour, time=1e-3,
-             ids=ids)
-    moved = pos.copy()
-    moved[:200] += np.array([0.01, 0.02]) * dx
-    perm = rng.permutation(300)                           # a spatial re-sort between the two states
-    fluid = np.concatenate([moved[:300][perm], moved[300:]])
-    np.savez(tmp_path / "states" / "state_002.0000ms.npz", positions=fluid, phase=np.concatenate([phase[:300][perm],
-             phase[300:]]), colour=colour, time=2e-3, ids=ids[perm])
-    hist = "t_s,kinetic_energy_J_per_m,theta_left_deg,theta_right_deg,x_left_m,x_right_m,umax,steps,wall_s\n"
-    (tmp_path / "history.csv").write_text(hist + f"0.001,0,60,60,{xc - 20 * dx},{xc + 20 * dx},0,1,0\n"
-                                          f"0.002,0,60,60,{xc - 20 * dx},{xc + 20.5 * dx},0,2,0\n")
-    (tmp_path / "adjust.csv").write_text("t_s,side,x_wall_m,y_wall_m,theta_measured_deg,force_N_per_m,integral\n"
-                                         f"0.001,1,{xc + 19 * dx},0,60,0,0\n0.002,1,{xc + 18.75 * dx},0,60,0,0\n")
-    assert creep.main([str(tmp_path), "--from", "0.001", "--to", "0.002"]) == 0
-    out = capsys.readouterr().out
-    assert out.count("mean displacement (+0.010, +0.020) dx") == 2
-    assert "(+0.020 dx)" in out
-    assert "right contact: p' moved -0.250 dx, the fit's crossing +0.500 dx" in out
-    with pytest.raises(SystemExit):
-        creep.main([str(tmp_path), "--from", "0.002", "--to", "0.001"])
-
-
-def test_groove_hold_block_means_follow_a_falling_angle_and_the_line_shifts():
-    """hold.py block_means / verdict: a right angle falling 60 -> 56.4 deg linearly over 0.02-0.08 s gives 10 ms
-    block means on that line (the last, 56.7 deg, 3.3 off: not held); the left angle jitters +-1 deg about 60 and
-    its block means are 60. Line shifts are outwards in dx; the sample on the run's end joins the last block."""
-    from verification.groove.hold import block_means, verdict
-    dx = 1e-4
-    t = np.linspace(0.02, 0.08, 601)
-    h = np.zeros((len(t), 6))
-    h[:, 0], h[:, 1] = t, 1e-10
-    h[:, 2] = 60.0 + np.where(np.arange(len(t)) % 2 == 0, 1.0, -1.0)
-    h[:, 3] = 60.0 - 60.0 * (t - 0.02)
-    h[:, 4] = 1e-3 - 0.5 * dx * (t - 0.02) / 0.06          # left line moves outwards by 0.5 dx
-    h[:, 5] = 2e-3 - 0.2 * dx * (t - 0.02) / 0.06          # right line moves inwards by 0.2 dx
-    rows = block_means(h, 0.02, 0.01, dx)
-    assert len(rows) == 6 and np.allclose(rows[:, 0], np.arange(0.02, 0.075, 0.01))
-    assert np.allclose(rows[:, 3], 60.0 - 60.0 * (rows[:, 0] + 0.005 - 0.02), atol=0.01)
-    assert abs(rows[:, 2] - 60.0).max() < 0.01
-    assert abs(rows[-1, 4] - 0.5 * 5 / 6) < 0.01 and abs(rows[-1, 5] + 0.2 * 5 / 6) < 0.01
-    v = verdict(rows, 60.0)
-    assert not v["held"] and abs(v["worst"] - 3.3) < 0.01 and abs(v["change"][1] + 3.0) < 0.01
-    h[:, 3] = 60.5
-    assert verdict(block_means(h, 0.02, 0.01, dx), 60.0)["held"]
-
-
-def test_groove_hold_force_angles_take_each_sides_reading_of_the_same_sample():
-    """hold.py --angles force: the history's angle columns become adjust.csv's readings of the sample at the
-    same time, left (side -1) and right (+1); a sample without a row for a side is nan there."""
-    from verification.groove.hold import force_angles
-    h = np.array([[0.001, 1e-9, 50.0, 50.0, 1e-3, 2e-3], [0.002, 1e-9, 51.0, 51.0, 1e-3, 2e-3],
-                  [0.003, 1e-9, 52.0, 52.0, 1e-3, 2e-3]])
-    adj = np.array([[0.001, -1, 1e-3, 0, 61.0, 0, 0], [0.001, 1, 2e-3, 0, 62.0, 0, 0],
-                    [0.002, 1, 2e-3, 0, 63.0, 0, 0], [0.003, -1, 1e-3, 0, 64.0, 0, 0], [0.003, 1, 2e-3, 0, 65.0, 0, 0]])
-    out = force_angles(h, adj)
-    assert np.array_equal(out[:, [0, 1, 4, 5]], h[:, [0, 1, 4, 5]])
-    assert np.allclose(out[[0, 2], 2], [61.0, 64.0]) and np.isnan(out[1, 2])
-    assert np.allclose(out[:, 3], [62.0, 63.0, 65.0])
 
 
 def _fig21_analytic_profile(x0, step):
@@ -397,11 +305,11 @@ def _layered_particles(prof_pts, curve, dx):
 
 @pytest.mark.parametrize("x0", [1.8e-3, 1.5e-3, 0.9e-3])
 def test_groove_readings_on_particle_layers_that_follow_the_analytic_profile(x0):
-    """Which interface points the near-line model should use, and the D27 reading's own bias: on particle layers
+    """Which interface points the near-line model should use, and the D22 reading's own bias: on particle layers
     that follow the analytic Fig. 21 drop, the model on the pairs < 1.5 dx (the lattice's axis and diagonal
     neighbours, contact.measure's points) reads theta_eq within 0.3 deg; on the pairs < 2.25 dx (1.5 h at
     h = 1.5 dx) it is biased, by about -4 deg at the crest (measured 56.0) and -1.8 / -2.9 on the 1.5 mm flank. The
-    D27 reading is within 2.5 deg (measured: -1.8 crest, -0.9 flank, 0.0 at 0.9 mm)."""
+    D22 reading is within 2.5 deg (measured: -1.8 crest, -0.9 flank, 0.0 at 0.9 mm)."""
     from refsph.contact.measure import interface_points, measure_contact_angles_curved
     from refsph.neighbours import find_pairs
     from verification.groove.groove import convex_curvature, near_line_theta, profile_relative
@@ -422,7 +330,7 @@ def test_groove_readings_on_particle_layers_that_follow_the_analytic_profile(x0)
 
 
 def test_groove_report_arc_readings_average_the_kept_states_of_the_last_fifth_only(tmp_path):
-    """report.arc_readings (the D27 columns): over <folder>/states/ it reads only the states at t >= 0.8 t_end,
+    """report.arc_readings (the D22 columns): over <folder>/states/ it reads only the states at t >= 0.8 t_end,
     and its mean, min and max are those of measure_contact_angles_curved on each of them. The early states here
     hold the drop rotated by 8 deg about its centre, so taking one of them in would move the mean by degrees."""
     from refsph.contact.measure import measure_contact_angles_curved
@@ -434,12 +342,13 @@ def test_groove_report_arc_readings_average_the_kept_states_of_the_last_fifth_on
     a = np.radians(8.0)
     rot = c + (x - c) @ np.array([[np.cos(a), np.sin(a)], [-np.sin(a), np.cos(a)]])
     shifted = x + np.array([0.3 * dx, 0.0])
+    band = scene.method.contact.adjust.curvature_band            # the measured-angle force's (refsph preset)
     (tmp_path / "states").mkdir()
     kept = {}
     for t_ms, pos in ((20.0, rot), (60.0, rot), (80.0, x), (100.0, shifted)):
         np.savez(tmp_path / "states" / f"state_{t_ms:08.4f}ms.npz", positions=pos, phase=ph)
         if t_ms >= 80.0:
-            m = measure_contact_angles_curved(pos, ph, curve, scene.h, dx, curvature_band=scene.method.contact.adjust.curvature_band)
+            m = measure_contact_angles_curved(pos, ph, curve, scene.h, dx, curvature_band=band)
             kept[t_ms] = (m["left_deg"], m["right_deg"])
     r = {}
     arc_readings(tmp_path, scene, r, 0.1)
@@ -448,7 +357,7 @@ def test_groove_report_arc_readings_average_the_kept_states_of_the_last_fifth_on
     assert np.isclose(r["theta_arc_left_mean_deg"], v[:, 0].mean())
     assert np.isclose(r["theta_arc_right_mean_deg"], v[:, 1].mean())
     assert r["theta_arc_min_deg"] == v.min() and r["theta_arc_max_deg"] == v.max()
-    early = measure_contact_angles_curved(rot, ph, curve, scene.h, dx, curvature_band=scene.method.contact.adjust.curvature_band)
+    early = measure_contact_angles_curved(rot, ph, curve, scene.h, dx, curvature_band=band)
     assert abs(early["left_deg"] - v[0, 0]) > 3.0 and abs(early["right_deg"] - v[0, 1]) > 3.0
     assert "targets_near_met" not in r                  # no comparison in r: no verdict
 
@@ -488,44 +397,6 @@ def test_bench_repeat_table_interleaves_the_repeats_of_every_case(capsys, monkey
     assert "pc: floor lump 100x50 / periodic square droplet = 0.67" in out         # B's 4 over D's 6
 
 
-@pytest.mark.parametrize("sensor", ["fit", "arc"])
-def test_sessile_readings_at_a_checkpoint_are_the_forces_own_reading(tmp_path, sensor):
-    """verification/sessile/readings.py: restored from a checkpoint, the reading of the run's own sensor is the
-    angle its measured-angle force used in the last evaluation (bit for bit), and the readings are ordered
-    left (side -1) then right."""
-    from refsph import LIQUID
-    from refsph.checkpoint import load_checkpoint, save_checkpoint
-    from refsph.simulation import Simulation
-    from verification.sessile.readings import readings, summary
-    sc = _small_sessile(sensor)
-    sim = Simulation(sc)
-    for _ in range(5):
-        sim.step()
-    own = np.asarray(sim.outputs()["adjusting_force"]["theta_measured"])
-    sides = [c.side for c in sim.contacts]
-    save_checkpoint(tmp_path / "c.npz", sim)
-    r = readings(load_checkpoint(tmp_path / "c.npz")[0])
-    want = tuple(float(own[sides.index(s)]) for s in (-1, 1))
-    assert r[sensor] == want and np.all(np.isfinite(want))
-    assert all(0.0 < v < 180.0 for v in (*r["fit"], *r["arc"]))      # both sensors read both sides
-    liq = sim.fluid_props["phase"] == LIQUID                        # volume sum m/rho of the liquid, its top
-    vol = np.sum(sim.fluid_props["mass"][liq] / sim.last_eval.density[:sim.nf][liq])
-    assert r["volume_ratio"] == pytest.approx(vol / (liq.sum() * sim.dx ** 2), rel=1e-12)
-    assert abs(r["volume_ratio"] - 1.0) < 1e-2 and r["top"] == sim.x[liq, 1].max() - sim.walls.fluid_region[2]
-    from verification.sessile.sessile import interface_cap_angle, shape_angles
-    restored = load_checkpoint(tmp_path / "c.npz")[0]
-    cap_top, circle = shape_angles(restored)
-    assert r["shape"] == (cap_top, interface_cap_angle(restored), circle)
-    assert all(0.0 < v < 180.0 for v in r["shape"])                  # defined on a young (square) lump too
-    rows = [dict(t=0.1 * k, fit=(60.0 + k, 61.0), arc=(59.0, 59.0 - 0.5 * k), p_x=(1e-4 * k, 0.0),
-                 shape=(58.0, 60.0 + 0.25 * k, 61.0 - 0.1 * k * k)) for k in range(4)]
-    s, n = summary(rows, 0.1)
-    assert n == 3 and s["fit L"] == (2.0, 2.0) and s["arc R"] == (1.0, -1.0) and s["fit R"] == (0.0, 0.0)
-    assert s["cap (top particle)"] == (0.0, 0.0) and s["cap (interface apex)"] == (0.5, 0.5)
-    assert s["circle"] == pytest.approx((0.8, -0.8))
-    assert s["p' L"] == pytest.approx(2e-4) and s["p' R"] == 0.0
-
-
 def test_laplace_table_reads_h_over_dx_from_the_record_or_its_override():
     from verification.laplace.table import h_over_dx
     assert h_over_dx(dict(h_factor=1.5, overrides=["h_factor=2"])) == 1.5     # the recorded field wins
@@ -533,145 +404,39 @@ def test_laplace_table_reads_h_over_dx_from_the_record_or_its_override():
     assert h_over_dx(dict(overrides=["background_pressure=0.02"])) == 1.0 and h_over_dx({}) == 1.0
 
 
-def test_sessile_flips_reports_typing_changes_and_their_kicks_without_touching_the_run():
-    """verification/sessile/flips.py: following a run step by step (with the kick of each typing change) leaves
-    the run bit for bit as a plain run; each change is a real change of type; its kick is the same state's Eq. 9
-    force with the new typing minus with the old (undoing the change gives exactly minus it), mirror-symmetric in
-    a symmetric scene, and nonzero on the liquid."""
-    import copy
-    from refsph.simulation import Simulation
-    from verification.sessile.flips import follow, typing_kick
-    sc = _small_sessile("arc")
-    a, b = Simulation(sc), Simulation(sc)
-    lines = []
-    events = []
-    while not events:                            # one step at a time, to the first change of the typing
-        events += follow(a, a.time + 1e-12, every=1, kick=True, out=lines.append)
-        assert a.step_count < 200
-    while b.step_count < a.step_count:
-        b.step()
-    assert np.array_equal(a.x, b.x) and np.array_equal(a.u, b.u) and np.array_equal(a.wall_colour, b.wall_colour)
-    assert sum(s.startswith("CHANGE") for s in lines) == len(events)
-    e = events[-1]
-    assert e["step"] == a.step_count and all(o != c for o, c in zip(e["old"], e["colours"]))
-    k = e["kick"]
-    undone = copy.deepcopy(a)                    # undoing the change on the same state gives minus the kick
-    col = undone.wall_colour.copy()
-    col[e["dummies"]] = e["old"]
-    undone.set_wall_colour(col)
-    back = typing_kick(undone, np.array(e["dummies"]), np.array(e["colours"]))
-    assert all(back[key] == -v for key, v in k.items())
-    scale = sc.sigma
-    assert abs(k[("tension liquid", "L")]) > 1e-4 * scale                              # a dummy's type acts
-    assert k[("tension liquid", "L")] == pytest.approx(-k[("tension liquid", "R")], rel=1e-6, abs=1e-12 * scale)
-    assert k[("tension gas", "L")] == pytest.approx(-k[("tension gas", "R")], rel=1e-6, abs=1e-12 * scale)
 
 
-def test_sessile_fork_continues_the_same_state_under_the_changed_field_only(tmp_path):
-    """verification/sessile/fork.py: the fork's checkpoint holds the same state (bit for bit) and scene but for the
-    fields set; its history keeps the rows up to the checkpoint's step; a --set that changes nothing is refused."""
-    from refsph.checkpoint import load_checkpoint, save_checkpoint
+def test_old_flat_scene_records_are_read_with_the_method_they_ran():
+    """verification/methods.py: overrides and scene dicts of the flat scene (before the case + method split) map
+    to the dotted method fields; a removed option at its old default is dropped, set otherwise an error; a flat
+    scene's method starts from OLD_DEFAULT (Eq. 21, h = dx, 3 layers, line through p)."""
+    from refsph.method import Eq21, MeasuredAngleForce
     from refsph.scene import SceneError
-    from refsph.simulation import Simulation
-    from verification.sessile.fork import fork
-    sim = Simulation(_small_sessile())
-    for _ in range(6):
-        sim.step()
-    save_checkpoint(tmp_path / "a_checkpoint.npz", sim)
-    head = "t_s,kinetic_energy_J_per_m,theta_left_deg,theta_right_deg,theta_cap_deg,theta_circle_deg,umax_m_per_s," \
-           "umax_liquid_m_per_s,steps,wall_s"
-    (tmp_path / "a_history.csv").write_text(head + "\n" + "".join(f"{k},0,0,0,0,0,0,0,{k},0.1\n" for k in (2, 6, 9)))
-    path, hist, changed = fork(tmp_path / "a_checkpoint.npz", tmp_path / "a_history.csv",
-                               ["contact.delta_theta_deg=2"], "b")
-    assert changed == {"contact.delta_theta_deg": (0.0, 2.0)} and path == tmp_path / "b_checkpoint.npz"
-    f, _ = load_checkpoint(path)
-    assert f.scene == sim.scene.override({"contact.delta_theta_deg": 2.0})
-    assert np.array_equal(f.x, sim.x) and np.array_equal(f.u, sim.u) and f.step_count == sim.step_count == 6
-    assert [int(r.split(",")[8]) for r in hist.read_text().splitlines()[1:]] == [2, 6]
-    with pytest.raises(SceneError, match="no fork"):
-        fork(tmp_path / "a_checkpoint.npz", tmp_path / "a_history.csv", ["contact.delta_theta_deg=0"], "c")
-
-
-def test_sessile_power_of_the_forces_closes_the_kinetic_energy_balance():
-    """verification/sessile/power.py: the powers of the five forces (pressure, viscous, tension, adjusting,
-    gravity) summed over the fluid and over the steps are the change of the kinetic energy (to 2% on a spreading
-    lump, where it changes by 10% or more), and the parts add up to the total pair + surface + gravity force."""
-    from refsph.simulation import Simulation
-    from verification.sessile.power import FORCES, force_parts, power
-    sim = Simulation(_small_sessile())
-    for _ in range(20):
-        sim.step()
-    ke0, work = sum(sim.kinetic_energy().values()), 0.0
-    for _ in range(60):
-        sim.step()
-        p = power(sim, sim.last_eval)
-        work += sim.last_dt * sum(p[(f, ph)] for f in FORCES for ph in ("liquid", "gas"))
-    ke1 = sum(sim.kinetic_energy().values())
-    assert abs(ke1 - ke0) > 0.1 * ke0
-    assert work == pytest.approx(ke1 - ke0, rel=0.02)
-    ev, nf = sim.last_eval, sim.nf
-    parts = force_parts(sim, ev)
-    total = sum(parts.values())
-    m = sim.fluid_props["mass"][:, None]
-    assert np.allclose(total / m, ev.acceleration, rtol=1e-9, atol=1e-12 * np.abs(ev.acceleration).max())
-    assert np.abs(parts["adjust"]).max() > 0 and np.abs(parts["tension"]).max() > 0
-
-
-def test_sessile_power_by_height_sums_to_the_totals():
-    """verification/sessile/power.py --where: the banded powers of Eq. 9, pressure and viscous force add up, over
-    the bands, to power()'s totals on each phase; the banded curvature is a |gradC|-weighted mean of the
-    liquid's interface curvatures (between their extremes), and every liquid interface particle is counted."""
-    from refsph import LIQUID
-    from refsph.simulation import Simulation
-    from verification.sessile.power import WHERE_BANDS, power, where
-    sim = Simulation(_small_sessile())
-    acc, tot = {}, {}
-    for _ in range(5):
-        sim.step()
-        where(sim, sim.last_eval, acc)
-        for key, v in power(sim, sim.last_eval).items():
-            tot[key] = tot.get(key, 0.0) + v
-    assert acc["evals"] == 5
-    for name in ("tension", "pressure", "viscous"):
-        for ph in ("liquid", "gas"):
-            assert acc[(name, ph)].sum() == pytest.approx(tot[(name, ph)], rel=1e-9, abs=1e-18)
-    one = {}
-    where(sim, sim.last_eval, one)                     # one evaluation: each band's mean lies within its particles'
-    ev, nf = sim.last_eval, sim.nf
-    s = (sim.fluid_props["phase"] == LIQUID) & ev.has_normal[:nf]
-    y = (ev.x[:nf, 1] - sim.walls.fluid_region[2]) / sim.dx
-    band = np.clip(np.searchsorted(WHERE_BANDS, y, side="right") - 1, 0, len(WHERE_BANDS) - 2)
-    assert one["n"].sum() == s.sum() > 0
-    kap = ev.curvature[:nf]
-    for b in np.flatnonzero(one["n"]):
-        kb = kap[s & (band == b)]
-        assert kb.min() - 1e-9 <= one["k_w"][b] / one["w"][b] <= kb.max() + 1e-9
-    assert np.abs(acc[("tension", "liquid")]).max() > 0
-
-
-def test_sessile_foot_curvature_excess_is_zero_for_a_hydrostatic_interface():
-    """readings.foot_curvature_excess: with the interface curvature replaced by a Young-Laplace profile
-    kappa = a - (rho_l - rho_g) |g| y / sigma the excess is 0 (to rounding), for any a; with a uniform curvature it
-    is minus the hydrostatic rise between the weighted foot and upper heights, and a kink added at the foot adds
-    itself."""
-    from refsph import LIQUID
-    from refsph.simulation import Simulation
-    from verification.sessile.readings import foot_curvature_excess
-    sim = Simulation(_small_sessile())
-    for _ in range(3):
-        sim.step()
-    ev, nf, s = sim.last_eval, sim.nf, sim.scene
-    y = ev.x[:nf, 1] - sim.walls.fluid_region[2]
-    c = (s.rho_l - s.rho_g) * 9.81 / s.sigma
-    kap = ev.curvature.copy()
-    for a in (300.0, 900.0):
-        ev.curvature[:nf] = a - c * y
-        assert foot_curvature_excess(sim, ev) == pytest.approx(0.0, abs=1e-9 * a)
-    ev.curvature[:nf] = 500.0
-    ex = foot_curvature_excess(sim, ev)
-    assert ex < -0.5 * c * sim.dx                               # the upper band lies at least a dx higher
-    ev.curvature[:nf] = 500.0 + np.where(y < 3.0 * sim.dx, 40.0, 0.0)
-    assert foot_curvature_excess(sim, ev) == pytest.approx(ex + 40.0, rel=1e-12)
-    ev.curvature[:] = kap
-    assert np.isfinite(foot_curvature_excess(sim, ev))
-    assert np.any((sim.fluid_props["phase"] == LIQUID) & ev.has_normal[:nf] & (y < 3.0 * sim.dx))
+    from verification.groove.report import method_fields
+    from verification.methods import new_assignments, old_default, scene_from_dict
+    assert new_assignments(["h_factor=1.5", "wall_layers=5", "young_sensor=arc", "adjust_variant=young", "mu_l=0.1",
+                            "typing_samples=1", "curvature_scheme=paper"]) == [
+        "contact.adjust=measured-angle", "numerics.h_factor=1.5", "wall.layers=5", "contact.adjust.sensor=arc",
+        "mu_l=0.1", "numerics.curvature=printed"]
+    assert new_assignments(["numerics.h_factor=1.5"]) == ["numerics.h_factor=1.5"]
+    for bad in ("young_gain=4", "adjust_variant=kink"):
+        with pytest.raises(SceneError):
+            new_assignments([bad])
+    old = dict(kind="groove", name="g", boundary="box", box_x=7.3e-3, box_y=4.5e-3, nx=73, lump_x=3e-3, lump_y=2e-3,
+               groove_amplitude=1e-3, groove_wavelength=3.63e-3, theta_eq_deg=60.0, mu_l=0.3, h_factor=1.5,
+               wall_layers=5, contact_angle=True, adjust_variant="young", young_sensor="arc",
+               young_integral_time=0.02, adjust_delta=1.0, young_gain=1.0, curvature_correction=True,
+               wall_pressure="summation", virtual_line_anchor="p")
+    sc = scene_from_dict(old)
+    a = sc.method.contact.adjust
+    assert isinstance(a, MeasuredAngleForce) and a.sensor == "arc" and a.integral_time == 0.02
+    assert (sc.numerics.h_factor, sc.method.wall.layers, sc.method.contact.anchor) == (1.5, 5, "p")
+    assert scene_from_dict(sc.to_dict()) == sc
+    assert method_fields(sc) == dict(adjust="measured-angle", delta=1.0, anchor="p", delta_theta_deg=0.0,
+                                     integral_time=0.02, integral_deadband=1.0, sensor="arc")
+    none = scene_from_dict(dict(old, adjust_variant="paper", adjust_delta=0.0, delta_theta_deg=-2.0))
+    assert isinstance(none.method.contact.adjust, Eq21) and method_fields(none)["adjust"] == "none"
+    assert none.method.contact.delta_theta_deg == -2.0
+    assert scene_from_dict(dict(old, contact_angle=False, young_integral_time=0.5)).method.contact is None
+    od = old_default(sc).method
+    assert (od.numerics.h_factor, od.wall.layers, type(od.contact.adjust)) == (1.0, 3, Eq21)

@@ -113,7 +113,7 @@ def test_eq21_pushes_the_line_inwards_by_delta_kappa_gradc():
 @pytest.mark.parametrize("theta", [30.0, 60.0, 90.0, 120.0, 150.0])
 @pytest.mark.parametrize("side", [-1, 1])
 def test_anchor_through_p_puts_p_on_the_desired_line(theta, side):
-    """D17: the typing line passes through p itself (an interface point half a layer above the wall), meets the
+    """D14: the typing line passes through p itself (an interface point half a layer above the wall), meets the
     wall at p' + tau |p - p'| cot(theta), and equals the paper's line through p' at 90 deg."""
     from refsph.contact.virtual_interface import anchor_through_p
     up = np.array([0.0, 1.0])
@@ -143,7 +143,7 @@ def test_anchor_through_p_on_a_curve_stays_on_the_curve():
     assert np.dot(a.tangent, tan) > 0.99
 
 
-# --- variant 'young' (D19): Eq. 19 at the measured angle ---------------------------------------------------
+# --- variant 'young' (D20): Eq. 19 at the measured angle ---------------------------------------------------
 
 def _cap_points(theta_deg, R=25 * DX, n=400, xc=0.0):
     """Points on the circular cap of a drop with contact angle theta on the floor y = 0 (ring-sampled)."""
@@ -164,7 +164,7 @@ def test_contact_angles_at_measures_a_cap(theta):
 
 @pytest.mark.parametrize("theta", [40.0, 60.0, 90.0, 120.0, 140.0])
 def test_contact_angles_at_with_the_arc_sensor_d27_measures_a_cap(theta):
-    """D27 on a flat floor: the angle band's quadratic with the curvature of the side's points up to 12 dx
+    """D22 on a flat floor: the angle band's quadratic with the curvature of the side's points up to 12 dx
     (Pratt's circle: exact on the cap) reads the cap's angle within 0.3 deg, closer than the free fit's 1.5."""
     from refsph.contact.virtual_interface import contact_angles_at
     pts, half = _cap_points(theta)
@@ -208,7 +208,7 @@ def _two_line_cloud(seed, n=40):
 
 
 def test_young_integral_adds_sigma_i_to_the_force_along_tau():
-    """D23: with an integral I per contact point the spread force sums to sigma (cos theta_eq - cos theta + I)
+    """D21: with an integral I per contact point the spread force sums to sigma (cos theta_eq - cos theta + I)
     tau_w, and at theta = theta_eq it is sigma I alone."""
     from refsph.contact.virtual_interface import young_adjusting_force
     cs, x, liq, has, gmag, V = _two_line_cloud(4)
@@ -223,7 +223,7 @@ def test_young_integral_adds_sigma_i_to_the_force_along_tau():
 
 
 def test_young_integral_step_integrates_clamps_and_holds_outside_its_window():
-    """D23: I_new = I + (cos theta_eq - cos theta) dt / tau_I inside the window, clamped to [-1, 1]; unchanged
+    """D21: I_new = I + (cos theta_eq - cos theta) dt / tau_I inside the window, clamped to [-1, 1]; unchanged
     outside the window and where theta is nan."""
     from refsph.contact.virtual_interface import young_integral_step
     I0 = np.array([0.0, 0.1, 0.2, 0.95, -0.3])
@@ -243,7 +243,7 @@ def test_young_integral_step_integrates_clamps_and_holds_outside_its_window():
 
 
 def test_carry_young_integral_matches_side_and_nearest_point():
-    """D23: a contact point keeps the integral of the previous one on its side within reach; a new one starts
+    """D21: a contact point keeps the integral of the previous one on its side within reach; a new one starts
     at 0; the order of the lists does not matter."""
     from refsph.contact.virtual_interface import carry_young_integral
     old = floor_contacts(-20 * DX, 20 * DX)

@@ -24,14 +24,14 @@ gradient is c_j G^L_j - (1 - c_j) G^G_j, the two typed Eq. 12 gradients both ori
 Eq. 13 only ever uses phi_ij n_j, which is the same either way (phi = +1 within a phase, -1 across), so the
 rounding of the type never changes a curvature; c_j in {0, 1} gives the typed dummy's normal exactly.
 
-Curvature.  Eq. 13 in the renormalised form (D8) over neighbours with normals, each neighbour j weighted by a
+Curvature.  Eq. 13 in the renormalised form (D9) over neighbours with normals, each neighbour j weighted by a
 carrier weight w_j in its V_j (`curvature_renormalised_weighted`): w = 1 for fluid particles (the paper's rule:
 at least one other-colour neighbour), and for dummies w_j = min(1, q_j / q_ref), q_j = sum_k |c_k - c_j| W_jk V_k
 (its share of differently coloured kernel), so that a dummy's normal enters the sums continuously as the line
 moves.  Eq. 9 is unchanged; Eq. 21 may be added on top (the model 'with Eq. 21').
 
 Anchor (`smooth_anchor`).  The paper's line starts at p' of p, the midpoint of the lowest liquid and gas interface
-particles (D17: through p): it jumps by up to dx/2 whenever those particles change, and the Young force is very
+particles (D14: through p): it jumps by up to dx/2 whenever those particles change, and the Young force is very
 stiff in the line's position (measured on lattice caps, 50x25 to 100x50 at h = 1.5 dx: about 1.2-1.5e-2 N/m per
 dx of offset between the line and the interface, i.e. 10-14 deg worth of sigma sin(theta) per dx), so a
 fractional colour alone removes the flips but not those kicks.  `smooth_anchor` puts the line through the point
@@ -158,7 +158,7 @@ def fractional_colour_gradient(pairs, F, rx, ry, c, is_fluid, crho, V, rho_l: fl
 
 
 def other_colour_share(pairs, W, c, is_fluid, V):
-    """q_i = sum_j o_ij W_ij V_j (`other_content`): for a fluid particle the D7 other-phase fraction with
+    """q_i = sum_j o_ij W_ij V_j (`other_content`): for a fluid particle the D8 other-phase fraction with
     fractional partners (1/2 on a flat interface; Eq. 9 carriers: q > 0); for a dummy its kernel share of
     differently coloured partners (its carrier measure)."""
     o_i, o_j = other_content(pairs, np.asarray(c, dtype=np.float64), np.asarray(is_fluid, bool))
@@ -184,7 +184,7 @@ def fractional_normals(gradC, c, is_fluid, q, q_ref: float = Q_REF):
 
 
 def curvature_renormalised_weighted(pairs, F, rx, ry, normals, has_normal, cphase, V, weight):
-    """Eq. 13, renormalised (D8), with carrier weights: V_j -> w_j V_j in the sum and in M_i,
+    """Eq. 13, renormalised (D9), with carrier weights: V_j -> w_j V_j in the sum and in M_i,
 
         kappa_i = sum_j w_j V_j (phi_ij n_j - n_i) . (M_i^-1 grad_i W_ij),  M_i = sum_j w_j V_j r_ji (x) grad_i W_ij
 
@@ -199,9 +199,9 @@ def fractional_surface_tension(pairs, W, F, rx, ry, c, is_fluid, crho, V, sigma:
     dummies (dummy-dummy pairs included).  c (n,) liquid fraction (fluid 0/1, dummies from `fractional_colour`);
     is_fluid (n,); crho (n,) colour density of the fluid (kg/m^3); V (n,) (m^2); sigma (N/m); h (m);
     rho_l, rho_g the dummies' colour densities (kg/m^3).  With c in {0, 1} and q_ref = 0 this is the paper's
-    typed computation (`refsph.simulation.Simulation._surface_tension` with D8 and D7).
+    typed computation (`refsph.simulation.Simulation._surface_tension` with D9 and D8).
     Returns dict(grad_c (n, 2) 1/m, has_normal, normals (n, 2), cphase (n,), weight (n,), curvature (n,) 1/m
-    (D7-corrected if curvature_correction), curvature_raw, share q (n,), f_surface (n, 2) N/m^3, 0 on dummies)."""
+    (D8-corrected if curvature_correction), curvature_raw, share q (n,), f_surface (n, 2) N/m^3, 0 on dummies)."""
     from ..surface_tension import curvature_at_interface, interface_distance, surface_tension_force
     gradC = fractional_colour_gradient(pairs, F, rx, ry, c, is_fluid, crho, V, rho_l, rho_g)
     q = other_colour_share(pairs, W, c, is_fluid, V)
@@ -275,7 +275,7 @@ def smoothed_colour(points, positions, is_liquid, V, h: float):
 
 def smooth_anchor(positions, is_liquid, V, wall_distance, contact: ContactPoint, theta_input_deg: float, h: float,
                   dx: float, height: float = 0.5, window: float = 3.0, step: float = 0.125, curve=None):
-    """A wall point for the desired line that is continuous in the fluid positions (the D17 anchor through p, the
+    """A wall point for the desired line that is continuous in the fluid positions (the D14 anchor through p, the
     midpoint of two particles, jumps by up to dx/2 whenever the lowest interface particles change).
 
     Along the wall tangent tau at the height `height` dx above p' (samples every `step` dx within +-`window` dx

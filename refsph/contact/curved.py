@@ -94,7 +94,7 @@ def merge_bridged_runs(lo, hi, s_bridge, gap):
 
 
 def anchor_through_p_curved(c: ContactPoint, theta_input_deg: float, curve: CurvedSurface) -> ContactPoint:
-    """Deviation D17 on a curved floor: as `virtual_interface.anchor_through_p`, the point p' + tau_w |p - p'|
+    """Deviation D14 on a curved floor: as `virtual_interface.anchor_through_p`, the point p' + tau_w |p - p'|
     cot(theta'_eq) projected back onto the curve, with the local tau_w (liquid -> gas) and n there."""
     from dataclasses import replace
     from .virtual_interface import anchor_through_p

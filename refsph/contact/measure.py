@@ -89,7 +89,7 @@ def _polyfit(u, v, degree):
 
 
 def fixed_curvature_coefficient(curvature, side, dx):
-    """Deviation D27: the coefficient c2 = k/2 (dx units) of the interface w(s) = c0 + c1 s + g(s) in its own
+    """Deviation D22: the coefficient c2 = k/2 (dx units) of the interface w(s) = c0 + c1 s + g(s) in its own
     frame (t along the interface away from the wall, n = t rotated +90 deg), k the signed curvature in that
     frame for a given interface curvature (1/m, > 0 where the liquid is convex, the sign of Eq. 13's liquid
     kappa): k = side kappa dx.  On the left side (side -1) n points out of the liquid and a convex interface
@@ -98,7 +98,7 @@ def fixed_curvature_coefficient(curvature, side, dx):
 
 
 def _circle_term(s, c2):
-    """g(s) of D27: the circle of curvature k = 2 c2 through the frame's origin with its tangent along t,
+    """g(s) of D22: the circle of curvature k = 2 c2 through the frame's origin with its tangent along t,
     (1 - sqrt(1 - k^2 s^2)) / k (= c2 s^2 + O(s^4); nan where |k s| >= 1), and its slope g'(s)."""
     k = 2.0 * c2
     s = np.asarray(s, dtype=np.float64)
@@ -110,7 +110,7 @@ def _circle_term(s, c2):
 
 
 def _quadratic_in_frame(s, w, degree, c2=None):
-    """(c0, c1, c2) of w(s): the least-squares polynomial of `degree`, or with c2 given (D27) the line of
+    """(c0, c1, c2) of w(s): the least-squares polynomial of `degree`, or with c2 given (D22) the line of
     w - g(s), g the circle of curvature 2 c2 (`_circle_term`; two parameters, nothing curved left free)."""
     c = np.zeros(3)
     if c2 is None:
@@ -125,7 +125,7 @@ def _quadratic_in_frame(s, w, degree, c2=None):
 
 
 def _frame_curve(c, s, circle):
-    """w(s) and w'(s) of the fitted curve: c0 + c1 s + c2 s^2, or with `circle` (D27) c0 + c1 s + g(s)."""
+    """w(s) and w'(s) of the fitted curve: c0 + c1 s + c2 s^2, or with `circle` (D22) c0 + c1 s + g(s)."""
     if not circle:
         return c[0] + c[1] * s + c[2] * s * s, c[1] + 2.0 * c[2] * s
     g, dg = _circle_term(s, c[2])
@@ -135,7 +135,7 @@ def _frame_curve(c, s, circle):
 def _wall_crossing_rotated(p, y_wall, degree, c2=None):
     """Quadratic in the interface's own frame: principal axis t of the points (oriented upwards), normal n,
     w(s) = c0 + c1 s + c2 s^2 with s = (p - pbar) . t, w = (p - pbar) . n; the curve pbar + s t + w(s) n
-    is intersected with y = y_wall (root nearest the linear extrapolation).  With c2 given (D27) the curve is
+    is intersected with y = y_wall (root nearest the linear extrapolation).  With c2 given (D22) the curve is
     c0 + c1 s + g(s), g the circle of curvature 2 c2, and the crossing is found on samples of it.  Returns
     (tangent, point)."""
     m = p.mean(axis=0)
@@ -146,7 +146,7 @@ def _wall_crossing_rotated(p, y_wall, degree, c2=None):
     c = _quadratic_in_frame(q @ t, q @ n, degree, c2)
     A, B, C = c[2] * n[1], t[1] + c[1] * n[1], m[1] - y_wall + c[0] * n[1]   # y(s) = y_wall
     s0 = -C / B if B != 0 else 0.0
-    if c2 is not None:                                                          # D27: the circle's crossing
+    if c2 is not None:                                                          # D22: the circle's crossing
         proj = q @ t
         ss = np.linspace(proj.min() - 3.0 * (proj.max() - proj.min()) - 3.0, proj.max(), 4000)
         w, _ = _frame_curve(c, ss, True)
@@ -175,7 +175,7 @@ def contact_angle_local_fit(points, side, y_wall, x_contact_guess, dx, ymin=None
     the points' principal axis, so it is a graph for any angle (non-graph y(x) above 90 degrees included).
     frame="xy": the literal quadratic x(y); on exact circles (R = 25 dx) it is biased by up to 5 degrees
     near 30 and 150 degrees, where x(y) curves strongly, so it is kept for comparison only.
-    `curvature` (1/m, deviation D27; frame "rotated" only): the quadratic is replaced by the circle of that
+    `curvature` (1/m, deviation D22; frame "rotated" only): the quadratic is replaced by the circle of that
     curvature (the drop's own over a longer band, `interface_curvature_local`), of which only the offset and
     slope are fitted, so that the point noise is not extrapolated through a free curvature; nan where that
     circle does not reach the wall.
@@ -246,7 +246,7 @@ def _side_curvature(q, side, up):
 
 
 def interface_curvature_local(points, side, y_wall, x_split, dx, ymin, ymax, min_points=5):
-    """Deviation D27: the interface curvature (1/m, > 0 where the liquid is convex) of one side of a drop on a
+    """Deviation D22: the interface curvature (1/m, > 0 where the liquid is convex) of one side of a drop on a
     flat floor, from the side's points between ymin and ymax above the wall: Pratt's circle fit
     (`pratt_circle_curvature`; a quadratic in the points' frame over 1.5-12 dx overestimates the curvature
     of an arc that turns by 40 deg by a quarter).  Over a band of 1.5-12 dx the curvature is far better
@@ -400,7 +400,7 @@ def profile_distance(points, profile_x, profile_y, dx, y_wall=0.0, wall_gap=1.5)
 
 def _fit_rotated(q, degree, up, c2=None):
     """Quadratic of the points in their own frame: principal axis t (oriented along `up`), normal n,
-    w(s) = c0 + c1 s + c2 s^2 (c2 fixed if given, D27).  Returns (mean, t, n, c)."""
+    w(s) = c0 + c1 s + c2 s^2 (c2 fixed if given, D22).  Returns (mean, t, n, c)."""
     m = q.mean(axis=0)
     d = q - m
     t = np.linalg.eigh(d.T @ d)[1][:, 1]
@@ -420,7 +420,7 @@ def contact_angle_local_fit_curved(points, side, curve, s_split, dx, dmin=None, 
     the sign change of the signed distance nearest the band, refined linearly), and with t the fitted
     tangent there (pointing away from the wall) and (t_w, n_w) the wall's tangent (left -> right) and normal
     at the crossing, theta = atan2(t . n_w, -side t . t_w).  On a flat floor this is contact_angle_local_fit.
-    `curvature` (1/m, D27): the circle of that curvature in place of the quadratic, as in
+    `curvature` (1/m, D22): the circle of that curvature in place of the quadratic, as in
     `contact_angle_local_fit`.
     Returns (theta_deg, crossing point (2,)); (nan, nan-point) with fewer than degree + 2 points or no
     crossing."""
@@ -443,7 +443,7 @@ def contact_angle_local_fit_curved(points, side, curve, s_split, dx, dmin=None, 
     m, t, n, c = _fit_rotated(q, degree, up, c2)
     proj = (q - m) @ t
     ss = np.linspace(proj.min() - 3.0 * dmax / dx, proj.max(), 4000)
-    circle = c2 is not None                         # D27: c0 + c1 s + the circle of the given curvature
+    circle = c2 is not None                         # D22: c0 + c1 s + the circle of the given curvature
     w, _ = _frame_curve(c, ss, circle)
     ok = np.isfinite(w)
     ss, w = ss[ok], w[ok]
@@ -467,7 +467,7 @@ def contact_angle_local_fit_curved(points, side, curve, s_split, dx, dmin=None, 
 
 
 def interface_curvature_local_curved(points, side, curve, s_split, dx, dmin, dmax, min_points=5):
-    """Deviation D27 on a curved floor: as `interface_curvature_local`, the side's points (arc position on
+    """Deviation D22 on a curved floor: as `interface_curvature_local`, the side's points (arc position on
     the `side` of `s_split`) with signed wall distance in [dmin, dmax] (m)."""
     from ..walls import project_on_curve
     p = np.asarray(points, dtype=np.float64)
@@ -485,7 +485,7 @@ def measure_contact_angles_curved(positions, phase, curve, h, dx, dmin=None, dma
     """Left and right contact angles (degrees, inside the liquid, against the local wall tangent) of a single
     drop on a curved floor: interface points as `measure_contact_angles`, sides split at the middle (in arc
     length) of the wetted first layer (liquid within `layer` dx of the wall), `contact_angle_local_fit_curved`
-    per side; with `curvature_band` (dx, D27) its curvature fixed to that of the side's points between dmin and
+    per side; with `curvature_band` (dx, D22) its curvature fixed to that of the side's points between dmin and
     curvature_band dx from the wall (`interface_curvature_local_curved`).  Returns dict(left_deg, right_deg,
     p_left, p_right (contact points on the wall), x_left, x_right, method)."""
     from ..walls import project_on_curve
@@ -501,7 +501,7 @@ def measure_contact_angles_curved(positions, phase, curve, h, dx, dmin=None, dma
                     method="local-curved")
     s_mid = 0.5 * (pr["s"][near].min() + pr["s"][near].max())
     kap = {LEFT: None, RIGHT: None}
-    if curvature_band is not None:                                                  # deviation D27
+    if curvature_band is not None:                                                  # deviation D22
         lo = 1.5 * dx if dmin is None else dmin
         kap = {sd: interface_curvature_local_curved(pts, sd, curve, s_mid, dx, lo, curvature_band * dx)
                for sd in (LEFT, RIGHT)}

@@ -13,7 +13,7 @@ both sides of its drop.  Liquid-typed dummies get the liquid colour density, the
 (Fig. 4).  The adjusting force (Eq. 21) f^a_i = -delta kappa_i |gradC_i| tau_w acts on the liquid particles
 with normals within r_v = 3h of p'; with theta > theta_eq the liquid has a re-entrant kink at p' (kappa < 0)
 and f^a points along +tau_w (spreading), with theta < theta_eq it points back (method notes section 7).
-Deviation D17 (default): the typing line passes through p itself, not p' (`anchor_through_p`).
+Deviation D14 (default): the typing line passes through p itself, not p' (`anchor_through_p`).
 """
 from __future__ import annotations
 
@@ -52,7 +52,7 @@ def liquid_side_of_line(points, p_wall, t_up, tangent, normal):
 
 
 def anchor_through_p(c: ContactPoint, theta_input_deg: float) -> ContactPoint:
-    """Deviation D17: the desired line of the dummy typing passes through p (an interface point, midway between
+    """Deviation D14: the desired line of the dummy typing passes through p (an interface point, midway between
     l and g, |p - p'| above the wall), not through its projection p'.  It meets a flat wall at
     p' + tau_w |p - p'| cot(theta'_eq); returns a copy of c with that point as p_wall (the adjusting-force
     region stays centred on the paper's p').  Through p' (as printed) the line is offset from the interface
@@ -113,17 +113,17 @@ def adjusting_force(positions, is_liquid, has_normal, kappa, grad_c_mag, contact
 
 def young_force_eq19(sigma: float, theta_eq_deg: float, theta_deg: float) -> float:
     """Eq. (19): F^a = sigma (cos theta_eq - cos theta), per unit contact-line length (N/m); a diagnostic with
-    the paper's Eq. 21, the acting force with variant 'young' (D19, `young_adjusting_force`)."""
+    the paper's Eq. 21, the acting force with variant 'young' (D20, `young_adjusting_force`)."""
     return sigma * (np.cos(np.deg2rad(theta_eq_deg)) - np.cos(np.deg2rad(theta_deg)))
 
 
 def contact_angles_at(points, contacts: list[ContactPoint], y_wall: float, dx: float, margin: float = 12.0,
                       band=(1.5, 6.0), curvature_band=None):
-    """Variant 'young' (D19): the current contact angle at each contact point of a flat floor, by the local
+    """Variant 'young' (D20): the current contact angle at each contact point of a flat floor, by the local
     interface fit of `contact.measure` (quadratic in the points' own frame, `band` = (1.5, 6) dx above the
     wall by default, extrapolated to the wall), using the interface points of that contact point's drop (x
     within `margin` dx of its wetted segment) on its side of the drop's middle.  nan where the drop has one
-    contact point or too few points.  `curvature_band` (dx, deviation D27): the fit's curvature is fixed to that
+    contact point or too few points.  `curvature_band` (dx, deviation D22): the fit's curvature is fixed to that
     of a quadratic through the side's points between band[0] and curvature_band above the wall
     (`contact.measure.interface_curvature_local`); only the offset and slope are fitted in `band`."""
     from .measure import contact_angle_local_fit, interface_curvature_local
@@ -139,7 +139,7 @@ def contact_angles_at(points, contacts: list[ContactPoint], y_wall: float, dx: f
         own = pts[(pts[:, 0] > xs[0] - margin * dx) & (pts[:, 0] < xs[1] + margin * dx)]
         for c in cs:
             kc = None
-            if curvature_band is not None:                                          # deviation D27
+            if curvature_band is not None:                                          # deviation D22
                 kc = interface_curvature_local(own, c.side, y_wall, mid, dx, band[0] * dx, curvature_band * dx)
                 if not np.isfinite(kc):
                     out[id(c)] = np.nan
@@ -151,14 +151,14 @@ def contact_angles_at(points, contacts: list[ContactPoint], y_wall: float, dx: f
 
 def contact_angles_at_curved(points, contacts: list[ContactPoint], curve, dx: float, margin: float = 12.0,
                              band=(1.5, 6.0), crossings: bool = False, curvature_band=None):
-    """Variant 'young' (D19) on a curved floor (`refsph.walls.CurvedSurface`): the current contact angle at
+    """Variant 'young' (D20) on a curved floor (`refsph.walls.CurvedSurface`): the current contact angle at
     each contact point against the LOCAL wall tangent, by `contact.measure.contact_angle_local_fit_curved`
     (quadratic in the points' own frame, signed wall distance in `band` dx, followed down to its crossing
     with the wall), using the interface points of that contact point's drop (arc position within `margin`
     dx of its wetted arc) on its side of the wetted arc's middle.  On a flat floor it is `contact_angles_at`.
     nan where the drop has one contact point or too few points.  With `crossings`, returns (angles, (K, 2) the
     fits' crossings with the wall, nan rows where there is none).  `curvature_band`: as in `contact_angles_at`
-    (D27, `contact.measure.interface_curvature_local_curved`)."""
+    (D22, `contact.measure.interface_curvature_local_curved`)."""
     from ..walls import project_on_curve
     from .measure import contact_angle_local_fit_curved, interface_curvature_local_curved
     pts = np.asarray(points, dtype=np.float64)
@@ -174,7 +174,7 @@ def contact_angles_at_curved(points, contacts: list[ContactPoint], curve, dx: fl
         own = pts[(s_pts > ss[0] - margin * dx) & (s_pts < ss[1] + margin * dx)]
         for c in cs:
             kc = None
-            if curvature_band is not None:                                          # deviation D27
+            if curvature_band is not None:                                          # deviation D22
                 kc = interface_curvature_local_curved(own, c.side, curve, mid, dx, band[0] * dx,
                                                       curvature_band * dx)
                 if not np.isfinite(kc):
@@ -190,7 +190,7 @@ def contact_angles_at_curved(points, contacts: list[ContactPoint], curve, dx: fl
 
 def young_adjusting_force(positions, is_liquid, has_normal, grad_c_mag, volume, contacts: list[ContactPoint],
                           r_v: float, sigma: float, theta_eq_deg: float, theta_deg, integral=None):
-    """Variant 'young' (deviation D19): Eq. (19) made the force that acts.  Per contact point the unbalanced
+    """Variant 'young' (deviation D20): Eq. (19) made the force that acts.  Per contact point the unbalanced
     Young force F = sigma (cos theta_eq - cos theta) (N/m, theta the measured angle) is spread along tau_w over
     the liquid particles with normals within r_v of p', weighted by |gradC_i|:
 
@@ -198,7 +198,7 @@ def young_adjusting_force(positions, is_liquid, has_normal, grad_c_mag, volume, 
 
     F > 0 (theta > theta_eq) spreads the drop, F < 0 retracts it; the Eq. 19 part is 0 where theta is nan.  It
     needs no correction angle: the force vanishes when the measured angle equals theta_eq.  `integral` (per
-    contact point, in units of sigma; deviation D23, `young_integral_step`) adds sigma I to F, nan theta or not.
+    contact point, in units of sigma; deviation D21, `young_integral_step`) adds sigma I to F, nan theta or not.
     Returns (force per volume (n, 2), member indices per contact point, F per contact point)."""
     f = np.zeros((len(positions), 2))
     members, forces = [], []
@@ -219,7 +219,7 @@ def young_adjusting_force(positions, is_liquid, has_normal, grad_c_mag, volume, 
 
 def young_integral_step(integral, theta_eq_deg: float, theta_deg, dt: float, tau: float, window_deg: float,
                         deadband_deg: float = 0.0):
-    """Deviation D23: integral action on the measured-angle force (D19), one step of
+    """Deviation D21: integral action on the measured-angle force (D20), one step of
 
         dI/dt = (cos theta_eq - cos theta) / tau_I      (dimensionless, F = sigma (cos theta_eq - cos theta + I)),
 
@@ -239,7 +239,7 @@ def young_integral_step(integral, theta_eq_deg: float, theta_deg, dt: float, tau
 
 def carry_young_integral(old_contacts: list[ContactPoint], old_integral, new_contacts: list[ContactPoint],
                          reach: float):
-    """D23: the integral of each newly found contact point is that of the previous step's contact point on the
+    """D21: the integral of each newly found contact point is that of the previous step's contact point on the
     same side nearest to it, if nearer than `reach` (m); otherwise 0 (a new contact line starts without
     integral)."""
     out = np.zeros(len(new_contacts))
@@ -252,7 +252,7 @@ def carry_young_integral(old_contacts: list[ContactPoint], old_integral, new_con
 
 def nearest_same_side(c: ContactPoint, candidates: list[ContactPoint], reach: float, usable=None):
     """Index of the contact point in `candidates` on c's side whose p' is nearest to c's, if nearer than
-    `reach` (m) and `usable[m]` (all usable by default); else None (D23's carried integral)."""
+    `reach` (m) and `usable[m]` (all usable by default); else None (D21's carried integral)."""
     best, d_best = None, reach
     for m, o in enumerate(candidates):
         if o.side != c.side or (usable is not None and not usable[m]):

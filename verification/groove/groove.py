@@ -18,16 +18,17 @@ groove_drop for the SPH drop's liquid area (buoyant density rho_l - rho_g, angle
                   (kappa_w the wall's convex curvature there; `wall_turn_deg_per_dx` = kappa_w dx in deg). The
                   local angle above extrapolates a free quadratic 1.5 dx down to the wall, and that reading moves
                   by several degrees with the pair radius of the interface points (`angle_spread.py`); this
-                  one takes the curvature from the analytic profile and fits only a line (RESULTS, round 21)
+                  one takes the curvature from the analytic profile and fits only a line
 
 Targets (issue): contact points within 1.5 dx, local angle within 3 deg, off-centre lump centred within 1 dx.
-A run also writes <out>/adjust.csv (per contact point: p', the measured angle, F and I of D19/D23) and, with
+The cases (`base = "groove"`) start from the `refsph` preset; the README's commands set the contact model each
+reference row was measured with (--set contact.adjust=..., as refsph run --set).  A run also writes <out>/adjust.csv (per contact point: p', the measured angle, F and I of D20/D21) and, with
 --keep-states, every sample's state under <out>/states/ (compared by verification/groove/creep.py).
 Writes <out>/groove_compare.json and <out>/groove_compare.png (particles, dummies by colour type, analytic
 profile, wall) and prints a markdown table row.
 
-    python verification/groove/groove.py verification/groove/cases/fig21_x0_1p5.toml --t-end 0.2
-    python verification/groove/groove.py verification/groove/cases/fig21_x0_1p5.toml --state logs/x/state.npz
+    python -m verification.groove.groove verification/groove/cases/fig21_x0_1p5.toml --t-end 0.2
+    python -m verification.groove.groove verification/groove/cases/fig21_x0_1p5.toml --state logs/x/state.npz
 """
 from __future__ import annotations
 
@@ -39,24 +40,30 @@ from pathlib import Path
 import numpy as np
 
 ROOT = Path(__file__).resolve().parents[2]
-sys.path.insert(0, str(ROOT))
 
 from refsph import GAS, LIQUID, WALL  # noqa: E402
 from refsph.contact.measure import (distance_to_polyline, interface_points, measure_contact_angles_curved,  # noqa: E402
                                     points_in_polygon)
 from refsph.neighbours import find_pairs  # noqa: E402
 from refsph.scene import apply_overrides  # noqa: E402
-from refsph.scenes import load_toml  # noqa: E402
-from refsph.scenes import builtin_scene, groove_walls  # noqa: E402
+from refsph.scenes import builtin_scene, groove_walls, load_toml  # noqa: E402
 from refsph.walls import project_on_curve  # noqa: E402
 from verification.analytic.young_laplace import groove_drop  # noqa: E402
-from verification.method_fields import method_fields  # noqa: E402
 
 TARGET_CONTACT_DX, TARGET_ANGLE_DEG, TARGET_CENTRE_DX = 1.5, 3.0, 1.0
 
 
 def load_scene(arg):
     return load_toml(arg) if arg.endswith(".toml") else builtin_scene(arg)
+
+
+def curvature_band(scene) -> float:
+    """Upper edge (dx) of the band whose curvature the arc reading (D22) uses: the measured-angle force's own,
+    else that model's default."""
+    from refsph.method import MeasuredAngleForce
+    c = scene.method.contact
+    a = c.adjust if c is not None else None
+    return a.curvature_band if isinstance(a, MeasuredAngleForce) else MeasuredAngleForce().curvature_band
 
 
 def profile_relative(points, prof, dx, curve, band=(1.5, 6.0), s_max=10.0):
@@ -160,9 +167,8 @@ def compare(scene, positions, phase, wall_positions=None, wall_colour=None):
     model2 = near_line_theta(scene.theta_eq_deg, rel2, kap, dx)
     out.update(theta_model_dx_left_deg=model2[0], theta_model_dx_right_deg=model2[1],
                line_offset_dx_left_dx=rel2[0][1], line_offset_dx_right_dx=rel2[1][1])
-    # the fixed-curvature reading of D27 (the drop's own curvature, no analytic profile) and its wall crossings
-    arc = measure_contact_angles_curved(positions, phase, curve, h, dx,
-                                        curvature_band=method_fields(scene)["young_curvature_band"])
+    # the fixed-curvature reading of D22 (the drop's own curvature, no analytic profile) and its wall crossings
+    arc = measure_contact_angles_curved(positions, phase, curve, h, dx, curvature_band=curvature_band(scene))
     ql, qr = np.array(arc["p_left"]), np.array(arc["p_right"])
     out.update(theta_arc_left_deg=arc["left_deg"], theta_arc_right_deg=arc["right_deg"],
                contact_err_arc_left_dx=float(np.linalg.norm(ql - np.array([xc - x0, yc])) / dx),
@@ -224,7 +230,7 @@ class History:
 
     def _adjust_rows(self, sim):
         """One row per contact point to out/adjust.csv: p', the measured angle the measured-angle force used
-        (D19), that force F (N/m) and the integral I of D23 (nan where the variant does not use them)."""
+        (D20), that force F (N/m) and the integral I of D21 (nan where the contact model does not use them)."""
         ev = getattr(sim, "last_eval", None)
         adj = ev.out.get("adjusting_force", {}) if ev is not None else {}
         th = adj.get("theta_measured")
@@ -269,7 +275,7 @@ def plot(path, scene, positions, phase, prof, wall_positions, wall_colour, res):
     ax.set_aspect("equal")
     ax.set_xlabel("x (mm)")
     ax.set_ylabel("y (mm)")
-    arc = (f"; D27 reading {res['theta_arc_left_deg']:.1f} / {res['theta_arc_right_deg']:.1f}"
+    arc = (f"; D22 reading {res['theta_arc_left_deg']:.1f} / {res['theta_arc_right_deg']:.1f}"
            if "theta_arc_left_deg" in res else "")
     ax.set_title(f"{res['case']}, t = {res.get('time', float('nan')):.3f} s: free fit {res['theta_left_deg']:.1f} / "
                  f"{res['theta_right_deg']:.1f}{arc} deg (target {scene.theta_eq_deg:g})", fontsize=8)

@@ -1,5 +1,5 @@
-"""Markdown tables of Laplace runs:  python verification/laplace/table.py [FILE.jsonl ...] [--balance]
-                                    [--balance-records verification/laplace/records/round16_balance.json ...]
+"""Markdown tables of Laplace runs:  python -m verification.laplace.table [FILE.jsonl ...] [--balance]
+                                    [--balance-records FILE.json ...]
 
 FILE defaults to logs/verification/laplace.jsonl.  With --balance, a second table joins each run that wrote a
 final checkpoint (`laplace.py --checkpoint X.npz`) with the force balance `balance.py X.npz --json
@@ -49,21 +49,22 @@ def parse(argv):
 
 
 def h_over_dx(r):
-    """The run's h/dx: its record's h_factor, else an h_factor= override, else the scene default 1."""
+    """The run's h/dx: its record's h_factor, else a numerics.h_factor= (or older h_factor=) override, else the
+    script's default 1."""
     if "h_factor" in r:
         return float(r["h_factor"])
     for o in r.get("overrides", []):
-        if o.replace(" ", "").startswith("h_factor="):
+        if o.replace(" ", "").startswith(("numerics.h_factor=", "h_factor=")):
             return float(o.split("=", 1)[1])
     return 1.0
 
 
 def curvature_label(r):
     if r["scheme"] == "renormalised" and r["correction"]:
-        return "D7 + D8 (default)"
-    if r["scheme"] == "paper" and not r["correction"]:
+        return "D8 + D9 (default)"
+    if r["scheme"] in ("printed", "paper") and not r["correction"]:      # "paper": its name in older records
         return "Eq. 13 as printed"
-    return f"{r['scheme']}, D7 {r['correction']}"
+    return f"{r['scheme']}, D8 {r['correction']}"
 
 
 def main(argv):
