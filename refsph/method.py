@@ -152,6 +152,7 @@ class VirtualInterface(Model):
     desired contact line at theta_eq + delta_theta (Eq. 27, Fig. 4), and an adjusting force (`adjust`)."""
     kind: ClassVar[str] = "virtual-interface"
     slot: ClassVar[str] = "contact"
+    types_dummies: ClassVar[bool] = True
     equation: ClassVar[str] = "section 3, Eq. 27"
     delta_theta_deg: float = _f(0.0, "deg", "correction angle of Eq. 27 (theta'_eq = theta_eq + delta)", lo=-30.0,
                                 hi=30.0)
@@ -180,6 +181,7 @@ class ContinuousVirtualInterface(Model):
     neither a dummy's type nor the line's anchor jumps in one step.  No adjusting force by default."""
     kind: ClassVar[str] = "continuous-virtual-interface"
     slot: ClassVar[str] = "contact"
+    types_dummies: ClassVar[bool] = True
     equation: ClassVar[str] = "section 3, Eq. 27 with fractional typing"
     delta_theta_deg: float = _f(0.0, "deg", "correction angle of Eq. 27 (theta'_eq = theta_eq + delta)", lo=-30.0,
                                 hi=30.0)
@@ -207,15 +209,46 @@ class ContinuousVirtualInterface(Model):
 
 
 @dataclass(frozen=True)
+class WallNormal(Model):
+    """The wall adhesion condition of CSF (Brackbill, Kothe & Zemach 1992; SPHinXsys SurfaceNormWithWall, 4C's
+    triple-point normal), beyond the paper (`refsph.contact.wall_normal`): near the floor each interface particle's
+    normal is blended towards n* = t sin(theta) + n_w cos(theta) (theta_eq for the liquid, pi - theta_eq for the
+    gas), weight 1 below `inner` h from the floor, 0 above `outer` h; the curvature and Eq. 9 use the blended
+    normals.  No dummy typing, no triple points, no adjusting force: nothing in it is discontinuous."""
+    kind: ClassVar[str] = "wall-normal"
+    slot: ClassVar[str] = "contact"
+    types_dummies: ClassVar[bool] = False
+    equation: ClassVar[str] = "Brackbill 1992 wall adhesion (Eqs. 11, 13, 9 with blended normals)"
+    inner: float = _f(1.5, "h", "below this distance from the floor the normal is n* (the blend's lower edge)",
+                      lo=0.0, hi=6.0)
+    outer: float = _f(3.0, "h", "above this distance the colour-gradient normal is kept (the blend's upper edge)",
+                      lo=0.0, lo_open=True, hi=8.0)
+    shape: str = _f("linear", "-", "the blend between the edges: 'linear' or 'smooth' (C1)", choices=("linear", "smooth"))
+    fade_deg: float = _f(10.0, "deg", "the correction fades out where the normal is within this angle of the wall "
+                         "normal (t undefined)", lo=0.0, hi=45.0)
+    adjust: None = None
+
+    def check(self):
+        if self.outer <= self.inner:
+            raise SceneError(f"contact.outer = {self.outer!r} h: must be above contact.inner = {self.inner!r} h")
+        if self.adjust is not None:
+            raise SceneError("contact.adjust: the wall-normal condition takes no adjusting force (allowed: 'none')")
+
+    def describe(self) -> str:
+        return (f"contact: wall-normal condition (n* below {self.inner:g} h, {self.shape} blend to {self.outer:g} h, "
+                f"fade within {self.fade_deg:g} deg of the wall normal)")
+
+
+@dataclass(frozen=True)
 class Method(Model):
     """numerics + wall model + contact model (None: no contact-angle model)."""
     numerics: Numerics = field(default_factory=Numerics)
     wall: SummationWall | AdamiWall = field(default_factory=SummationWall)
-    contact: VirtualInterface | ContinuousVirtualInterface | None = field(default_factory=VirtualInterface)
+    contact: VirtualInterface | ContinuousVirtualInterface | WallNormal | None = field(default_factory=VirtualInterface)
 
     def __post_init__(self):
         for name, types in (("numerics", (Numerics,)), ("wall", (SummationWall, AdamiWall)),
-                            ("contact", (VirtualInterface, ContinuousVirtualInterface, type(None)))):
+                            ("contact", (VirtualInterface, ContinuousVirtualInterface, WallNormal, type(None)))):
             if not isinstance(getattr(self, name), types):
                 raise SceneError(f"method.{name} = {getattr(self, name)!r}: not a {name} model")
 
@@ -233,7 +266,7 @@ SUB = ("contact", "adjust")
 MODELS = {
     "wall": {"summation": SummationWall, "adami": AdamiWall},
     "contact": {"virtual-interface": VirtualInterface, "continuous-virtual-interface": ContinuousVirtualInterface,
-                "none": None},
+                "wall-normal": WallNormal, "none": None},
     "adjust": {"eq21": Eq21, "measured-angle": MeasuredAngleForce, "none": None},
 }
 

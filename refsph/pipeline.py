@@ -29,7 +29,7 @@ import numpy as np
 from . import GAS, LIQUID, WALL
 from .fluid import (accelerations, equation_of_state, number_density, pair_velocity_difference,
                     pressure_pair_coefficient, scatter_pair_forces, summation_density, viscous_pair_coefficient)
-from .method import AdamiWall, ContinuousVirtualInterface, Eq21, MeasuredAngleForce, SummationWall
+from .method import AdamiWall, ContinuousVirtualInterface, Eq21, MeasuredAngleForce, SummationWall, WallNormal
 from .neighbours import row_norm2
 from .stages import INPUT, STAGE_BY_NAME
 from .surface_tension import (colour_gradient, colour_pairs, curvature, curvature_at_interface, curvature_renormalised,
@@ -418,6 +418,36 @@ def run_fractional_surface_tension(sim, ev, at_interface):
                                                 f_tension=ev.f_surface)
 
 
+def run_wall_normal(sim, ev):
+    """The wall-normal condition (`contact.wall_normal.blend_normals`, Brackbill 1992 wall adhesion): each
+    normal within `outer` h of the floor blended towards n* = t sin(theta) + n_w cos(theta) (theta_eq liquid,
+    pi - theta_eq gas; t the wall tangent the normal leans to, n_w the floor normal at the particle's foot)."""
+    from .contact.wall_normal import blend_normals
+    from .walls import project_on_curve
+    c, b = sim.scene.method.contact, ev.band
+    fluid = ~b.dummy
+    dist = np.full(len(b.nodes), np.inf)
+    nw = np.zeros((len(b.nodes), 2))
+    pr = project_on_curve(ev.x[b.nodes[fluid]], sim.walls.curve)
+    dist[fluid], nw[fluid] = pr["distance"], pr["normal"]
+    normals, w = blend_normals(b.normals, b.has, b.col == LIQUID, dist, nw, sim.scene.theta_eq_deg, c.inner * sim.h,
+                               c.outer * sim.h, c.shape, float(np.sin(np.deg2rad(c.fade_deg))))
+    b.normals = normals
+    ev.normals = _spread(normals, b.nodes, sim.n)
+    ev.out["wall_normal"] = dict(normals=ev.normals, weight=_spread(w, b.nodes, sim.n))
+
+
+def run_surface_tension_blended(sim, ev):
+    """Eq. 9 along the blended normals: f^S_i = -sigma kappa_i |grad C_i| n_i, n_i the wall-normal stage's (the
+    field whose divergence kappa is); dummies carry no force."""
+    from .contact.wall_normal import blended_surface_tension_force
+    b = ev.band
+    fs = blended_surface_tension_force(b.kappa, b.gradC, b.normals, sim.scene.sigma, b.has)
+    fs[b.dummy] = 0.0
+    ev.f_surface = _spread(fs, b.nodes, sim.n)
+    ev.out["surface_tension"] = dict(f_tension=ev.f_surface)
+
+
 def _adjust_inputs(sim, ev):
     nf = sim.nf
     liq = np.zeros(sim.n, bool)
@@ -538,17 +568,20 @@ def evaluation_stages(scene, has_walls: bool) -> tuple:
     st += [_eval_stage("density", run_density), _eval_stage("pressure", run_pressure)]
     if has_walls and isinstance(m.wall, AdamiWall):            # extrapolated from the fluid's pressure
         st.append(_eval_stage("wall_extrapolation", run_wall_extrapolation, no_slip=no_slip))
-    if scene.sigma > 0 and has_walls and scene.contact_on and isinstance(m.contact, ContinuousVirtualInterface):
+    if scene.sigma > 0 and has_walls and scene.typed_contact and isinstance(m.contact, ContinuousVirtualInterface):
         st.append(_eval_stage("fractional_surface_tension", run_fractional_surface_tension,
                               at_interface=m.numerics.interface_curvature))
         if m.contact.adjust is not None:
             st.append(_eval_stage("adjusting_force", run_adjusting_force_eq21))
     elif scene.sigma > 0:
         curv = run_curvature_printed if m.numerics.curvature == "printed" else run_curvature_renormalised
-        st += [_eval_stage("colour_gradient", run_colour_gradient), _eval_stage("normals", run_normals),
-               _eval_stage("curvature", curv, at_interface=m.numerics.interface_curvature),
-               _eval_stage("surface_tension", run_surface_tension)]
-        if has_walls and scene.contact_on and m.contact.adjust is not None:
+        wall_normal = has_walls and scene.contact_on and isinstance(m.contact, WallNormal)
+        st += [_eval_stage("colour_gradient", run_colour_gradient), _eval_stage("normals", run_normals)]
+        if wall_normal:
+            st.append(_eval_stage("wall_normal", run_wall_normal))
+        st += [_eval_stage("curvature", curv, at_interface=m.numerics.interface_curvature),
+               _eval_stage("surface_tension", run_surface_tension_blended if wall_normal else run_surface_tension)]
+        if has_walls and scene.typed_contact and m.contact.adjust is not None:
             adj = m.contact.adjust
             if isinstance(adj, Eq21):
                 st.append(_eval_stage("adjusting_force", run_adjusting_force_eq21))
@@ -563,7 +596,7 @@ def build_step(scene, has_walls: bool) -> tuple:
     """The ordered stages of one time step for this scene and method (built once per Simulation)."""
     m = scene.method
     st = []
-    if has_walls and scene.contact_on:
+    if has_walls and scene.typed_contact:
         integral = isinstance(m.contact.adjust, MeasuredAngleForce) and m.contact.adjust.integral_time > 0
         if integral:
             st.append(_stage("integral_update", run_integral_update))

@@ -94,6 +94,11 @@ class Scene:
         return self.method.contact is not None and self.boundary == "box"
 
     @property
+    def typed_contact(self) -> bool:
+        """A contact model that types the dummies and tracks triple points (the virtual interfaces) acts."""
+        return self.contact_on and getattr(self.method.contact, "types_dummies", False)
+
+    @property
     def B_l(self) -> float:
         n = self.method.numerics
         return self.rho_l * n.c_l ** 2 / n.gamma_l
@@ -136,7 +141,7 @@ class Scene:
             raise SceneError(f"lump_y = {self.lump_y!r} m: exceeds box_y = {self.box_y!r} m "
                              f"(allowed range [3h, box_y])")
         m = self.method
-        if m.contact is not None:
+        if m.contact is not None and hasattr(m.contact, "delta_theta_deg"):
             th = self.theta_eq_deg + m.contact.delta_theta_deg
             if not 0.0 < th < 180.0:
                 raise SceneError(f"contact.delta_theta_deg = {m.contact.delta_theta_deg!r}: theta_eq_deg + "

@@ -163,7 +163,7 @@ class Simulation:
         self.verlet = VerletList(SUPPORT * self.h, num.skin * self.h, self.boxsize, exclude_from=nf)
         # contact model (section 3): dummies are re-typed every step and carry normals, so the colour stages
         # also need the (static) dummy-dummy pairs
-        self.contact_on = bool(s.contact_on and walls is not None)
+        self.contact_on = bool(s.typed_contact and walls is not None)   # the virtual interface's typing machinery
         self.contacts, self.contact_lines = [], []
         self.wall_fraction = np.zeros(nw)          # the continuous virtual interface's dummy liquid fractions
         self.young_integral = np.zeros(0)          # D21: per contact point, in units of sigma

@@ -300,6 +300,13 @@ EXTRA = (
            Array("curvature_raw", "particle", "1/m", "renormalised Eq. 13 with the dummies' carrier weights"),
            Array("curvature", "particle", "1/m", "referred to the interface (D8)"),
            Array("f_tension", "particle", "N/m^3", "Eq. 9 (0 on dummies)", cols=2))),
+    Stage("wall_normal", "wall-normal condition: the normals near the floor blended towards theta_eq",
+          "Brackbill, Kothe & Zemach 1992 wall adhesion (contact.wall_normal)",
+          ("contact.wall_normal.blend_normals", "walls.project_on_curve"),
+          ("normals.*", "integrator_drift.x_new", "scene.theta_eq_deg", "contact.inner", "contact.outer"),
+          (Array("normals", "particle", "-", "n_i <- normalize(f n_i + (1 - f) g n*_i), f the blend weight of the "
+                 "distance to the floor, g the fade where n_i is parallel to the wall normal", cols=2),
+           Array("weight", "particle", "-", "(1 - f) g: the weight of n*"))),
     Stage("integral_update", "integral of the measured-angle force", "D21",
           ("contact.virtual_interface.young_integral_step",),
           ("adjusting_force.theta_measured", "time_step.dt (of the last step)"), (), at="x^n"),
