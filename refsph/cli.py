@@ -1,5 +1,5 @@
 """Command line: refsph run [SCENE | scene.toml] [--preset NAME] [--set FIELD=VALUE ...] [--t-end T | --steps N]
-[--out DIR] [--show]; refsph presets; refsph scenes; refsph check / replay RUN.rrd; refsph golden OUT_DIR;
+[--out DIR] [--show]; refsph sweep SWEEP.toml [--workers N | --scheduler ADDRESS]; refsph presets; refsph scenes; refsph check / replay RUN.rrd; refsph golden OUT_DIR;
 refsph compare GOLDEN_DIR PORT_DIR (port conformance kit, docs/porting.md)"""
 from __future__ import annotations
 
@@ -109,6 +109,17 @@ def main(argv=None):
     sp.add_argument("--preset", metavar="NAME", help="method preset (paper, refsph)")
     sp.add_argument("--set", action="append", default=[], metavar="FIELD=VALUE", help="override a field")
     sp.add_argument("--markdown", action="store_true", help="a Markdown table with each stage's output arrays")
+    sw = sub.add_parser("sweep", help="run a grid of scenes / method settings (SWEEP.toml) as independent tasks on "
+                        "Dask distributed; a re-run skips finished tasks and resumes interrupted ones")
+    sw.add_argument("sweep", help="the sweep file (scene, [fixed], [grid], [[cases]], out; refsph.sweep)")
+    sw.add_argument("--workers", type=int, metavar="N", help="local cluster of N worker processes, one thread each "
+                    "(default: all cores)")
+    sw.add_argument("--scheduler", metavar="ADDRESS", help="use the existing Dask cluster at ADDRESS "
+                    "(tcp://host:8786); its workers must import refsph and see the output folder")
+    sw.add_argument("--out", help="the sweep's folder (default: the file's `out`, else logs/sweeps/<file stem>)")
+    sw.add_argument("--retry-failed", action="store_true", help="run unstable tasks again (by default a re-run "
+                    "skips them as it skips completed ones)")
+    sw.add_argument("--show", action="store_true", help="list the tasks (folder and overrides); do not run")
     from .golden import add_subcommands, compare_main, golden_main
     add_subcommands(sub)                      # refsph golden / refsph compare (port conformance kit)
     rp = sub.add_parser("replay", help="open a recording (run.rrd) in the rerun viewer (web viewer without a display)")
@@ -126,6 +137,9 @@ def main(argv=None):
     a = p.parse_args(argv)
     if a.cmd in ("golden", "compare"):
         return golden_main(a) if a.cmd == "golden" else compare_main(a)
+    if a.cmd == "sweep":
+        from .sweep import main as sweep_main
+        return sweep_main(a)
     if a.cmd in ("replay", "check"):
         from .replay import command
         return command(a)
