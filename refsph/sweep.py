@@ -43,6 +43,7 @@ import json
 import math
 import os
 import re
+import shutil
 import sys
 import time
 import tomllib
@@ -331,7 +332,12 @@ def task_row(tid: str, overrides: dict, folder: Path, theta_eq: float) -> dict:
     r = _read_json(folder / "result.json") or {}
     row = dict(id=tid, overrides=overrides)
     if s is None:
-        row.update(status="failed" if r.get("failure") else "not run", reason=r.get("failure") or "no summary.json")
+        if r.get("failure"):
+            row.update(status="failed", reason=r["failure"])
+        elif (folder / "checkpoint.npz").exists():
+            row.update(status="interrupted", reason="unfinished: a re-run resumes it from its checkpoint.npz")
+        else:
+            row.update(status="not run", reason="not started")
         s = {}
     else:
         row.update(status=s.get("status"), reason=s.get("reason"))
@@ -373,9 +379,16 @@ class Progress:
     def _draw(self, last: str):
         width = 24
         fill = int(width * self.done / max(self.total, 1))
-        text = f"[{'#' * fill}{'.' * (width - fill)}] {self._line()}" + (f"  last: {last}" if last else "")
-        self.stream.write("\r" + text[:150].ljust(150))
+        self.last = last or getattr(self, "last", "")
+        text = f"[{'#' * fill}{'.' * (width - fill)}] {self._line()}" + (f"  last: {self.last}" if self.last else "")
+        cols = max(40, shutil.get_terminal_size((100, 24)).columns - 1)
+        self.stream.write("\r" + text[:cols].ljust(cols))
         self.stream.flush()
+
+    def tick(self):
+        """Redraw the elapsed time (TTY only)."""
+        if self.tty:
+            self._draw("")
 
     def update(self, row: dict):
         self.done += 1
@@ -541,13 +554,22 @@ def run_sweep(sw: Sweep, scheduler: str | None = None, workers: int | None = Non
             nw = len(client.scheduler_info(n_workers=-1)["workers"]) if hasattr(client, "scheduler_info") else "?"
             if not progress.tty:
                 print(f"sweep: {len(todo)} tasks on {nw} workers", file=stream, flush=True)
-            from dask.distributed import as_completed
+            from dask.distributed import wait
             futures = {}
             for t in todo:
                 fut = client.submit(run_task, _spec(sw, t, retry_failed), key=f"refsph-sweep-{t.id}",
                                     priority=t.cost, retries=0)
                 futures[fut] = t
-            for fut in as_completed(list(futures)):
+            pending, finished = set(futures), []
+            while pending or finished:
+                if not finished:
+                    try:
+                        done, pending = wait(pending, timeout=1.0, return_when="FIRST_COMPLETED")
+                    except TimeoutError:
+                        progress.tick()
+                        continue
+                    finished = sorted(done, key=lambda f: todo.index(futures[f]))
+                fut = finished.pop(0)
                 t = futures[fut]
                 if fut.status == "finished":
                     row = fut.result()
