@@ -296,6 +296,7 @@ def run_task(spec: dict) -> dict:
         os.environ.setdefault(v, "1")
     folder = Path(spec["folder"])
     folder.mkdir(parents=True, exist_ok=True)
+    (folder / "result.json").unlink(missing_ok=True)     # an earlier attempt's
     (folder / "task.json").write_text(json.dumps(dict(id=spec["id"], scene=spec["scene_source"],
                                                       preset=spec["preset"], overrides=spec["overrides"],
                                                       t_end=spec["t_end"], steps=spec["steps"]), indent=1))
