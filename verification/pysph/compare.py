@@ -56,8 +56,10 @@ def refsph_scene():
 
 
 def laplace_error(x, p, liquid, h, box=1.0) -> dict:
-    """The pressure jump across the drop (R -/+ 3h bands around the liquid centroid) against sigma/R."""
-    c = x[liquid].mean(axis=0)
+    """The pressure jump across the drop (R -/+ 3h bands around the liquid centroid, minimum image) against
+    sigma/R."""
+    ang = 2 * np.pi * x[liquid] / box                     # the centroid on the periodic box (circular mean)
+    c = np.mod(np.arctan2(np.sin(ang).mean(0), np.cos(ang).mean(0)), 2 * np.pi) * box / (2 * np.pi)
     d = x - c
     d -= box * np.round(d / box)
     r = np.hypot(d[:, 0], d[:, 1])
