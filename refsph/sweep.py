@@ -465,7 +465,7 @@ def write_plots(out: Path, rows: list[dict], varying_keys: list[str]) -> list[Pa
         series.setdefault(label, []).append(r)
     paths = []
     fig, ax = plt.subplots(figsize=(6, 5))
-    ths = [r["theta_eq_deg"] for r in rows if r["theta_eq_deg"] is not None] or [0, 180]
+    ths = [v for r in rows for v in (r["theta_eq_deg"], r["contact_angle_deg"]) if v is not None] or [0, 180]
     lo, hi = min(ths) - 10, max(ths) + 10
     ax.plot([lo, hi], [lo, hi], "k--", lw=1, label="identity")
     for label, rs in series.items():

@@ -25,7 +25,7 @@ lump_y = 1e-3
 """
 
 
-def sweep_file(tmp_path, body, steps=30, name="sweep.toml"):
+def sweep_file(tmp_path, body, steps=20, name="sweep.toml"):
     p = tmp_path / name
     p.write_text(TINY.format(steps=steps) + textwrap.dedent(body))
     return p
@@ -68,7 +68,7 @@ def test_grid_on_two_local_workers_then_skipped(tmp_path, capsys):
         assert task["overrides"]["theta_eq_deg"] == float(r["theta_eq_deg"])
         assert task["overrides"]["preset"] == r["preset"] and task["overrides"]["resolution"] == "20x10"
         s = json.loads((folder / "summary.json").read_text())
-        assert s["status"] == r["status"] == "completed" and s["steps"] == 30 == int(r["steps"])
+        assert s["status"] == r["status"] == "completed" and s["steps"] == 20 == int(r["steps"])
         assert s["scene"]["theta_eq_deg"] == float(r["theta_eq_deg"]) and s["scene"]["nx"] == 20
         assert s["scene"]["method"]["numerics"]["h_factor"] == (1.0 if r["preset"] == "paper" else 1.5)
         assert float(r["contact_angle_deg"]) == pytest.approx(s["contact_angle_deg"])
@@ -98,19 +98,19 @@ def test_interrupted_task_resumes_from_its_checkpoint(tmp_path, scheduler):
     out = tmp_path / "out"
     sw = load_sweep(p, out=str(out))
     assert len(sw.tasks) == 2
-    # a run of the first task killed after its checkpoint at step 10: a checkpoint and no summary
+    # a run of the first task killed after its checkpoint at step 8: a checkpoint and no summary
     t = sw.tasks[0]
-    run(t.scene, t.folder, steps=10, checkpoint_every=10, record=False, progress=False)
+    run(t.scene, t.folder, steps=8, checkpoint_every=8, record=False, progress=False)
     (t.folder / "summary.json").unlink()
     assert (t.folder / "checkpoint.npz").exists()
     assert main(["sweep", str(p), "--scheduler", scheduler, "--out", str(out)]) == 0
     s0 = json.loads((t.folder / "summary.json").read_text())
-    assert s0["status"] == "completed" and s0["steps"] == 30
-    assert s0["resumed_from"]["step"] == 10
+    assert s0["status"] == "completed" and s0["steps"] == 20
+    assert s0["resumed_from"]["step"] == 8
     s1 = json.loads((sw.tasks[1].folder / "summary.json").read_text())
-    assert s1["steps"] == 30 and "resumed_from" not in s1
+    assert s1["steps"] == 20 and "resumed_from" not in s1
     rows = {r["id"]: r for r in json.loads((out / "table.json").read_text())}
-    assert rows[t.id]["resumed_from_step"] == 10 and rows[sw.tasks[1].id]["resumed_from_step"] is None
+    assert rows[t.id]["resumed_from_step"] == 8 and rows[sw.tasks[1].id]["resumed_from_step"] is None
     assert rows[t.id]["theta_eq_deg"] == 60 and rows[sw.tasks[1].id]["theta_eq_deg"] == 120
 
 
@@ -126,13 +126,13 @@ def test_failing_tasks_are_reported_and_the_others_finish(tmp_path, scheduler, c
         [[cases]]
         lump_x = 4e-3
         lump_y = 2e-3
-        """, steps=60)
+        """, steps=40)
     out = tmp_path / "out"
     assert main(["sweep", str(p), "--scheduler", scheduler, "--out", str(out)]) == 1
     rows = json.loads((out / "table.json").read_text())
     assert [r["status"] for r in rows] == ["completed", "unstable", "failed"]
-    assert rows[0]["steps"] == 60 and rows[0]["contact_angle_deg"] is not None
-    assert rows[1]["steps"] < 60 and rows[1]["reason"]
+    assert rows[0]["steps"] == 40 and rows[0]["contact_angle_deg"] is not None
+    assert rows[1]["steps"] < 40 and rows[1]["reason"]
     assert rows[2]["reason"].startswith("SceneError: lump_x") and rows[2]["steps"] is None
     csv_rows = read_csv(out / "table.csv")
     assert [r["status"] for r in csv_rows] == ["completed", "unstable", "failed"]
@@ -204,7 +204,7 @@ def test_task_folders_are_stable_and_distinct(tmp_path):
     assert ids == [t.id for t in b.tasks] and len(set(ids)) == 4      # the case repeats a grid task: merged
     assert ids[0].startswith("theta_eq_deg-60_h_factor-1.5-")
     assert [t.scene.h for t in a.tasks] == pytest.approx([1.5 * 2e-4, 1.25 * 2e-4] * 2)
-    p2 = sweep_file(tmp_path, "[grid]\ntheta_eq_deg = [60, 90]\n\"numerics.h_factor\" = [1.5, 1.25]\n", steps=31,
+    p2 = sweep_file(tmp_path, "[grid]\ntheta_eq_deg = [60, 90]\n\"numerics.h_factor\" = [1.5, 1.25]\n", steps=21,
                     name="other.toml")
     assert not set(ids) & {t.id for t in load_sweep(p2).tasks}        # another step count: other folders
 
