@@ -552,7 +552,10 @@ def run_sweep(sw: Sweep, scheduler: str | None = None, workers: int | None = Non
     try:
         if todo:
             client, cluster = start_client(scheduler, workers)
-            nw = len(client.scheduler_info(n_workers=-1)["workers"]) if hasattr(client, "scheduler_info") else "?"
+            try:
+                nw = len(client.scheduler_info(n_workers=-1)["workers"])
+            except TypeError:                            # distributed before 2025: every worker by default
+                nw = len(client.scheduler_info()["workers"])
             if not progress.tty:
                 print(f"sweep: {len(todo)} tasks on {nw} workers", file=stream, flush=True)
             from dask.distributed import wait
