@@ -7,7 +7,11 @@ writes it to a .rrd file, `refsph.replay` collects it from a re-simulation and c
 Timelines: `step` (sequence) and `sim_time` (duration).  Entities (stage name of `--record-stages` first):
 
 static
-  /                        annotation context: class id 0 gas, 1 liquid, 2 wall
+  /                        annotation context (the legend: class ids 0 gas, 1 liquid, 2 wall dummy, 3 dummy typed
+                           liquid, 4 dummy typed gas, each with a label and colour) and view coordinates
+                           right-handed y up: the 2D view draws y upwards (floor at the bottom, gravity down)
+                           while every logged position keeps the solver's own coordinates
+  /legend                  one labelled point per class, above the box (drawing only)
   /scene                   text (JSON): refsph version, every scene parameter, the active stages
   /scene/values            every scene parameter as a value
   /recording               refsph_version, log_every, stages, n_fluid, n_dummy
@@ -17,7 +21,7 @@ static
 every step
   scalars                  /scalars/time, /scalars/dt/{used, acoustic, surface_tension, viscous} (s),
                            /dt_limit (name of the limiting criterion; /events entry when it changes),
-                           /scalars/kinetic_energy/{liquid, gas} (J/m), /scalars/total_mass (kg/m),
+                           /scalars/kinetic_energy/{liquid, gas} (J/m), /scalars/mass_drift ((M - M0)/M0),
                            /scalars/max_speed (m/s), /scalars/neighbour_builds, /scalars/pairs
   adjusting_force          /scalars/adjusting_force/eq21_{left, right}: sum of f^a . tau_w V over the
                            particles of each contact point (Eq. 21, N/m; a particle within r_v of both
@@ -30,7 +34,8 @@ every K steps (--log-every; the fields are those of the step's last force evalua
   normals                  /stages/normals: n dx (Eq. 11) as arrows
   surface_tension          /stages/surface_tension: f^S/rho (Eq. 9, Eq. 21 included) as arrows, times `scale`
   adjusting_force          /stages/adjusting_force: f^a/rho (Eq. 21) as arrows, times `scale`
-  dummies                  /stages/dummies: dummies with their liquid/gas typing as class id, colour, pressure
+  dummies                  /stages/dummies: dummies with their liquid/gas typing as class id (3 liquid-typed,
+                           4 gas-typed, 2 untyped), colour, pressure
   contact_line             /stages/contact/triple_points (l, g, p, p' of each contact point, labelled),
                            /stages/contact/construction (segments l-g and p-p'), /stages/contact/desired_lines
                            (the Eq. 27 line through p' at theta_eq + delta, continued into the wall)
@@ -41,6 +46,10 @@ at the end
   /status                  "<status>: <reason>" (completed, interrupted, unstable, error) with status, at_step
 The contact stages need the contact-angle method; the surface stages need sigma > 0.  Per-particle physics
 values are float64, positions and arrows float32 (rerun's storage).
+
+Drawing (colours, legend, y up, the view's bounds, the panel names) lives in `Recorder` and `blueprint`, not
+in `FrameLog`: it is not part of the values `refsph check` compares, and no logged value is transformed for
+display.
 """
 from __future__ import annotations
 
@@ -54,7 +63,7 @@ from . import GAS, LIQUID, WALL, __version__
 from .scene import SceneError
 
 STAGES = {
-    "scalars": "every step: t, dt and its criteria, kinetic energy per phase, total mass, max |u|, rebuilds",
+    "scalars": "every step: t, dt and its criteria, kinetic energy per phase, mass drift, max |u|, rebuilds",
     "particles": "every K steps: positions (class id = phase), density, pressure, curvature, |grad C|, ids",
     "interface": "every K steps: interface particles (normals) and contact-detection boundary particles",
     "normals": "every K steps: colour-gradient normals (Eq. 11) as arrows",
@@ -65,6 +74,18 @@ STAGES = {
     "contact_angles": "every K steps: measured contact angles and the Eq. 19 force",
 }
 FORMAT = 1          # version of the entity layout above (checked by refsph.replay)
+
+DUMMY_LIQUID, DUMMY_GAS = 3, 4     # class ids of liquid- and gas-typed wall dummies in /stages/dummies
+# The legend (annotation context): class id -> label, colour (RGB).  Three clearly different hues for the
+# three kinds of particle (gas grey, liquid blue, wall dummies brown); a typed dummy is drawn as a small disk
+# (light blue: typed liquid, dark grey: typed gas) on its brown wall-dummy disk.
+CLASSES = (
+    (GAS, "gas", (150, 150, 150)),
+    (LIQUID, "liquid", (30, 100, 230)),
+    (WALL, "wall dummy", (190, 110, 35)),
+    (DUMMY_LIQUID, "dummy typed liquid", (100, 185, 255)),
+    (DUMMY_GAS, "dummy typed gas", (95, 95, 95)),
+)
 
 
 def parse_stages(text: str) -> tuple[str, ...]:
@@ -132,8 +153,9 @@ class FrameLog:
                            at_step=int(sim.step_count), at_time=float(sim.time)), True)
         if sim.walls is not None:
             w = sim.walls
-            e("/walls/dummies", {"Points2D:positions": w.positions, "Points2D:radii": 0.35 * sim.dx,
-                                 "Points2D:class_ids": np.full(w.n, WALL, np.uint16)}, True)
+            e("/walls/dummies", {"Points2D:positions": w.positions, "Points2D:radii": 0.45 * sim.dx,
+                                 "Points2D:class_ids": np.full(w.n, WALL, np.uint16),
+                                 "Points2D:draw_order": 20.0}, True)      # below the typed dummies
             e("/walls/surface", {"LineStrips2D:strips": [np.concatenate([w.surface_points, w.surface_points[:1]])]},
               True)
         self._set_time(sim.step_count, sim.time)
@@ -170,7 +192,8 @@ class FrameLog:
                     self._limit = sim.last_criterion
             e("/scalars/kinetic_energy/liquid", {S: ke["liquid"]})
             e("/scalars/kinetic_energy/gas", {S: ke["gas"]})
-            e("/scalars/total_mass", {S: float(sim.fluid_props["mass"].sum())})
+            m0 = float(sim.initial_mass)
+            e("/scalars/mass_drift", {S: (float(sim.fluid_props["mass"].sum()) - m0) / m0 if m0 else math.nan})
             e("/scalars/max_speed", {S: float(np.sqrt(np.max(u2, initial=0.0)))})
             e("/scalars/neighbour_builds", {S: float(sim.verlet.builds)})
             e("/scalars/pairs", {S: float(getattr(sim, "pair_count", 0))})
@@ -225,8 +248,8 @@ class FrameLog:
             e("/stages/adjusting_force", _arrows(x[m], fa[m] / ev.density[:nf][m, None], 2 * dx))
         if sim.walls is not None and self._on("dummies"):
             col = sim.wall_colour
-            typed = np.where(col == LIQUID, LIQUID, np.where(col == GAS, GAS, WALL)).astype(np.uint16)
-            e("/stages/dummies", {"Points2D:positions": sim.wall_x, "Points2D:radii": 0.3 * dx,
+            typed = np.where(col == LIQUID, DUMMY_LIQUID, np.where(col == GAS, DUMMY_GAS, WALL)).astype(np.uint16)
+            e("/stages/dummies", {"Points2D:positions": sim.wall_x, "Points2D:radii": 0.25 * dx,
                                   "Points2D:class_ids": typed, "colour": col.astype(np.int8),
                                   "pressure": ev.pressure[nf:]})
         if sim.contact_on and self._on("contact_line"):
@@ -305,27 +328,62 @@ def _arrows(origins, vectors, length):
     return {"Arrows2D:origins": origins, "Arrows2D:vectors": vectors * scale, "scale": scale}
 
 
-def blueprint(contact: bool = True):
-    """Default layout: the 2D particle view (stage entities toggle in the entity tree) and time series."""
+def view_bounds(sim) -> tuple[tuple[float, float], tuple[float, float]]:
+    """(x range, y range) of the 2D view: the box with its wall dummies and the legend row above it (m)."""
+    s = sim.scene
+    x0, x1, y0, y1 = 0.0, float(s.box_x), 0.0, float(s.box_y)
+    if sim.walls is not None and sim.walls.n:
+        w = sim.walls.positions
+        x0, x1 = min(x0, float(w[:, 0].min())), max(x1, float(w[:, 0].max()))
+        y0, y1 = min(y0, float(w[:, 1].min())), max(y1, float(w[:, 1].max()))
+    pad = sim.dx
+    return (x0 - pad, x1 + pad), (y0 - pad, _legend_y(sim, y1) + 2 * sim.dx)
+
+
+def _legend_y(sim, top: float) -> float:
+    return top + 2.5 * sim.dx
+
+
+def legend_points(sim):
+    """One labelled point per class of the annotation context, in a row above the box (drawing only)."""
+    x0, x1 = 0.0, float(sim.scene.box_x)
+    top = float(sim.scene.box_y)
+    if sim.walls is not None and sim.walls.n:
+        top = max(top, float(sim.walls.positions[:, 1].max()))
+    n = len(CLASSES)
+    xs = x0 + (np.arange(n) + 0.5) * (x1 - x0) / n
+    pos = np.stack([xs, np.full(n, _legend_y(sim, top))], 1)
+    return pos, np.array([c[0] for c in CLASSES], np.uint16), [c[1] for c in CLASSES]
+
+
+def blueprint(contact: bool = True, bounds=None):
+    """Default layout: the 2D particle view (y up, fitted to `bounds` = (x range, y range) when given; stage
+    entities toggle in the entity tree) and time series named for what they show."""
     import rerun.blueprint as rrb
     ts = rrb.TimeSeriesView
-    panels = [rrb.Vertical(ts(name="kinetic energy", origin="/scalars/kinetic_energy"),
-                           ts(name="time step", origin="/scalars/dt"),
-                           ts(name="max |u|", origin="/scalars/max_speed"), name="flow")]
+    panels = [rrb.Vertical(ts(name="kinetic energy per phase (J/m)", origin="/scalars/kinetic_energy"),
+                           ts(name="time step and its limits (s)", origin="/scalars/dt"),
+                           ts(name="max |u| (m/s)", origin="/scalars/max_speed"), name="flow")]
     if contact:
-        panels.append(rrb.Vertical(ts(name="contact angles (deg)", origin="/scalars/contact_angle"),
+        panels.append(rrb.Vertical(ts(name="measured contact angles (deg)", origin="/scalars/contact_angle"),
                                    ts(name="adjusting force: Eq. 19 and summed Eq. 21 (N/m)",
                                       origin="/scalars/adjusting_force"), name="contact"))
-    panels.append(rrb.Vertical(ts(name="total mass", origin="/scalars/total_mass"),
-                               ts(name="neighbour rebuilds", origin="/scalars/neighbour_builds"),
+    panels.append(rrb.Vertical(ts(name="relative mass drift (M - M0)/M0", origin="/scalars/mass_drift"),
+                               ts(name="neighbour-list rebuilds (count)", origin="/scalars/neighbour_builds"),
                                rrb.TextLogView(name="events and status", origin="/", contents=["/events", "/status"]),
                                rrb.TextDocumentView(name="scene", origin="/scene"), name="run"))
+    view = dict(name="particles (y up)", origin="/",
+                contents=["/particles/**", "/walls/**", "/stages/**", "/legend/**"],
+                rulers=rrb.archetypes.Rulers(True, name_x="x (m)", name_y="y (m)"))
+    if bounds is not None:
+        view["visual_bounds"] = rrb.VisualBounds2D(x_range=list(bounds[0]), y_range=list(bounds[1]))
     return rrb.Blueprint(
         rrb.Horizontal(
-            rrb.Spatial2DView(name="particles", origin="/", contents=["/particles/**", "/walls/**", "/stages/**"]),
+            rrb.Spatial2DView(**view),
             rrb.Tabs(*panels),
             column_shares=[3, 2],
         ),
+        rrb.TimePanel(timeline="step", state="collapsed"),
         collapse_panels=True,
     )
 
@@ -357,9 +415,12 @@ class Recorder(FrameLog):
         self.rec = rr.RecordingStream("refsph", recording_id=recording_id or
                                       f"refsph-{sim.scene.name}-{uuid.uuid4().hex[:12]}")
         self.rec.set_log_time_enabled(False)
-        self.rec.save(str(path), default_blueprint=blueprint(sim.contact_on))
-        self.rec.log("/", rr.AnnotationContext([(GAS, "gas", (120, 170, 255)), (LIQUID, "liquid", (20, 60, 200)),
-                                                (WALL, "wall", (90, 90, 90))]), static=True)
+        self.rec.save(str(path), default_blueprint=blueprint(sim.contact_on, view_bounds(sim)))
+        # drawing only (not compared by refsph check): legend colours and labels, y up on screen
+        self.rec.log("/", rr.AnnotationContext(list(CLASSES)), rr.ViewCoordinates.RIGHT_HAND_Y_UP, static=True)
+        pos, cls, labels = legend_points(sim)
+        self.rec.log("/legend", rr.Points2D(pos, radii=0.45 * sim.dx, class_ids=cls, labels=labels, show_labels=True),
+                     static=True)
         self.start()
 
     def _set_time(self, step, t):

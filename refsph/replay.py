@@ -378,7 +378,8 @@ def rerun_executable():
 
 
 def web_address(web_port: int, grpc_port: int) -> str:
-    return f"http://127.0.0.1:{web_port}/?url=" + quote(f"rerun+http://127.0.0.1:{grpc_port}/proxy", safe="")
+    """The address the web viewer of `viewer_command` serves (rerun-sdk 0.47: its relay at /relay)."""
+    return f"http://127.0.0.1:{web_port}/?url=" + quote(f"rerun+http://127.0.0.1:{grpc_port}/relay", safe="")
 
 
 def viewer_command(path, web: bool | None = None, web_port: int = 9090, grpc_port: int = 9876, env=None,

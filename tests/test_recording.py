@@ -172,3 +172,38 @@ def test_cli_rejects_unknown_record_stage(capsys):
     assert rc == 2
     err = capsys.readouterr().err
     assert "--record-stages" in err and "'velocity'" in err and "contact_angles" in err
+
+
+def test_recording_draws_y_up_with_a_legend(tmp_path):
+    """Drawing: view coordinates y up at the root, a legend of five labelled classes in clearly different
+    colours, typed dummies with their own class ids, the mass series a drift (0 here), view bounds = the box."""
+    from refsph import GAS, WALL
+    from refsph.recording import CLASSES, DUMMY_GAS, DUMMY_LIQUID, view_bounds
+    sim = Simulation(tiny_sessile())
+    path = tmp_path / "run.rrd"
+    rec = Recorder(path, sim, log_every=2)
+    for _ in range(2):
+        sim.step()
+        rec.log_step()
+    rec.close("completed: test")
+    r = read_recording(path)
+    assert [int(v) for v in r.static["/"]["ViewCoordinates:xyz"]] == [3, 1, 6]     # right, up, back
+    ctx = str(r.static["/"]["AnnotationContext:context"])
+    for _, label, _ in CLASSES:
+        assert f"'{label}'" in ctx
+    assert [str(s) for s in r.static["/legend"]["Points2D:labels"]] == [c[1] for c in CLASSES]
+    rgb = np.array([c[2] for c in CLASSES], float)
+    assert {c[0] for c in CLASSES} == {GAS, LIQUID, WALL, DUMMY_LIQUID, DUMMY_GAS}
+    d = np.linalg.norm(rgb[:, None] - rgb[None], axis=2)
+    assert d[np.triu_indices(len(rgb), 1)].min() > 60                    # no two classes look alike
+    cls = r.frames["/stages/dummies"]["Points2D:class_ids"][2]
+    col = r.frames["/stages/dummies"]["colour"][2]
+    assert np.array_equal(cls == DUMMY_LIQUID, col == LIQUID) and np.array_equal(cls == DUMMY_GAS, col == GAS)
+    assert (cls == DUMMY_LIQUID).any() and (cls == DUMMY_GAS).any()
+    assert "/scalars/total_mass" not in r.frames
+    assert r.frames["/scalars/mass_drift"]["Scalars:scalars"][2][0] == 0.0
+    (x0, x1), (y0, y1) = view_bounds(sim)
+    w = sim.walls.positions
+    assert x0 < w[:, 0].min() and x1 > w[:, 0].max() and y0 < w[:, 1].min() and y1 > w[:, 1].max()
+    assert y1 > r.static["/legend"]["Points2D:positions"].reshape(-1, 2)[:, 1].max()
+    assert x1 - x0 < sim.scene.box_x + 12 * sim.dx                          # fitted: the box and its walls

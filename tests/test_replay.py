@@ -163,7 +163,7 @@ def test_check_rejects_bad_tolerance(recorded, capsys):
 def test_replay_viewer_command_display_decision(recorded, monkeypatch, capsys):
     argv, url = viewer_command("run.rrd", env={}, exe="rerun")
     assert argv[:2] == ["rerun", "run.rrd"] and "--web-viewer" in argv and url == web_address(9090, 9876)
-    assert url.startswith("http://127.0.0.1:9090/?url=rerun%2Bhttp%3A%2F%2F127.0.0.1%3A9876%2Fproxy")
+    assert url.startswith("http://127.0.0.1:9090/?url=rerun%2Bhttp%3A%2F%2F127.0.0.1%3A9876%2Frelay")
     for env in ({"DISPLAY": ":0"}, {"WAYLAND_DISPLAY": "wayland-0"}):
         argv, url = viewer_command("run.rrd", env=env, exe="rerun")
         assert argv == ["rerun", "run.rrd"] and url is None
