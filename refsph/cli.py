@@ -123,7 +123,15 @@ def main(argv=None):
     ck.add_argument("--tol", type=float, default=1e-9, help="largest allowed relative deviation (default 1e-9)")
     ck.add_argument("--set", action="append", default=[], metavar="FIELD=VALUE",
                     help="re-simulate with a changed scene field (the check then shows its effect)")
+    ck.add_argument("--quiet", action="store_true", help="no progress lines")
+    pl = sub.add_parser("plot", help="picture of a run: final particles over the Young-Laplace drop, kinetic "
+                        "energy and contact angles against time (PNG and SVG)")
+    pl.add_argument("run_dir", metavar="RUN_DIR", help="a folder written by refsph run (summary.json, state.npz, run.rrd)")
+    pl.add_argument("--out", help="output path without extension (default RUN_DIR/plot: plot.png and plot.svg)")
     a = p.parse_args(argv)
+    if a.cmd == "plot":
+        from .plot import command as plot_command
+        return plot_command(a)
     if a.cmd in ("golden", "compare"):
         return golden_main(a) if a.cmd == "golden" else compare_main(a)
     if a.cmd in ("replay", "check"):
@@ -207,6 +215,8 @@ def main(argv=None):
     except CheckpointError as e:
         print(f"refsph: error: {e}", file=sys.stderr)
         return 2
+    if not a.quiet:
+        print(f"picture of the run: refsph plot {out}", flush=True)
     return 0 if res["status"] == "completed" else (130 if res["status"] == "interrupted" else 1)
 
 

@@ -21,6 +21,7 @@ import signal
 import subprocess
 import sys
 import threading
+import time
 import warnings
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -33,6 +34,7 @@ from .scene import Scene, SceneError, apply_overrides
 
 SKIP_COLUMNS = {"rerun.controls.RowId", "step", "sim_time", "log_time"}
 NOT_COMPARED = {"/status"}        # the reason text names how the run was stopped (t_end, step count, SIGINT)
+PROGRESS_EVERY = 5.0              # s between progress lines of the re-simulation (as refsph run)
 
 
 class RecordingError(ValueError):
@@ -201,20 +203,27 @@ def recorded_inputs(rec: Recording):
     return scene, arrays, int(meta["log_every"][0]), [str(s) for s in meta["stages"]]
 
 
-def resimulate(scene: Scene, arrays: dict, log_every: int, stages, final_step: int, stopped: bool = False):
+def resimulate(scene: Scene, arrays: dict, log_every: int, stages, final_step: int, stopped: bool = False,
+               progress=None):
     """Run the scene from the arrays to `final_step` with a Collector, as `refsph.run` does; `stopped`: the
     recorded run ended by an error (unstable, exception), so one more step is tried when none occurred by
-    `final_step` (a time-step collapse stops before the step count moves).  Returns (Recording, status)."""
+    `final_step` (a time-step collapse stops before the step count moves); `progress`: called with a line
+    every PROGRESS_EVERY seconds.  Returns (Recording, status)."""
     from .initial_state import simulation_from_initial
     from .simulation import InstabilityError
     sim = simulation_from_initial(scene, **arrays)
     col = Collector(sim, log_every, stages)
     col.start()
     status, reason = "completed", "reached the recorded final step"
+    t0 = last = time.perf_counter()
     try:
         while sim.step_count < final_step:
             sim.step()
             col.log_step()
+            if progress is not None and time.perf_counter() - last > PROGRESS_EVERY:
+                last = time.perf_counter()
+                progress(f"  step {sim.step_count} of {final_step}  t = {sim.time:.5f} s  "
+                         f"{sim.step_count / max(last - t0, 1e-9):.0f} steps/s")
         if stopped:
             sim.step()
             col.log_step()
@@ -318,9 +327,10 @@ def stage_table(values: list[ValueResult], tol: float) -> list[str]:
     return lines
 
 
-def check(path, tol: float = 1e-9, overrides=(), out=print) -> bool:
+def check(path, tol: float = 1e-9, overrides=(), out=print, progress: bool = False) -> bool:
     """Re-simulate a recording and compare every logged stage (module docstring); prints a table; True if
-    every stage is within `tol` (relative)."""
+    every stage is within `tol` (relative).  progress: a line before the re-simulation and one every
+    PROGRESS_EVERY seconds during it (through `out`)."""
     rec = read_recording(path)
     scene_d, arrays, log_every, stages = recorded_inputs(rec)
     scene = Scene.from_dict(scene_d)
@@ -336,8 +346,12 @@ def check(path, tol: float = 1e-9, overrides=(), out=print) -> bool:
             f"values it lost are not counted as missing")
     else:
         final, _, status = st
+    if progress:
+        out(f"re-simulating {path}: scene {scene.name!r}, {len(arrays['phase'])} fluid particles, {final} steps "
+            f"from the recorded initial state")
     try:
-        resim, re_status = resimulate(scene, arrays, log_every, stages, final, stopped=status in ("unstable", "error"))
+        resim, re_status = resimulate(scene, arrays, log_every, stages, final, stopped=status in ("unstable", "error"),
+                                      progress=out if progress else None)
     except ValueError as e:
         raise RecordingError(f"{path}: cannot rebuild the run: {e}") from None
     values = compare(rec, resim, partial=st is None)
@@ -431,6 +445,10 @@ def _raise_interrupt(signum, frame):
     raise KeyboardInterrupt
 
 
+def _say(line):
+    print(line, flush=True)            # progress lines show up at once through a pipe too
+
+
 def command(a) -> int:
     """CLI entry for `replay` and `check` (argparse namespace from refsph.cli)."""
     try:
@@ -443,7 +461,7 @@ def command(a) -> int:
                           dry_run=a.dry_run)
         if not (a.tol >= 0 and math.isfinite(a.tol)):
             raise SceneError(f"--tol {a.tol}: must be a finite number >= 0 (relative deviation)")
-        return 0 if check(a.recording, tol=a.tol, overrides=a.set) else 1
+        return 0 if check(a.recording, tol=a.tol, overrides=a.set, progress=not a.quiet, out=_say) else 1
     except (RecordingError, SceneError) as e:
         print(f"refsph: error: {e}", file=sys.stderr)
         return 2

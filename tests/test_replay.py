@@ -253,3 +253,16 @@ def test_recording_without_footer_or_status_is_read_and_checked(tmp_path):
     assert check(path, out=lines.append), "\n".join(lines)
     assert "no /status entry" in lines[0]
     rec.close("completed: test")
+
+
+def test_check_prints_progress_unless_quiet(recorded, monkeypatch, capsys):
+    import refsph.replay as rp
+    monkeypatch.setattr(rp, "PROGRESS_EVERY", 0.0)             # a line after every step
+    assert main(["check", str(recorded)]) == 0
+    out = capsys.readouterr().out
+    assert "re-simulating" in out and "24 steps" in out
+    lines = [ln for ln in out.splitlines() if ln.startswith("  step ")]
+    assert len(lines) >= 20 and "of 24" in lines[-1] and "steps/s" in lines[-1]
+    assert main(["check", str(recorded), "--quiet"]) == 0
+    out = capsys.readouterr().out
+    assert "re-simulating" not in out and "  step " not in out and "check passed" in out
