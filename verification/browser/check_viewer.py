@@ -212,11 +212,11 @@ def _decode(png: bytes) -> np.ndarray:
 
 
 def save_small(img: np.ndarray, path: Path, width: int = 1000):
-    """A smaller copy for the documentation: scaled to `width`, 128-colour palette PNG."""
+    """A smaller copy for the documentation: scaled to `width`, 256-colour palette PNG."""
     from PIL import Image
     im = Image.fromarray(img)
     h = round(im.height * width / im.width)
-    im = im.resize((width, h), Image.LANCZOS).quantize(colors=128, method=Image.Quantize.MEDIANCUT)
+    im = im.resize((width, h), Image.LANCZOS).quantize(colors=256, method=Image.Quantize.FASTOCTREE)
     path.parent.mkdir(parents=True, exist_ok=True)
     im.save(path, optimize=True)
     return path.stat().st_size
