@@ -262,7 +262,7 @@ class FrameLog:
         from .contact.virtual_interface import desired_line_direction
         sim, e = self.sim, self._emit
         s = sim.scene
-        th = s.theta_eq_deg + s.delta_theta_deg
+        th = s.theta_eq_deg + s.method.contact.delta_theta_deg
         L = 6 * sim.h
         xall = sim.all_positions()
         pts, sides, segs, lines = [], [], [], []
