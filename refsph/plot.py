@@ -1,10 +1,11 @@
 """`refsph plot RUN_DIR`: a picture of a run (PNG and SVG, matplotlib with the Agg backend).
 
 Top: the final particles (state.npz) in the recording's three colours (gas, liquid, wall dummies) over the
-Young-Laplace drop (`refsph.analytic`) of the run's liquid area (buoyant density rho_l - rho_g, the scene's
-sigma and g) at theta_eq and at the measured angle (mean of the left and right local fits in summary.json),
-placed at the liquid's x centre of mass on the floor (the groove scene: in the groove), with the run's
-contact points and those of both reference drops.  Bottom: kinetic energy and the measured contact angles
+Young-Laplace drop (`refsph.analytic`) of the run's liquid area (N_liquid dx^2, the scene's rho_l, sigma
+and g, as the Young angle of `refsph.contact.measure.young_angle`) at theta_eq and at the measured angle
+(summary.json's contact_angle_deg, the Young angle; else the mean of the local fits), placed at the liquid's
+mean x on the floor (the groove scene: in the groove), with the run's contact points and those of both
+reference drops.  Bottom: kinetic energy and the measured contact angles
 against time from the run's recording (run.rrd and, after --resume, run-from-step-*.rrd; without a
 recording the panels say so).
 """
@@ -85,6 +86,29 @@ def history(recordings) -> dict:
     return out
 
 
+def _finite(v):
+    return v is not None and isinstance(v, (int, float)) and math.isfinite(v) and 0.0 < v < 180.0
+
+
+def local_angles(summary: dict):
+    """(left, right) local-fit angles of a summary (None where absent)."""
+    out = []
+    for side in ("left", "right"):
+        v = summary.get(f"contact_angle_local_{side}_deg", summary.get(f"contact_angle_{side}_deg"))
+        out.append(float(v) if _finite(v) else None)
+    return tuple(out)
+
+
+def measured_angle(summary: dict):
+    """(angle in deg, what it is) of a run: the Young angle, else the mean of the local fits; (None, '')."""
+    if _finite(summary.get("contact_angle_deg")):
+        return float(summary["contact_angle_deg"]), "Young angle"
+    loc = [v for v in local_angles(summary) if v is not None]
+    if loc:
+        return float(np.mean(loc)), "local fits"
+    return None, ""
+
+
 def reference_drops(run: dict) -> dict:
     """Young-Laplace drops of the run's liquid area at theta_eq and at the measured angle, in the run's
     coordinates: {label: dict(x, y, contacts=[(x, y), (x, y)])}; {} for scenes without a floor."""
@@ -98,12 +122,11 @@ def reference_drops(run: dict) -> dict:
     if not liq.any():
         return {}
     area = float(liq.sum()) * dx * dx
-    rho, g, sigma = sc["rho_l"] - sc["rho_g"], sc["gravity"], sc["sigma"]
-    meas = [sm.get("contact_angle_left_deg"), sm.get("contact_angle_right_deg")]
-    meas = [float(v) for v in meas if v is not None and math.isfinite(v)]
+    rho, g, sigma = sc["rho_l"], sc["gravity"], sc["sigma"]
     angles = {f"Young-Laplace, theta_eq = {sc['theta_eq_deg']:g} deg": sc["theta_eq_deg"]}
-    if meas:
-        angles[f"Young-Laplace, measured {np.mean(meas):.1f} deg"] = float(np.mean(meas))
+    th, how = measured_angle(sm)
+    if th is not None:
+        angles[f"Young-Laplace, measured {th:.1f} deg ({how})"] = th
     out = {}
     for label, th in angles.items():
         try:
@@ -163,10 +186,12 @@ def plot_run(run_dir, out=None) -> list[Path]:
     ax.set_aspect("equal")
     ax.set_xlabel("x (mm)")
     ax.set_ylabel("y (mm)")
-    meas = [sm.get("contact_angle_left_deg"), sm.get("contact_angle_right_deg")]
-    ang = ", ".join("-" if v is None else f"{v:.1f}" for v in meas)
+    th, how = measured_angle(sm)
+    loc = ", ".join("-" if v is None else f"{v:.1f}" for v in local_angles(sm))
     ax.set_title(f"{sc.get('name', '?')}: {sm.get('status', '?')} at t = {float(st['time']):.4f} s "
-                 f"(step {int(st['step'])}); measured angles left, right: {ang} deg", fontsize=9)
+                 f"(step {int(st['step'])}); theta_eq {sc.get('theta_eq_deg', math.nan):g} deg, "
+                 + (f"{how} {th:.1f} deg, " if th is not None else "") + f"local fits left, right {loc} deg",
+                 fontsize=9)
     h2, _ = ax.get_legend_handles_labels()
     ax.legend(handles=handles + h2, fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0), framealpha=0.9)
 

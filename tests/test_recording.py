@@ -201,7 +201,7 @@ def test_recording_draws_y_up_with_a_legend(tmp_path):
     assert np.array_equal(cls == DUMMY_LIQUID, col == LIQUID) and np.array_equal(cls == DUMMY_GAS, col == GAS)
     assert (cls == DUMMY_LIQUID).any() and (cls == DUMMY_GAS).any()
     assert "/scalars/total_mass" not in r.frames
-    assert r.frames["/scalars/mass_drift"]["Scalars:scalars"][2][0] == 0.0
+    assert abs(r.frames["/scalars/mass_drift"]["Scalars:scalars"][2][0]) < 1e-14      # fixed particle masses
     (x0, x1), (y0, y1) = view_bounds(sim)
     w = sim.walls.positions
     assert x0 < w[:, 0].min() and x1 > w[:, 0].max() and y0 < w[:, 1].min() and y1 > w[:, 1].max()
