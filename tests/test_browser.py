@@ -67,5 +67,5 @@ def test_recording_in_headless_chromium_is_right_side_up(tmp_path):
                        timeout=600, env={**os.environ, "PYTHONPATH": str(ROOT)})
     print(p.stdout, p.stderr)
     assert p.returncode == 0, p.stdout + p.stderr
-    assert "pixel check passed" in p.stdout and "/relay" in p.stdout
+    assert "pixel check passed" in p.stdout and "%2Frelay" in p.stdout          # the address rerun 0.47 serves
     assert shot.stat().st_size > 10_000 and (tmp_path / "small.png").stat().st_size < 300_000
