@@ -213,7 +213,7 @@ def plot_run(run_dir, out=None) -> list[Path]:
     for side, sty in (("left", "-"), ("right", "--")):
         h = hist.get(f"/scalars/contact_angle/{side}")
         if h is not None and np.isfinite(h[1]).any():
-            th_ax.plot(h[0], h[1], sty, lw=1, label=f"measured, {side}")
+            th_ax.plot(h[0], h[1], sty, lw=1, label=f"local fit, {side} (recorded)")
             any_angle = True
     if any_angle:
         th_ax.axhline(sc.get("theta_eq_deg", math.nan), color="black", lw=0.8, ls=":", label="theta_eq")
