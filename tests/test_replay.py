@@ -216,7 +216,7 @@ def test_sigint_leaves_readable_recording(tmp_path):
                          text=True, env=env, cwd=Path(__file__).resolve().parents[1])
     try:
         for line in p.stdout:                        # the SIGINT handler is installed after this line
-            if line.startswith("active stages"):
+            if line.startswith("stages"):
                 break
         time.sleep(1.0)
         p.send_signal(signal.SIGINT)
