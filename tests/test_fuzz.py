@@ -21,6 +21,7 @@ import pytest
 from hypothesis import HealthCheck, Phase, given, settings, strategies as st
 
 from refsph import LIQUID
+from refsph.method import PRESETS, with_override
 from refsph.scene import Scene, SceneError, apply_overrides
 from refsph.simulation import InstabilityError, Simulation
 
@@ -59,7 +60,10 @@ def scenes(draw, max_cells=36):
         kw.update(kind="groove", groove_amplitude=b, groove_wavelength=wl,
                   lump_y=min(ny * DX, ly * DX + 2.0 * b))     # the lump top above the crests it may cover
     try:
-        return Scene(**kw).override(METHOD if contact else {**METHOD, "contact": "none"})
+        m = PRESETS["refsph"]
+        for k, v in (METHOD if contact else {**METHOD, "contact": "none"}).items():
+            m = with_override(m, k, v)
+        return Scene(method=m, **kw)
     except SceneError as e:                   # the strategy only builds valid scenes: a rejection is a bug here
         raise AssertionError(f"strategy built an invalid scene: {e}") from None
 
