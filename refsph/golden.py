@@ -600,8 +600,8 @@ def compare(golden_dir, port_dir, stages=None, cases=None) -> list[StageResult]:
     out = []
     for cname in (cases or all_cases):
         cinfo = m["cases"][cname]
-        for sname in m["stage_order"]:
-            if sname not in cinfo["stages"] or (stages and sname not in stages):
+        for sname in cinfo["stages"]:                 # the case's own stage order (its step, as it ran)
+            if stages and sname not in stages:
                 continue
             out.append(_compare_stage(cname, cinfo, sname, m["stages"][sname], golden_dir, port_dir))
     return out

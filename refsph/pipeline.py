@@ -27,6 +27,7 @@ import dataclasses
 import numpy as np
 
 from . import GAS, LIQUID, WALL
+from .integrator import corrector_step, drift, kick, predictor_half_step
 from .fluid import (accelerations, equation_of_state, number_density, pair_velocity_difference,
                     pressure_pair_coefficient, scatter_pair_forces, summation_density, viscous_pair_coefficient)
 from .method import AdamiWall, ContinuousVirtualInterface, Eq21, MeasuredAngleForce, SummationWall, WallNormal
@@ -177,18 +178,15 @@ def run_integrator_drift(sim, ctx):
     """KDK (D11): u^{n+1/2} = u^n + dt/2 a^n; x^{n+1} = x^n + dt u^{n+1/2}; the evaluation at (x^{n+1}, u^{n+1/2})."""
     if sim.a is None:
         sim.a = sim.current_evaluation().acceleration     # the first step: a^n of the evaluation at x^n
-    dt = ctx.dt
-    uh = sim.u + 0.5 * dt * sim.a
-    xn = sim.x + dt * uh
+    uh, xn = drift(sim.x, sim.u, sim.a, ctx.dt)
     ctx.out["integrator_drift"] = dict(u_half=uh, x_new=xn)
     ctx.ev = sim.new_evaluation(xn, uh)
 
 
 def run_integrator_kick(sim, ctx):
     """KDK: u^{n+1} = u^{n+1/2} + dt/2 a^{n+1}."""
-    ev, dt = ctx.ev, ctx.dt
-    an = ev.acceleration
-    sim.x, sim.u, sim.a = ev.x, ev.u + 0.5 * dt * an, an
+    ev, an = ctx.ev, ctx.ev.acceleration
+    sim.x, sim.u, sim.a = ev.x, kick(ev.u, an, ctx.dt), an
     ctx.out["integrator_kick"] = dict(u_new=sim.u)
     sim.finish_evaluation(ev)
 
@@ -200,20 +198,18 @@ def run_pc_begin(sim, ctx):
 
 def run_pc_predict(sim, ctx):
     """Predictor: u* = u^n + dt/2 a^n, r* = r^n + dt/2 u^n; the evaluation at (r*, u*)."""
-    a0, dt = ctx.ev.acceleration, ctx.dt
+    a0 = ctx.ev.acceleration
     sim.finish_evaluation(ctx.ev)
-    us = sim.u + 0.5 * dt * a0
-    xs = sim.x + 0.5 * dt * sim.u
+    xs, us = predictor_half_step(sim.x, sim.u, a0, ctx.dt)
     ctx.out["pc_predict"] = dict(u_star=us, x_star=xs)
     ctx.ev = sim.new_evaluation(xs, us)
 
 
 def run_pc_correct(sim, ctx):
     """Corrector: u^{n+1} = u^n + dt a*; r^{n+1} = r^n + dt (u^n + u^{n+1})/2."""
-    a1, dt = ctx.ev.acceleration, ctx.dt
+    a1 = ctx.ev.acceleration
     sim.finish_evaluation(ctx.ev)
-    un = sim.u + dt * a1
-    xn = sim.x + 0.5 * dt * (sim.u + un)
+    xn, un = corrector_step(sim.x, sim.u, a1, ctx.dt)
     sim.x, sim.u = xn, un
     ctx.out["pc_correct"] = dict(u_new=un, x_new=xn)
 

@@ -151,9 +151,6 @@ class Scene:
             raise SceneError(f"wall.layers = {m.wall.layers!r}: the dummy layers must cover the kernel support "
                              f"3h = {3.0 * self.h / dx:g} dx (numerics.h_factor = {m.numerics.h_factor:g}); allowed "
                              f"range [{need}, 8]")
-        if m.contact is not None and self.boundary != "box":
-            raise SceneError(f"contact = {m.contact.kind!r} needs a wall: boundary = {self.boundary!r} (allowed: "
-                             f"boundary = 'box', or contact = 'none')")
         if self.contact_on and not self.sigma > 0:
             raise SceneError(f"sigma = {self.sigma!r}: a contact model needs surface tension (allowed: sigma > 0 "
                              f"N/m, or contact = 'none')")

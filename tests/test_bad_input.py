@@ -89,8 +89,6 @@ CASES = [
     ("box_y not a multiple of dx", SET + ["box_y=5.05e-3"], ["box_y = 0.00505", "whole number of dx"]),
     ("box_x zero", SET + ["box_x=0"], ["box_x = 0.0", "(0.0, inf] m"]),
     ("sessile in a periodic box", SET + ["boundary=periodic"], ["boundary = 'periodic'", "'box'"]),
-    ("contact model without walls", ["run", "square-drop", "--set", "contact=virtual-interface"],
-     ["contact", "'box'"]),
     # command-line options
     ("--t-end zero", ["run", "sessile", "--t-end", "0"], ["--t-end 0.0", "> 0 s"]),
     ("--t-end negative", ["run", "sessile", "--t-end", "-1"], ["--t-end -1.0", "> 0 s"]),

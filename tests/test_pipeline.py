@@ -21,7 +21,7 @@ def test_kdk_step_order_with_a_contact_model():
     s = builtin_scene("sessile", "paper")
     st = build_step(s, True)
     assert names(st) == ["boundary_particles", "triple_points", "dummy_typing", "time_step", "integrator_drift",
-                         "neighbours", "kernel", "density", "pressure", "wall_summation", "colour_gradient",
+                         "neighbours", "kernel", "wall_summation", "density", "pressure", "colour_gradient",
                          "normals", "curvature", "surface_tension", "adjusting_force", "pair_forces",
                          "acceleration", "integrator_kick"]
     impl = {x.name: x.implementation for x in st}
@@ -37,6 +37,8 @@ def test_stages_a_scene_does_not_need_are_not_in_its_list():
     n = names(build_step(drop, False))
     assert not {"boundary_particles", "triple_points", "dummy_typing", "wall_summation", "wall_extrapolation",
                 "adjusting_force"} & set(n)
+    inert = apply_overrides(drop, ["contact=virtual-interface"])   # a contact model without a floor acts nowhere
+    assert names(build_step(inert, False)) == n
     dry = apply_overrides(builtin_scene("sessile"), ["contact=none", "sigma=0.0"])
     n = names(build_step(dry, True))
     assert "colour_gradient" not in n and "curvature" not in n and "wall_summation" in n

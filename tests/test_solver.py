@@ -6,7 +6,7 @@ from refsph.scene import Scene
 from refsph.scenes import builtin_scene
 from refsph.simulation import InstabilityError, Simulation
 from refsph.neighbours import VerletList, find_pairs
-from refsph.integrator import kick_drift_kick_step, predictor_corrector_step
+from refsph.integrator import corrector_step, drift, kick, predictor_half_step
 
 
 def small_drop(**kw):
@@ -116,9 +116,12 @@ def test_integrators_second_order(step):
         a = -x
         for _ in range(int(round(2.0 / dt))):
             if step == "kdk":
-                x, u, a = kick_drift_kick_step(x, u, a, dt, lambda x, u: -x)
+                uh, x = drift(x, u, a, dt)
+                a = -x
+                u = kick(uh, a, dt)
             else:
-                x, u = predictor_corrector_step(x, u, dt, lambda x, u: -x)
+                xs, us = predictor_half_step(x, u, -x, dt)
+                x, u = corrector_step(x, u, -xs, dt)
         return abs(x[0, 0] - np.cos(2.0))
     e1, e2 = err(0.02), err(0.01)
     assert 3.5 < e1 / e2 < 4.5

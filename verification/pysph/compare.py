@@ -36,8 +36,7 @@ from pathlib import Path
 
 import numpy as np
 
-ROOT = Path(__file__).resolve().parents[2]
-sys.path.insert(0, str(ROOT))
+ROOT = Path(__file__).resolve().parents[2]            # run as python -m verification.pysph.compare from here
 
 # PySPH's square_droplet.py
 DX, HDX, SIGMA, NU, C0, RHO0, SIDE = 0.0125, 1.3, 1.0, 0.2, 20.0, 1.0, 0.3
