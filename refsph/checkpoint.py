@@ -129,6 +129,12 @@ def read_checkpoint(path) -> tuple[dict, dict]:
         raise CheckpointError(f"{where}: no such file")
     if path.is_dir():
         raise CheckpointError(f"{where}: is a directory, not a checkpoint file")
+    from .preflight import MAX_CHECKPOINT_BYTES
+    if not path.is_file():
+        raise CheckpointError(f"{where}: not a regular file (a device, pipe or socket), not a checkpoint file")
+    if path.stat().st_size > MAX_CHECKPOINT_BYTES:
+        raise CheckpointError(f"{where}: {path.stat().st_size} bytes, above the checkpoint size limit of "
+                              f"{MAX_CHECKPOINT_BYTES} bytes")
     try:
         is_zip = zipfile.is_zipfile(path)
     except OSError as e:
@@ -161,7 +167,8 @@ def read_checkpoint(path) -> tuple[dict, dict]:
                                                              "time", "dt0", "last_dt") if k not in arrays]
     if missing:
         raise CheckpointError(f"{where}: incomplete checkpoint (missing {', '.join(missing)})")
-    nf, nw = int(meta["nf"]), int(meta["nw"])
+    _check_meta(meta, where)
+    nf, nw = meta["nf"], meta["nw"]
     shapes = dict(x=(nf, 2), u=(nf, 2), a=(nf, 2), ids=(nf,), phase=(nf,), wall_x=(nw, 2), wall_colour=(nw,),
                   x_build=(nf + nw, 2), x_eval=(nf, 2), u_eval=(nf, 2), time=(), dt0=(), last_dt=())
     for k, shp in shapes.items():
@@ -173,15 +180,106 @@ def read_checkpoint(path) -> tuple[dict, dict]:
     ids = arrays["ids"]
     if ids.dtype.kind not in "iu" or not np.array_equal(np.sort(ids), np.arange(nf)):
         raise CheckpointError(f"{where}: array 'ids' is not a permutation of the {nf} fluid particle ids")
+    _check_arrays(arrays, meta, where)
     return arrays, meta
+
+
+def _is_int(v) -> bool:
+    return isinstance(v, int) and not isinstance(v, bool)
+
+
+def _is_num(v) -> bool:
+    return isinstance(v, (int, float)) and not isinstance(v, bool) and np.isfinite(v)
+
+
+def _check_meta(meta: dict, where: str):
+    """Types and ranges of the meta entries (CheckpointError naming the entry)."""
+    def bad(key, v, want):
+        raise CheckpointError(f"{where}: meta entry {key!r} = {v!r}: {want}")
+    for k in ("nf", "nw", "step", "evaluations", "neighbour_builds"):
+        v = meta[k]
+        if not _is_int(v) or v < (1 if k == "nf" else 0):
+            bad(k, v, f"must be an integer >= {1 if k == 'nf' else 0}")
+    if not isinstance(meta["resort_pending"], bool):
+        bad("resort_pending", meta["resort_pending"], "must be true or false")
+    if not isinstance(meta["scene"], dict):
+        bad("scene", meta["scene"], "must be a table of scene fields")
+    lc = meta.get("last_criterion")
+    if lc is not None and not isinstance(lc, str):
+        bad("last_criterion", lc, "must be a string or null")
+    crit = meta.get("last_criteria")
+    if crit is not None and not (isinstance(crit, dict) and all(isinstance(k, str) and isinstance(v, (int, float))
+                                                                and not isinstance(v, bool) for k, v in crit.items())):
+        bad("last_criteria", crit, "must be a table of criterion names and time steps, or null")
+    run = meta.get("run", {})
+    if not isinstance(run, dict):
+        bad("run", run, "must be a table (t_end, max_steps, limiting_dt_counts, wall_time)")
+    for k, v in run.items():
+        if k == "t_end" and not (v is None or (_is_num(v) and v > 0)):
+            bad("run.t_end", v, "must be a finite number > 0 s or null")
+        elif k == "max_steps" and not (v is None or (_is_int(v) and v >= 1)):
+            bad("run.max_steps", v, "must be an integer >= 1 or null")
+        elif k == "wall_time" and not (_is_num(v) and v >= 0):
+            bad("run.wall_time", v, "must be a finite number >= 0 s")
+        elif k == "limiting_dt_counts" and not (isinstance(v, dict) and all(
+                isinstance(a, str) and _is_int(b) and b >= 0 for a, b in v.items())):
+            bad("run.limiting_dt_counts", v, "must be a table of criterion names and step counts")
+
+
+def _check_arrays(arrays: dict, meta: dict, where: str):
+    """Scalar ranges, dtypes and the lengths of the contact-point arrays (CheckpointError naming the array)."""
+    def bad(key, what):
+        raise CheckpointError(f"{where}: array {key!r} {what}")
+    for k in ("dt0", "last_dt"):
+        a = arrays[k]
+        if a.dtype.kind != "f":
+            bad(k, "is not a float64 scalar")
+        v = float(a)
+        if np.isnan(v):
+            if k == "dt0" and meta["step"] > 0:
+                bad(k, f"is NaN (no first time step) at step {meta['step']} > 0")
+        elif not (np.isfinite(v) and v > 0):
+            bad(k, f"= {v!r}: must be a finite time step > 0 s (or NaN before the first step)")
+    if not float(arrays["time"]) >= 0:
+        bad("time", f"= {float(arrays['time'])!r}: must be >= 0 s")
+    for k in ("phase", "wall_colour"):
+        if arrays[k].dtype.kind not in "iu":
+            bad(k, f"has dtype {arrays[k].dtype}, expected an integer type")
+    n = meta["nf"] + meta["nw"]
+    for prefix in ("contact_", "line_"):
+        present = [k for k in ("side", "drop", "l", "g", "p", "p_wall", "tangent", "normal") if prefix + k in arrays]
+        if not present:
+            continue
+        if len(present) < 8:
+            missing = sorted({"side", "drop", "l", "g", "p", "p_wall", "tangent", "normal"} - set(present))
+            bad(prefix + missing[0], "is missing (the contact points need all eight arrays)")
+        m = arrays[prefix + "side"].shape[0] if arrays[prefix + "side"].ndim == 1 else -1
+        for k in ("side", "drop", "l", "g"):
+            a = arrays[prefix + k]
+            if a.shape != (m,) or a.dtype.kind not in "iu":
+                bad(prefix + k, f"has shape {a.shape} and dtype {a.dtype}, expected ({m},) integers")
+        for k in ("l", "g"):
+            a = arrays[prefix + k]
+            if m and not (a.min() >= -1 and a.max() < n):
+                bad(prefix + k, f"holds particle indices outside [-1, {n})")
+        for k in ("p", "p_wall", "tangent", "normal"):
+            a = arrays[prefix + k]
+            if a.shape != (m, 2) or a.dtype.kind != "f" or not np.isfinite(a).all():
+                bad(prefix + k, f"has shape {a.shape}, expected ({m}, 2) finite floats")
+    if "young_integral" in arrays:
+        a = arrays["young_integral"]
+        if a.ndim != 1 or a.dtype.kind != "f" or not np.isfinite(a).all():
+            bad("young_integral", f"has shape {a.shape}, expected a 1-D finite float array")
 
 
 def restore_simulation(arrays: dict, meta: dict, where: str = "checkpoint"):
     """A Simulation in exactly the saved state (the inverse of `simulation_state`)."""
     from .scene import Scene, SceneError
     from .simulation import Simulation
+    from .preflight import check_scene
     try:
         scene = Scene(**meta["scene"])
+        check_scene(scene)
     except (SceneError, TypeError) as e:
         raise CheckpointError(f"{where}: its scene is not valid for this refsph ({e})") from None
     sim = Simulation(scene)

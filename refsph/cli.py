@@ -3,6 +3,7 @@ refsph golden OUT_DIR; refsph compare GOLDEN_DIR PORT_DIR (port conformance kit,
 from __future__ import annotations
 
 import argparse
+import signal
 import sys
 from pathlib import Path
 
@@ -43,7 +44,7 @@ def main(argv=None):
                    help="comma-separated stages to record (default all): " + ", ".join(_record_stages()))
     r.add_argument("--checkpoint-every", type=int, metavar="N",
                    help="write OUT/checkpoint.npz every N steps (default: about 10%% of the run, 100-10000 steps; "
-                        "0: only on SIGINT, which always writes one)")
+                        "0: only on SIGINT, SIGTERM or SIGHUP, which always write one)")
     r.add_argument("--resume", metavar="CHECKPOINT",
                    help="continue the run saved in CHECKPOINT (its scene; bit for bit the uninterrupted run); "
                         "default --out: the checkpoint's folder, default end: the saved run's")
@@ -68,12 +69,52 @@ def main(argv=None):
     if a.cmd in ("replay", "check"):
         from .replay import command
         return command(a)
+    if a.cmd == "scenes":
+        from .scenes import BUILTIN
+        print("built-in scenes: " + ", ".join(BUILTIN))
+        print(_scene_help())
+        return 0
+    old = _startup_signals()
     try:
-        if a.cmd == "scenes":
-            from .scenes import BUILTIN
-            print("built-in scenes: " + ", ".join(BUILTIN))
-            print(_scene_help())
-            return 0
+        return _run_command(a)
+    except _Interrupted as e:
+        print(f"refsph: interrupted ({e.name}) before the run started: nothing written", file=sys.stderr)
+        return 128 + e.signum
+    except KeyboardInterrupt:
+        print("refsph: interrupted (SIGINT) before the run started or after it ended", file=sys.stderr)
+        return 130
+    finally:
+        for s_, h in old.items():
+            signal.signal(s_, h)
+
+
+class _Interrupted(KeyboardInterrupt):
+    """SIGTERM / SIGHUP outside the run loop (start-up): ends the command with one line."""
+
+    def __init__(self, signum):
+        super().__init__(signum)
+        self.signum, self.name = int(signum), signal.Signals(signum).name
+
+
+def _raise_interrupted(signum, frame):
+    raise _Interrupted(signum)
+
+
+def _startup_signals() -> dict:
+    """SIGTERM and SIGHUP raise _Interrupted until the run loop installs its own handlers (run.run)."""
+    import threading
+    if threading.current_thread() is not threading.main_thread():
+        return {}
+    return {s_: signal.signal(s_, _raise_interrupted) for s_ in (signal.SIGTERM, getattr(signal, "SIGHUP", None))
+            if s_ is not None}
+
+
+MAX_OPTION_COUNT = 2 ** 31 - 1         # --steps, --log-every, --checkpoint-every (rerun stores them as int64)
+
+
+def _run_command(a) -> int:
+    from . import preflight
+    try:
         from .scenes import builtin_scene
         if a.resume is not None:
             from .checkpoint import read_checkpoint
@@ -82,47 +123,48 @@ def main(argv=None):
             read_checkpoint(a.resume)                     # a clear error now for a missing or broken file
             scene = None                                  # run() takes the scene from the checkpoint
         elif (a.scene or DEFAULT_SCENE).endswith(".toml"):
-            scene = load_toml(a.scene)
+            scene = preflight.load_scene_file(a.scene)
         else:
             scene = builtin_scene(a.scene or DEFAULT_SCENE)
         if a.resume is None:
+            keys = [x.split("=", 1)[0].strip() for x in a.set]
+            if "resolution" in keys and "nx" in keys:
+                raise SceneError("--set resolution=... and --set nx=... both set nx: give one of them")
             scene = apply_overrides(scene, a.set)
+            preflight.check_scene(scene)
         if a.t_end is not None and not 0 < a.t_end < float("inf"):
             raise SceneError(f"--t-end {a.t_end}: must be > 0 s and finite")
-        if a.steps is not None and a.steps < 1:
-            raise SceneError(f"--steps {a.steps}: must be >= 1")
-        if a.log_every is not None and a.log_every < 1:
-            raise SceneError(f"--log-every {a.log_every}: must be >= 1")
-        if a.checkpoint_every is not None and a.checkpoint_every < 0:
-            raise SceneError(f"--checkpoint-every {a.checkpoint_every}: must be >= 0 (0: only on SIGINT)")
+        for opt, v, lo in (("--steps", a.steps, 1), ("--log-every", a.log_every, 1),
+                           ("--checkpoint-every", a.checkpoint_every, 0)):
+            if v is not None and not lo <= v <= MAX_OPTION_COUNT:
+                extra = " (0: only on SIGINT, SIGTERM or SIGHUP)" if opt == "--checkpoint-every" else ""
+                raise SceneError(f"{opt} {v}: must be >= {lo} (allowed range [{lo}, {MAX_OPTION_COUNT}]){extra}")
         if a.out:
-            out = Path(a.out)
+            out, label = Path(a.out), "--out"
         elif a.resume is not None:
-            out = Path(a.resume).parent
+            out, label = Path(a.resume).parent, "--out (the checkpoint's folder)"
         else:
-            out = Path("logs") / scene.name
-        if out.exists() and not out.is_dir():
-            raise SceneError(f"--out {str(out)!r}: exists and is not a directory")
-        try:
-            out.mkdir(parents=True, exist_ok=True)
-        except OSError as e:
-            raise SceneError(f"--out {str(out)!r}: cannot be created ({e.strerror})") from None
+            out, label = Path("logs") / scene.name, "--out (default logs/<scene name>)"
         stages = None
         if a.record_stages is not None:
             from .recording import parse_stages
             stages = parse_stages(a.record_stages)
+        from .run import run
+        res = run(None if a.resume else scene, out, t_end=a.t_end, steps=a.steps, record=not a.no_record,
+                  log_every=a.log_every, progress=not a.quiet, checkpoint_every=a.checkpoint_every, stages=stages,
+                  resume=a.resume, out_option=label)
     except (SceneError, CheckpointError) as e:
         print(f"refsph: error: {e}", file=sys.stderr)
         return 2
-    from .run import run
-    try:
-        res = run(None if a.resume else scene, out, t_end=a.t_end, steps=a.steps, record=not a.no_record,
-                  log_every=a.log_every, progress=not a.quiet, checkpoint_every=a.checkpoint_every, stages=stages,
-                  resume=a.resume)
-    except CheckpointError as e:
-        print(f"refsph: error: {e}", file=sys.stderr)
-        return 2
-    return 0 if res["status"] == "completed" else (130 if res["status"] == "interrupted" else 1)
+    problems = list(res.get("write_errors", []))
+    rec = res.get("recording") or {}
+    if rec.get("status") == "failed":
+        problems.append(f"recording {rec['file']} incomplete ({rec.get('error')})")
+    if problems:
+        print(f"refsph: error: {'; '.join(problems)}", file=sys.stderr)
+    if res["status"] == "interrupted":
+        return res.get("exit_status", 130)
+    return 0 if res["status"] == "completed" and not problems else 1
 
 
 if __name__ == "__main__":

@@ -415,12 +415,56 @@ def load_manifest(golden_dir) -> dict:
     if not p.is_file():
         raise GoldenError(f"golden directory {str(golden_dir)!r}: no manifest.json (write one with 'refsph golden')")
     try:
-        m = json.loads(p.read_text())
+        m = json.loads(p.read_text(encoding="utf-8"))
     except json.JSONDecodeError as e:
         raise GoldenError(f"{p}: not valid JSON ({e})") from None
+    except UnicodeDecodeError as e:
+        raise GoldenError(f"{p}: not UTF-8 text, so not a manifest ({e.reason} at byte {e.start})") from None
+    except (OSError, RecursionError, MemoryError) as e:
+        raise GoldenError(f"{p}: cannot be read ({getattr(e, 'strerror', None) or type(e).__name__})") from None
+    if not isinstance(m, dict):
+        raise GoldenError(f"{p}: not a refsph golden manifest (a JSON {type(m).__name__}, expected an object)")
     if m.get("format") != FORMAT:
         raise GoldenError(f"{p}: not a refsph golden manifest (format {m.get('format')!r})")
+    _check_manifest(m, p)
     return m
+
+
+def _check_manifest(m: dict, p):
+    """The layout compare() reads: stage_order, stages, cases with their sizes, stages and files."""
+    def bad(where, want):
+        raise GoldenError(f"{p}: not a usable refsph golden manifest ({where}: {want})")
+    order = m.get("stage_order")
+    if not (isinstance(order, list) and all(isinstance(x, str) for x in order)):
+        bad("'stage_order'", "missing or not a list of stage names")
+    stages = m.get("stages")
+    if not isinstance(stages, dict):
+        bad("'stages'", "missing or not an object")
+    for sname in order:
+        if not (isinstance(stages.get(sname), dict) and isinstance(stages[sname].get("arrays"), dict)):
+            bad(f"stages.{sname}", "missing or without its 'arrays' object")
+    cases = m.get("cases")
+    if not isinstance(cases, dict):
+        bad("'cases'", "missing or not an object of cases")
+    if not cases:
+        bad("'cases'", "holds no case")
+    for cname, c in cases.items():
+        if not isinstance(c, dict):
+            bad(f"cases.{cname}", "not an object")
+        for k in ("n_fluid", "n_dummy"):
+            if not (isinstance(c.get(k), int) and not isinstance(c.get(k), bool) and c[k] >= 0):
+                bad(f"cases.{cname}.{k}", "missing or not an integer >= 0")
+        if not (isinstance(c.get("stages"), list) and all(isinstance(x, str) for x in c["stages"])):
+            bad(f"cases.{cname}.stages", "missing or not a list of stage names")
+        files = c.get("files")
+        if not isinstance(files, dict):
+            bad(f"cases.{cname}.files", "missing or not an object")
+        for sname in c["stages"]:
+            if sname not in order:
+                continue
+            f = files.get(sname)
+            if not (isinstance(f, dict) and isinstance(f.get("file"), str) and isinstance(f.get("arrays"), dict)):
+                bad(f"cases.{cname}.files.{sname}", "missing, or without 'file' and 'arrays'")
 
 
 def _label(kind, k, nf, keys=None):

@@ -46,6 +46,7 @@ from __future__ import annotations
 
 import json
 import math
+import sys
 import uuid
 
 import numpy as np
@@ -353,6 +354,7 @@ class Recorder(FrameLog):
         import rerun as rr
         super().__init__(sim, log_every, stages)
         self.rr = rr
+        self.path, self.failed = str(path), None      # failed: why the writer stopped (the run goes on without it)
         self._rows, self._now, self._rerun_time = {}, (0, 0.0), None
         self.rec = rr.RecordingStream("refsph", recording_id=recording_id or
                                       f"refsph-{sim.scene.name}-{uuid.uuid4().hex[:12]}")
@@ -371,17 +373,52 @@ class Recorder(FrameLog):
             # costs about 50 us; 20 of them a step were a third of a small scene's step)
             self._rows.setdefault((entity, tuple(columns)), []).append((*self._now, *columns.values()))
             return
-        if not static and self._rerun_time != self._now:
-            self.rec.set_time("step", sequence=self._now[0])
-            self.rec.set_time("sim_time", duration=self._now[1])
-            self._rerun_time = self._now
-        self.rec.log(entity, *_archetypes(self.rr, columns), static=static)
+        if self.failed:
+            return
+        try:
+            if not static and self._rerun_time != self._now:
+                self.rec.set_time("step", sequence=self._now[0])
+                self.rec.set_time("sim_time", duration=self._now[1])
+                self._rerun_time = self._now
+            self.rec.log(entity, *_archetypes(self.rr, columns), static=static)
+        except Exception as e:      # noqa: BLE001  (the writer's failure ends the recording, not the run)
+            self._fail(e)
 
     def log_fields(self):
         super().log_fields()
         self._send_rows()
+        self.healthy()
+
+    def healthy(self) -> bool:
+        """Flush to the file and report whether the writer still works (rerun's file writer is a thread: a
+        full disk or a file-size limit kills it silently; its next flush raises)."""
+        if not self.failed:
+            try:
+                self.rec.flush()
+            except Exception as e:  # noqa: BLE001
+                self._fail(e)
+        return not self.failed
+
+    def _fail(self, e):
+        self.failed = f"writer failed at step {self._now[0]}: {type(e).__name__}: {e}"
+        self._rows.clear()
+        print(f"refsph: warning: recording {self.path}: {self.failed}; recording stopped, the run goes on "
+              f"(checkpoint, summary and state are still written)", file=sys.stderr, flush=True)
+        try:
+            self.rec.disconnect()
+        except Exception:           # noqa: BLE001
+            pass
 
     def _send_rows(self):
+        if self.failed:
+            self._rows.clear()
+            return
+        try:
+            self._send_rows_now()
+        except Exception as e:      # noqa: BLE001
+            self._fail(e)
+
+    def _send_rows_now(self):
         rr = self.rr
         for (entity, names), rows in self._rows.items():
             if not rows:
@@ -400,8 +437,11 @@ class Recorder(FrameLog):
 
     def _finish(self):
         self._send_rows()
-        self.rec.flush()
-        self.rec.disconnect()
+        if self.healthy():
+            try:
+                self.rec.disconnect()
+            except Exception as e:  # noqa: BLE001
+                self._fail(e)
 
 
 def _is_row(columns) -> bool:

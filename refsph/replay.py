@@ -192,13 +192,27 @@ def recorded_inputs(rec: Recording):
     fmt = int(meta.get("format", [0])[0])
     if fmt != FORMAT:
         raise RecordingError(f"{rec.path}: recording format {fmt}, this refsph reads format {FORMAT}")
-    scene = json.loads(str(rec.static["/scene"]["TextDocument:text"][0]))["scene"]
     ini = rec.static["/initial"]
+    lost = [f"/recording {k}" for k in ("log_every", "stages") if k not in meta] + \
+        [f"/initial {k}" for k in ("x", "y", "u", "v", "phase", "mass", "at_step") if k not in ini] + \
+        (["/scene text"] if "TextDocument:text" not in rec.static["/scene"] else [])
+    if lost:
+        raise RecordingError(f"{rec.path}: the recording lacks {', '.join(lost)} (not written by the recorder, e.g. "
+                             f"a --log-every above {2 ** 63 - 1}); it cannot be checked")
+    try:
+        scene = json.loads(str(rec.static["/scene"]["TextDocument:text"][0]))["scene"]
+    except (ValueError, KeyError, TypeError, IndexError) as e:
+        raise RecordingError(f"{rec.path}: its /scene entry is not a refsph scene ({type(e).__name__})") from None
+    if not isinstance(scene, dict):
+        raise RecordingError(f"{rec.path}: its /scene entry is not a refsph scene")
     if int(ini["at_step"][0]) != 0:
         raise RecordingError(f"{rec.path}: the stored initial state is at step {int(ini['at_step'][0])}, not 0")
     arrays = dict(positions=np.stack([ini["x"], ini["y"]], 1), velocities=np.stack([ini["u"], ini["v"]], 1),
                   phase=np.asarray(ini["phase"], np.int8), mass=np.asarray(ini["mass"], np.float64))
-    return scene, arrays, int(meta["log_every"][0]), [str(s) for s in meta["stages"]]
+    log_every = int(meta["log_every"][0])
+    if log_every < 1:
+        raise RecordingError(f"{rec.path}: /recording log_every = {log_every}: must be >= 1")
+    return scene, arrays, log_every, [str(s) for s in meta["stages"]]
 
 
 def resimulate(scene: Scene, arrays: dict, log_every: int, stages, final_step: int, stopped: bool = False):
@@ -323,7 +337,10 @@ def check(path, tol: float = 1e-9, overrides=(), out=print) -> bool:
     every stage is within `tol` (relative)."""
     rec = read_recording(path)
     scene_d, arrays, log_every, stages = recorded_inputs(rec)
-    scene = Scene(**scene_d)
+    try:
+        scene = Scene(**scene_d)
+    except TypeError as e:
+        raise RecordingError(f"{path}: its scene is not valid for this refsph ({e})") from None
     if overrides:
         scene = apply_overrides(scene, list(overrides))
     st = rec.status()
@@ -438,6 +455,9 @@ def command(a) -> int:
                 v = getattr(a, name)
                 if not 0 < v < 65536:
                     raise SceneError(f"--{name.replace('_', '-')} {v}: allowed range [1, 65535]")
+            if a.web_port == a.grpc_port:
+                raise SceneError(f"--web-port {a.web_port} and --grpc-port {a.grpc_port}: must differ (the viewer "
+                                 f"serves two ports)")
             return replay(a.recording, web=True if a.web else None, web_port=a.web_port, grpc_port=a.grpc_port,
                           dry_run=a.dry_run)
         if not (a.tol >= 0 and math.isfinite(a.tol)):
