@@ -14,8 +14,9 @@ Limits (documented here, checked by `check_scene`):
 * derived quantities: dx, dx^2, the kernel-gradient scale 1/h^3, the particle masses rho dx^2, c^2, the
   stiffnesses B = rho c^2/gamma, the background pressure, the pressure and surface-tension accelerations
   and the first time step must be finite and positive (no overflow to inf, no underflow to 0); the
-  hydrostatic pressure rho_l g box_y must not exceed the liquid stiffness B_l (beyond it the weakly
-  compressible liquid is compressed by more than 10% and the run is not the intended one);
+  hydrostatic pressure rho_l g box_y and the lump's capillary pressure sigma/(min(lump_x, lump_y)/2) must
+  not exceed the liquid stiffness B_l (beyond it the weakly compressible liquid is compressed by more than
+  10% and the run is not the intended one);
 * input files (scene TOML): a regular file of at most MAX_SCENE_FILE_BYTES = 1 MB, nested at most as deep as
   the TOML reader can parse; checkpoints: a regular file of at most MAX_CHECKPOINT_BYTES = 4 GB.
 """
@@ -161,6 +162,11 @@ def check_scene(scene) -> None:
                              f"{_mul(s.rho_l, s.gravity, s.box_y):.3g} Pa exceeds the liquid stiffness B_l = {B_l:.3g} Pa "
                              f"(allowed range [0, {_div(B_l, _mul(s.rho_l, s.box_y)):.3g}] m/s^2 for this rho_l, "
                              f"c_l, box_y)")
+    r_lump = 0.5 * min(s.lump_x, s.lump_y)
+    if s.sigma > 0 and _div(s.sigma, r_lump) > B_l:
+        raise PreflightError(f"sigma = {s.sigma!r} N/m: the lump's capillary pressure sigma/(min(lump_x, lump_y)/2) "
+                             f"= {_div(s.sigma, r_lump):.3g} Pa exceeds the liquid stiffness B_l = {B_l:.3g} Pa "
+                             f"(allowed range [0, {_mul(B_l, r_lump):.3g}] N/m for this rho_l, c_l and lump)")
     from .timestep import select_time_step, time_step_criteria
     mus = [(s.rho_l, s.mu_l), (s.rho_g, s.mu_g)]
     rho_over_mu = min((_div(r, m) for r, m in mus if m > 0), default=math.inf)
@@ -212,7 +218,7 @@ def load_scene_file(path):
 def _limits(folder: Path) -> tuple[int, int]:
     """(longest file name, longest path) of the file system holding `folder` (or its nearest existing parent)."""
     p = folder
-    while not p.exists() and p != p.parent:
+    while not os.path.exists(p) and p != p.parent:
         p = p.parent
     try:
         return os.pathconf(p, "PC_NAME_MAX"), os.pathconf(p, "PC_PATH_MAX")
@@ -279,23 +285,23 @@ def check_output_dir(folder, option: str = "--out", need_bytes: float = 0.0, ext
     if full >= path_max:
         raise PreflightError(f"{option} {str(out)[:40]!r}...: its output paths are {full} bytes long, above the file "
                              f"system's limit of {path_max - 1}")
-    if out.exists() or out.is_symlink():
-        if not out.is_dir():
+    if os.path.lexists(out):
+        if not os.path.isdir(out):
             raise PreflightError(f"{where}: exists and is not a directory")
         if not os.access(out, os.W_OK | os.X_OK):
             raise PreflightError(f"{where}: not writable (Permission denied)")
         for n in names:
             q = out / n
-            if q.is_dir():
+            if os.path.isdir(q):
                 raise PreflightError(f"{where}: {n} is a directory (the run writes a file of that name); remove or "
                                      f"rename it, or choose another --out")
         _in_use(out, option)
         base = out
     else:
         base = out.parent
-        while not base.exists() and base != base.parent:
+        while not os.path.lexists(base) and base != base.parent:
             base = base.parent
-        if not base.is_dir():
+        if not os.path.isdir(base):
             raise PreflightError(f"{where}: cannot be created ({base} is not a directory)")
         if not os.access(base, os.W_OK | os.X_OK):
             raise PreflightError(f"{where}: cannot be created ({base}: Permission denied)")

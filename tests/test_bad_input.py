@@ -159,6 +159,117 @@ CASES = [
     ("check tolerance negative", ["check", "{tmp}/junk.rrd", "--tol", "-1"], ["--tol", "finite number >= 0"]),
     ("check tolerance nan", ["check", "{tmp}/junk.rrd", "--tol", "nan"], ["--tol nan", "finite number >= 0"]),
     ("replay port out of range", ["replay", "{tmp}/junk.rrd", "--web-port", "0"], ["--web-port 0", "[1, 65535]"]),
+    # --- output location (checked before any work) ---
+    ("--out holds a folder named state.npz", ["run", "sessile", "--out", "{tmp}/clash_state"],
+     ["clash_state", "state.npz is a directory"]),
+    ("--out holds a folder named summary.json", ["run", "sessile", "--out", "{tmp}/clash_summary"],
+     ["summary.json is a directory"]),
+    ("--out holds a folder named checkpoint.npz", ["run", "sessile", "--out", "{tmp}/clash_ckpt"],
+     ["checkpoint.npz is a directory"]),
+    ("--out holds a folder named run.rrd", ["run", "sessile", "--out", "{tmp}/clash_rrd"], ["run.rrd is a directory"]),
+    ("--out folder name too long", ["run", "sessile", "--out", "{tmp}/" + "d" * 300], ["--out", "300 bytes",
+                                                                                     "limit of 255"]),
+    ("--out path too long", ["run", "sessile", "--out", "{tmp}/" + "/".join(["e" * 200] * 25)],
+     ["--out", "output paths are", "limit of"]),
+    ("--out not UTF-8", ["run", "sessile", "--out", "{tmp}/bad\udcff"], ["--out", "not valid UTF-8"]),
+    ("--out inside a file", ["run", "sessile", "--out", "{tmp}/a_file/sub"], ["--out", "a_file", "not a directory"]),
+    ("--out on a file system without free space (/proc)", ["run", "sessile", "--out", "/proc/refsph-out", "--no-record"],
+     ["--out '/proc/refsph-out'", "MB free"]),
+    ("--out in use by a running run", ["run", "sessile", "--out", "{tmp}/busy"],
+     ["--out", "busy", "in use by another refsph run (pid"]),
+    # --- scene names (the output folder) ---
+    ("name absolute path", SET + ["name=/some/abs/path"], ["name = '/some/abs/path'", "'/' not allowed", "A-Z a-z"]),
+    ("name ..", SET + ["name=.."], ["name = '..'", "not a folder name"]),
+    ("name .", SET + ["name=."], ["name = '.'", "not a folder name"]),
+    ("name empty", SET + ["name="], ["name = ''", "empty", "1 to 100 characters"]),
+    ("name with a NUL", SET + ["name=a\x00b"], ["name = 'a\\x00b'", "NUL"]),
+    ("name relative path", SET + ["name=../up"], ["name = '../up'", "'/' not allowed"]),
+    ("name with a space", SET + ["name=my run"], ["name = 'my run'", "' ' not allowed"]),
+    ("name with a control character", SET + ["name=a\x01b"], ["name = 'a\\x01b'", "not allowed"]),
+    ("name too long", SET + ["name=" + "n" * 101], ["101 characters", "1 to 100 characters"]),
+    ("name in TOML", ["run", "{tmp}/name_path.toml"], ["name = '../../x'", "not allowed"]),
+    # --- extreme values and scale ---
+    ("c_l 1e200", SET + ["c_l=1e200"], ["c_l", "c_l^2 = inf", "finite positive"]),
+    ("rho_l 1e308", SET + ["rho_l=1e308"], ["rho_l", "= inf", "finite positive"]),
+    ("rho_g 1e-320", SET + ["rho_g=1e-320"], ["rho_g", "finite positive"]),
+    ("sigma 1e300", SET + ["sigma=1e300"], ["sigma = 1e+300", "capillary pressure", "allowed range [0, "]),
+    ("sigma above the stiffness", SET + ["sigma=100"], ["sigma = 100.0", "exceeds the liquid stiffness"]),
+    ("gravity 1e300", SET + ["gravity=1e300"], ["gravity = 1e+300", "hydrostatic pressure", "allowed range [0, "]),
+    ("gravity above the stiffness", SET + ["gravity=1e4"], ["gravity = 10000.0", "exceeds the liquid stiffness"]),
+    ("box 1e-200 m", SET + ["box_x=1e-200", "--set", "box_y=5e-201", "--set", "lump_x=2.6e-201", "--set",
+                            "lump_y=1.3e-201"], ["box_x, nx", "dx^2 = 0", "finite positive"]),
+    ("box 1e300 m", SET + ["box_x=1e300", "--set", "box_y=5e299", "--set", "lump_x=2.6e299", "--set",
+                           "lump_y=1.3e299"], ["box_x, nx", "dx^2 = inf"]),
+    ("box_y 1000 m (particle count)", SET + ["box_y=1000"], ["nx = 50", "box_y = 1000.0 m", "particles",
+                                                              "limit is 2e+06"]),
+    ("nx 4000 in a square box (particle count)", SET + ["nx=4000", "--set", "box_y=0.01"], ["nx = 4000",
+                                                                                             "limit is 2e+06"]),
+    ("lump fills the box", SET + ["lump_x=0.01", "--set", "lump_y=5e-3"], ["lump_x x lump_y", "need both phases"]),
+    ("cfl_c tiny with c_l huge", SET + ["c_l=1e150", "--set", "cfl_c=1e-160"], ["c_l", "finite positive"]),
+    # --- input files ---
+    ("TOML nested 20000 deep", ["run", "{tmp}/deep.toml"], ["deep.toml", "nested too deep"]),
+    ("TOML above 1 MB", ["run", "{tmp}/huge.toml"], ["huge.toml", "above the limit of 1000000 bytes"]),
+    ("TOML is /dev/zero", ["run", "{tmp}/zero.toml"], ["zero.toml", "not a regular file"]),
+    ("TOML is a FIFO", ["run", "{tmp}/fifo.toml"], ["fifo.toml", "not a regular file"]),
+    ("checkpoint is /dev/zero", ["run", "--resume", "/dev/zero"], ["'/dev/zero'", "not a regular file"]),
+    ("checkpoint is a FIFO", ["run", "--resume", "{tmp}/fifo.npz"], ["fifo.npz", "not a regular file"]),
+    # --- checkpoint metadata ---
+    ("checkpoint nf a string", ["run", "--resume", "{tmp}/meta_nf.npz"], ["meta_nf.npz", "'nf' = '576'",
+                                                                          "integer >= 1"]),
+    ("checkpoint nf negative", ["run", "--resume", "{tmp}/meta_nf_neg.npz"], ["'nf' = -5", "integer >= 1"]),
+    ("checkpoint nw a float", ["run", "--resume", "{tmp}/meta_nw.npz"], ["'nw' = 0.5", "integer >= 0"]),
+    ("checkpoint step a float", ["run", "--resume", "{tmp}/meta_step.npz"], ["'step' = 1.5", "integer >= 0"]),
+    ("checkpoint step a bool", ["run", "--resume", "{tmp}/meta_step_bool.npz"], ["'step' = True", "integer"]),
+    ("checkpoint evaluations null", ["run", "--resume", "{tmp}/meta_eval.npz"], ["'evaluations' = None"]),
+    ("checkpoint resort_pending a string", ["run", "--resume", "{tmp}/meta_resort.npz"],
+     ["'resort_pending' = 'yes'", "true or false"]),
+    ("checkpoint scene a list", ["run", "--resume", "{tmp}/meta_scene.npz"], ["'scene' = [1, 2]", "table"]),
+    ("checkpoint run a list", ["run", "--resume", "{tmp}/meta_run.npz"], ["'run' = [1]", "must be a table"]),
+    ("checkpoint run.t_end negative", ["run", "--resume", "{tmp}/meta_t_end.npz"], ["'run.t_end' = -1.0",
+                                                                                    "> 0 s or null"]),
+    ("checkpoint run.max_steps a string", ["run", "--resume", "{tmp}/meta_max_steps.npz"],
+     ["'run.max_steps' = '10'", "integer >= 1"]),
+    ("checkpoint run counts wrong", ["run", "--resume", "{tmp}/meta_counts.npz"], ["'run.limiting_dt_counts'"]),
+    ("checkpoint last_criterion a number", ["run", "--resume", "{tmp}/meta_crit.npz"], ["'last_criterion' = 5"]),
+    ("checkpoint dt0 negative", ["run", "--resume", "{tmp}/dt0_neg.npz"], ["array 'dt0'", "= -1e-05",
+                                                                          "finite time step > 0 s"]),
+    ("checkpoint dt0 NaN after step 0", ["run", "--resume", "{tmp}/dt0_nan.npz"], ["array 'dt0'", "is NaN"]),
+    ("checkpoint dt0 a string", ["run", "--resume", "{tmp}/dt0_str.npz"], ["array 'dt0'", "float64"]),
+    ("checkpoint last_dt zero", ["run", "--resume", "{tmp}/last_dt_zero.npz"], ["array 'last_dt'", "> 0 s"]),
+    ("checkpoint time negative", ["run", "--resume", "{tmp}/time_neg.npz"], ["array 'time'", ">= 0 s"]),
+    ("checkpoint phase float", ["run", "--resume", "{tmp}/phase_float.npz"], ["array 'phase'", "integer type"]),
+    ("checkpoint wall_x wrong length", ["run", "--resume", "{tmp}/wall_len.npz"], ["array 'wall_x' has shape"]),
+    ("checkpoint contact arrays incomplete", ["run", "--resume", "{tmp}/contact_part.npz"],
+     ["array 'contact_", "is missing"]),
+    ("checkpoint contact arrays of unequal length", ["run", "--resume", "{tmp}/contact_len.npz"],
+     ["array 'contact_drop'", "expected (2,) integers"]),
+    ("checkpoint contact index out of range", ["run", "--resume", "{tmp}/contact_idx.npz"],
+     ["array 'contact_l'", "indices outside"]),
+    ("checkpoint young_integral 2-D", ["run", "--resume", "{tmp}/young_2d.npz"], ["array 'young_integral'",
+                                                                               "1-D finite float"]),
+    ("checkpoint scene out of scale", ["run", "--resume", "{tmp}/scene_scale.npz"], ["scene is not valid",
+                                                                                    "limit is 2e+06"]),
+    # --- resume ends ---
+    ("--resume --steps before the checkpoint", ["run", "--resume", "{tmp}/good.npz", "--steps", "1", "--out",
+                                                "{tmp}/resume_out"], ["--steps 1", "checkpoint is at step 1"]),
+    ("--resume --t-end before the checkpoint", ["run", "--resume", "{tmp}/good.npz", "--t-end", "1e-9", "--out",
+                                                "{tmp}/resume_out"], ["--t-end 1e-09 s", "checkpoint is at t ="]),
+    # --- options ---
+    ("--log-every huge", ["run", "sessile", "--log-every", "100000000000000000000"], ["--log-every", "[1, 2147483647]"]),
+    ("--steps huge", ["run", "sessile", "--steps", "100000000000000000000"], ["--steps", "[1, 2147483647]"]),
+    ("--checkpoint-every huge", ["run", "sessile", "--checkpoint-every", "10000000000000"],
+     ["--checkpoint-every", "[0, 2147483647]"]),
+    ("resolution and nx both", SET + ["resolution=100x50", "--set", "nx=60"], ["resolution", "nx", "give one"]),
+    ("replay ports equal", ["replay", "{tmp}/junk.rrd", "--web-port", "9000", "--grpc-port", "9000"],
+     ["--web-port 9000 and --grpc-port 9000", "must differ"]),
+    # --- golden manifests ---
+    ("golden manifest a list", ["compare", "{tmp}/golden_list", "{tmp}"], ["manifest.json", "a JSON list"]),
+    ("golden manifest without cases", ["compare", "{tmp}/golden_nocases", "{tmp}"], ["manifest.json", "'cases'"]),
+    ("golden manifest not UTF-8", ["compare", "{tmp}/golden_binary", "{tmp}"], ["manifest.json", "not UTF-8"]),
+    ("golden manifest case without files", ["compare", "{tmp}/golden_nofiles", "{tmp}"],
+     ["cases.c.files", "missing"]),
+    ("golden manifest stage_order a string", ["compare", "{tmp}/golden_order", "{tmp}"], ["'stage_order'"]),
+    ("golden manifest n_fluid a string", ["compare", "{tmp}/golden_nfluid", "{tmp}"], ["cases.c.n_fluid"]),
 ]
 
 TOML_FILES = {
@@ -170,7 +281,19 @@ TOML_FILES = {
     "empty.npz": b"", "text.npz": b"not a checkpoint\n",
     "golden_garbage/manifest.json": b"garbage{", "golden_foreign/manifest.json": b'{"cases": 5}',
     "junk.rrd": b"not a recording" * 10, "empty.rrd": b"",
+    "name_path.toml": b'name = "../../x"\n',
+    "deep.toml": b"a = " + b"[" * 20000 + b"\n", "huge.toml": b"# padding\n" * 110_000,
+    "golden_list/manifest.json": b"[1, 2]",
+    "golden_nocases/manifest.json": b'{"format": "refsph-golden", "stage_order": [], "stages": {}}',
+    "golden_binary/manifest.json": b"\xff\xfe{}",
+    "golden_nofiles/manifest.json": b'{"format": "refsph-golden", "stage_order": ["s"], "stages": {"s": {"arrays": '
+                                    b'{}}}, "cases": {"c": {"n_fluid": 1, "n_dummy": 0, "stages": ["s"]}}}',
+    "golden_order/manifest.json": b'{"format": "refsph-golden", "stage_order": "s", "stages": {}, "cases": {}}',
+    "golden_nfluid/manifest.json": b'{"format": "refsph-golden", "stage_order": [], "stages": {}, "cases": {"c": '
+                                   b'{"n_fluid": "1", "n_dummy": 0, "stages": [], "files": {}}}}',
 }
+CLASH = {"clash_state": "state.npz", "clash_summary": "summary.json", "clash_ckpt": "checkpoint.npz",
+         "clash_rrd": "run.rrd"}
 
 
 def _rewrite(src, dst, arrays=None, meta=None):
@@ -195,6 +318,15 @@ def make_bad_files(tmp):
         (tmp / name).write_bytes(data)
     (tmp / "folder.toml").mkdir()
     (tmp / "dir.rrd").mkdir()
+    for d, n in CLASH.items():
+        (tmp / d / n).mkdir(parents=True)
+    import os
+    (tmp / "zero.toml").symlink_to("/dev/zero")
+    os.mkfifo(tmp / "fifo.toml")
+    os.mkfifo(tmp / "fifo.npz")
+    from refsph.preflight import LOCK_NAME
+    (tmp / "busy").mkdir()                                  # held by a live process: this one
+    (tmp / "busy" / LOCK_NAME).write_text(f"{os.getpid()}\n")
     sim = Simulation(builtin_scene("square-drop").replace(nx=24, box_x=2.4e-3, box_y=2.4e-3, lump_x=1.2e-3,
                                                           lump_y=1.2e-3))
     sim.step()
@@ -214,6 +346,27 @@ def make_bad_files(tmp):
     _rewrite(good, tmp / "scene.npz", meta=dict(scene=dict(sim.scene.to_dict(), nx=3)))
     flipped_phase = sim.fluid_props["phase"] ^ 1                       # as if built from other particles
     _rewrite(good, tmp / "custom.npz", arrays=dict(phase=flipped_phase))
+    meta_cases = dict(meta_nf=dict(nf=str(sim.nf)), meta_nf_neg=dict(nf=-5), meta_nw=dict(nw=0.5),
+                      meta_step=dict(step=1.5), meta_step_bool=dict(step=True), meta_eval=dict(evaluations=None),
+                      meta_resort=dict(resort_pending="yes"), meta_scene=dict(scene=[1, 2]), meta_run=dict(run=[1]),
+                      meta_t_end=dict(run=dict(t_end=-1.0)), meta_max_steps=dict(run=dict(max_steps="10")),
+                      meta_counts=dict(run=dict(limiting_dt_counts={"acoustic": -1})),
+                      meta_crit=dict(last_criterion=5),
+                      scene_scale=dict(scene=dict(sim.scene.to_dict(), nx=4000, box_y=sim.scene.box_x)))
+    for name, m in meta_cases.items():
+        _rewrite(good, tmp / f"{name}.npz", meta=m)
+    two = dict(contact_side=np.array([1, -1]), contact_drop=np.array([0]), contact_l=np.array([0, 1]),
+               contact_g=np.array([2, 3]), **{f"contact_{k}": np.zeros((2, 2)) for k in ("p", "p_wall", "tangent",
+                                                                                          "normal")})
+    arr_cases = dict(dt0_neg=dict(dt0=np.float64(-1e-5)), dt0_nan=dict(dt0=np.float64(np.nan)),
+                     dt0_str=dict(dt0=np.array("0.1")), last_dt_zero=dict(last_dt=np.float64(0.0)),
+                     time_neg=dict(time=np.float64(-1.0)), phase_float=dict(phase=sim.fluid_props["phase"] * 1.0),
+                     wall_len=dict(wall_x=np.zeros((3, 2))), contact_part=dict(contact_side=np.array([1])),
+                     contact_len=two, contact_idx=dict(two, contact_drop=np.array([0, 0]),
+                                                       contact_l=np.array([0, 10 ** 6])),
+                     young_2d=dict(young_integral=np.zeros((2, 2))))
+    for name, a in arr_cases.items():
+        _rewrite(good, tmp / f"{name}.npz", arrays=a)
     return tmp
 
 
