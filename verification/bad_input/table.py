@@ -20,15 +20,27 @@ from refsph.cli import main  # noqa: E402
 
 
 def run(argv, tmp):
+    """(exit code, the error line, whether a traceback escaped or was printed)."""
     argv = [a.replace("{tmp}", str(tmp)) for a in argv]
     err, out = io.StringIO(), io.StringIO()
+    tb = False
     with contextlib.redirect_stderr(err), contextlib.redirect_stdout(out):
         try:
             rc = main(argv)
         except SystemExit as e:
             rc = e.code
-    lines = [ln for ln in (err.getvalue() + out.getvalue()).splitlines() if "error:" in ln]
-    return rc, lines[0] if lines else "(no error line)"
+        except BaseException as e:                  # noqa: BLE001  (counted: the table must show none)
+            rc, tb = f"traceback ({type(e).__name__})", True
+            print(f"error: {type(e).__name__}: {e}", file=sys.stderr)
+    text = err.getvalue() + out.getvalue()
+    tb = tb or "Traceback" in text
+    lines = [ln for ln in text.splitlines() if "error:" in ln]
+    return rc, lines[0] if lines else "(no error line)", tb
+
+
+def _plain(text):
+    """Printable text (a non-UTF-8 argument is shown with backslash escapes)."""
+    return text.encode("utf-8", "backslashreplace").decode("utf-8").replace("\x00", "\\x00")
 
 
 def main_table():
@@ -41,13 +53,22 @@ def main_table():
         os.chdir(work)
         print("| # | case | command line | exit | error message |")
         print("|---|---|---|---|---|")
+        codes, tracebacks = {}, []
         for k, (name, argv, _) in enumerate(cases.CASES, 1):
-            rc, msg = run(argv, tmp)
-            msg = msg.replace(str(tmp), "DIR").replace("|", "\\|")
+            rc, msg, tb = run(argv, tmp)
+            codes[rc] = codes.get(rc, 0) + 1
+            if tb:
+                tracebacks.append(name)
+            msg = _plain(msg.replace(str(tmp), "DIR").replace("|", "\\|"))
             if len(msg) > 160:
                 msg = msg[:157] + "..."
-            cmd = " ".join(["refsph"] + [a.replace("{tmp}", "DIR") for a in argv]).replace("|", "\\|")
+            cmd = " ".join(["refsph"] + [a.replace("{tmp}", "DIR") if len(a) < 120 else a[:40].replace("{tmp}", "DIR")
+                                         + f"...({len(a)} characters)" for a in argv])
+            cmd = _plain(cmd).replace("|", "\\|")
             print(f"| {k} | {name} | `{cmd}` | {rc} | `{msg}` |")
+        print()
+        print(f"{len(cases.CASES)} cases; exit codes " + ", ".join(f"{c}: {n}" for c, n in codes.items()) +
+              f"; {len(tracebacks)} tracebacks" + (f" ({', '.join(tracebacks)})" if tracebacks else ""))
 
 
 if __name__ == "__main__":
