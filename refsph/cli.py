@@ -136,9 +136,11 @@ def _run_command(a) -> int:
             raise SceneError(f"--t-end {a.t_end}: must be > 0 s and finite")
         for opt, v, lo in (("--steps", a.steps, 1), ("--log-every", a.log_every, 1),
                            ("--checkpoint-every", a.checkpoint_every, 0)):
-            if v is not None and not lo <= v <= MAX_OPTION_COUNT:
+            if v is not None and v < lo:
                 extra = " (0: only on SIGINT, SIGTERM or SIGHUP)" if opt == "--checkpoint-every" else ""
-                raise SceneError(f"{opt} {v}: must be >= {lo} (allowed range [{lo}, {MAX_OPTION_COUNT}]){extra}")
+                raise SceneError(f"{opt} {v}: must be >= {lo}{extra}")
+            if v is not None and v > MAX_OPTION_COUNT:
+                raise SceneError(f"{opt} {v}: above the limit (allowed range [{lo}, {MAX_OPTION_COUNT}])")
         if a.out:
             out, label = Path(a.out), "--out"
         elif a.resume is not None:

@@ -238,7 +238,8 @@ CASES = [
     ("checkpoint last_dt zero", ["run", "--resume", "{tmp}/last_dt_zero.npz"], ["array 'last_dt'", "> 0 s"]),
     ("checkpoint time negative", ["run", "--resume", "{tmp}/time_neg.npz"], ["array 'time'", ">= 0 s"]),
     ("checkpoint phase float", ["run", "--resume", "{tmp}/phase_float.npz"], ["array 'phase'", "integer type"]),
-    ("checkpoint wall_x wrong length", ["run", "--resume", "{tmp}/wall_len.npz"], ["array 'wall_x' has shape"]),
+    ("checkpoint wall_colour float", ["run", "--resume", "{tmp}/wall_float.npz"], ["array 'wall_colour'",
+                                                                                   "integer type"]),
     ("checkpoint contact arrays incomplete", ["run", "--resume", "{tmp}/contact_part.npz"],
      ["array 'contact_", "is missing"]),
     ("checkpoint contact arrays of unequal length", ["run", "--resume", "{tmp}/contact_len.npz"],
@@ -361,7 +362,7 @@ def make_bad_files(tmp):
     arr_cases = dict(dt0_neg=dict(dt0=np.float64(-1e-5)), dt0_nan=dict(dt0=np.float64(np.nan)),
                      dt0_str=dict(dt0=np.array("0.1")), last_dt_zero=dict(last_dt=np.float64(0.0)),
                      time_neg=dict(time=np.float64(-1.0)), phase_float=dict(phase=sim.fluid_props["phase"] * 1.0),
-                     wall_len=dict(wall_x=np.zeros((3, 2))), contact_part=dict(contact_side=np.array([1])),
+                     wall_float=dict(wall_colour=sim.wall_colour * 1.0), contact_part=dict(contact_side=np.array([1])),
                      contact_len=two, contact_idx=dict(two, contact_drop=np.array([0, 0]),
                                                        contact_l=np.array([0, 10 ** 6])),
                      young_2d=dict(young_integral=np.zeros((2, 2))))

@@ -360,6 +360,7 @@ def test_resume_of_a_finished_run_without_a_later_end_is_an_error(tmp_path, caps
     assert not (tmp_path / "r").exists()
 
 
+@pytest.mark.filterwarnings("ignore:Converting data for 'log_every'")     # the value rerun drops
 def test_check_of_a_recording_with_a_huge_log_every(tmp_path, capsys):
     """rerun drops an integer above int64 (log_every = 1e20 through the API): `refsph check` says so."""
     run(tiny(), tmp_path / "o", steps=3, log_every=10 ** 20, progress=False)

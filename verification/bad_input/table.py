@@ -40,7 +40,8 @@ def run(argv, tmp):
 
 def _plain(text):
     """Printable text (a non-UTF-8 argument is shown with backslash escapes)."""
-    return text.encode("utf-8", "backslashreplace").decode("utf-8").replace("\x00", "\\x00")
+    text = "".join(c if c.isprintable() else repr(c)[1:-1] for c in text)
+    return text.encode("utf-8", "backslashreplace").decode("utf-8")
 
 
 def main_table():
