@@ -163,7 +163,7 @@ def test_check_rejects_bad_tolerance(recorded, capsys):
 def test_replay_viewer_command_display_decision(recorded, monkeypatch, capsys):
     argv, url = viewer_command("run.rrd", env={}, exe="rerun")
     assert argv[:2] == ["rerun", "run.rrd"] and "--web-viewer" in argv and url == web_address(9090, 9876)
-    assert url.startswith("http://127.0.0.1:9090/?url=rerun%2Bhttp%3A%2F%2F127.0.0.1%3A9876%2Fproxy")
+    assert url.startswith("http://127.0.0.1:9090/?url=rerun%2Bhttp%3A%2F%2F127.0.0.1%3A9876%2Frelay")
     for env in ({"DISPLAY": ":0"}, {"WAYLAND_DISPLAY": "wayland-0"}):
         argv, url = viewer_command("run.rrd", env=env, exe="rerun")
         assert argv == ["rerun", "run.rrd"] and url is None
@@ -216,7 +216,7 @@ def test_sigint_leaves_readable_recording(tmp_path):
                          text=True, env=env, cwd=Path(__file__).resolve().parents[1])
     try:
         for line in p.stdout:                        # the SIGINT handler is installed after this line
-            if line.startswith("stages: "):
+            if line.startswith("stages"):
                 break
         time.sleep(1.0)
         p.send_signal(signal.SIGINT)
@@ -253,3 +253,16 @@ def test_recording_without_footer_or_status_is_read_and_checked(tmp_path):
     assert check(path, out=lines.append), "\n".join(lines)
     assert "no /status entry" in lines[0]
     rec.close("completed: test")
+
+
+def test_check_prints_progress_unless_quiet(recorded, monkeypatch, capsys):
+    import refsph.replay as rp
+    monkeypatch.setattr(rp, "PROGRESS_EVERY", 0.0)             # a line after every step
+    assert main(["check", str(recorded)]) == 0
+    out = capsys.readouterr().out
+    assert "re-simulating" in out and "24 steps" in out
+    lines = [ln for ln in out.splitlines() if ln.startswith("  step ")]
+    assert len(lines) >= 20 and "of 24" in lines[-1] and "steps/s" in lines[-1]
+    assert main(["check", str(recorded), "--quiet"]) == 0
+    out = capsys.readouterr().out
+    assert "re-simulating" not in out and "  step " not in out and "check passed" in out
