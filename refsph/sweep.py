@@ -301,6 +301,7 @@ def run_task(spec: dict) -> dict:
                                                       preset=spec["preset"], overrides=spec["overrides"],
                                                       t_end=spec["t_end"], steps=spec["steps"]), indent=1))
     from .checkpoint import CheckpointError
+    from .preflight import PreflightError
     from .run import run
     from .scene import Scene
     cpu0 = time.process_time()                           # the run's set-up and steps, not the imports
@@ -314,8 +315,8 @@ def run_task(spec: dict) -> dict:
         if ckpt.exists() and task_state(folder, spec.get("retry_failed", False)) != "done":
             try:
                 res = run(None, folder, resume=ckpt, **kw)
-            except CheckpointError:
-                res = None                               # a broken checkpoint: run from the start
+            except (CheckpointError, PreflightError):
+                res = None                               # a broken or finished checkpoint: run from the start
         if res is None:
             res = run(Scene.from_dict(spec["scene"]), folder, **kw)
     except Exception as e:                               # the row reports it; the other tasks go on
