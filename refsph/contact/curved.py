@@ -116,6 +116,8 @@ def type_dummies_curved(walls, contacts: list[ContactPoint], theta_input_deg: fl
     within `reach` of the wetted arc [s_left, s_right] at depth 0; side-wall/ceiling dummies by the flat
     rule (`type_dummies` on their positions).  Returns an int8 colour array over all dummies."""
     curve = walls.curve
+    if curve.straight:           # a straight floor's unrolled frame is the plane itself: the line test directly
+        return type_dummies(walls.positions, contacts, theta_input_deg, reach)
     foot = curve.dummy_s
     on = np.isfinite(foot)
     colour = np.full(walls.n, GAS, np.int8)
