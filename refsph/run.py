@@ -133,6 +133,11 @@ def _run_locked(scene, sim, out, t_end, max_steps, record, log_every, stages, pr
         print(f"refsph {__version__}: scene {scene.name!r} ({scene.kind}), {sim.nf} fluid + {sim.nw} dummy "
               f"particles, dx = {scene.dx:g} m", flush=True)
         print("stages: " + " -> ".join(st.name for st in sim.stages), flush=True)
+        if sim.contact_on and scene.mu_l < 0.01 and scene.method.numerics.h_factor > 1.0:
+            print(f"note: mu_l = {scene.mu_l:g} Pa s (water) at h = {scene.method.numerics.h_factor:g} dx: the drop "
+                  f"oscillates for a long time and this smoothing gains energy at low viscosity; static angles "
+                  f"use mu_l = 0.1 Pa s (the fig9 scene; the shape at rest does not depend on it), water runs "
+                  f"--preset paper (h = dx) (docs/limitations.md)", flush=True)
     status, reason = "completed", None
     got = {"sig": None, "closing": False, "noted": False}
 
