@@ -1,0 +1,112 @@
+"""The contact-angle force-balance instrument (verification/contact_balance): its bookkeeping on an ideal force
+field, the mirror symmetry of centred caps, the committed reference subset, and the cap geometry."""
+import copy
+import json
+import math
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+
+from verification.contact_balance import compare  # noqa: E402
+from verification.contact_balance.balance import fit_rows  # noqa: E402
+from verification.contact_balance.states import (AREA, cap_scene, flat_cap_geometry, groove_cap_geometry,  # noqa: E402
+                                                 make_cap)
+
+
+def test_ideal_model_reads_back_theta_eq_and_slope_one():
+    f = compare.ideal_model_check(theta_eq=60.0)
+    assert abs(f["static_deg"]) < 1e-6 and abs(f["slope"] - 1.0) < 1e-9 and f["spread"] < 1e-12
+
+
+def test_fit_finds_a_known_offset():
+    """F_Y = sigma (cos(theta_eq + 2 deg) - cos theta_act): a model resting 2 deg above theta_eq, half as stiff."""
+    rows = []
+    for d in (-6, -3, 0, 3, 6):
+        t = 60.0 + d
+        rows.append(dict(dtheta=d, theta_act=t, F_Y=0.5 * 0.072 * (math.cos(math.radians(62.0)) - math.cos(math.radians(t)))))
+    f = fit_rows(rows, 60.0)
+    assert abs(f["static_deg"] - 2.0) < 1e-6 and abs(f["slope"] - 0.5) < 1e-9
+
+
+@pytest.fixture(scope="module")
+def subset():
+    return compare.compute()
+
+
+def test_reference_subset_within_tolerance(subset):
+    ref = json.loads(compare.REFERENCE.read_text())
+    assert compare.check(subset, ref, ref["tolerance"]) == []
+
+
+def test_check_fails_on_a_changed_figure_or_broken_symmetry(subset):
+    ref = json.loads(compare.REFERENCE.read_text())
+    bad = copy.deepcopy(subset)
+    k = next(iter(bad["flat"]))
+    bad["flat"][k] += 1e-4
+    assert any(k in b for b in compare.check(bad, ref, ref["tolerance"]))
+    bad = copy.deepcopy(subset)
+    bad["mirror"]["wall_normal d+0"] = 1e-3
+    assert any("mirror" in b for b in compare.check(bad, ref, ref["tolerance"]))
+    bad = copy.deepcopy(subset)
+    bad["ideal"]["static_deg"] = 0.5
+    assert any("ideal" in b for b in compare.check(bad, ref, ref["tolerance"]))
+
+
+def test_centred_caps_mirror(subset):
+    assert subset["mirror"] and max(subset["mirror"].values()) < 1e-9
+
+
+@pytest.mark.parametrize("theta", [30.0, 60.0, 90.0, 120.0, 150.0])
+def test_cap_geometry(theta):
+    R, yc, a = flat_cap_geometry(AREA, theta)
+    th = math.radians(theta)
+    assert abs(R * R * (th - math.sin(th) * math.cos(th)) - AREA) < 1e-12 * AREA
+    assert abs(math.hypot(a, yc) - R) < 1e-12 and abs(-yc / R - math.cos(th)) < 1e-12
+    # the groove cap meets the sinusoid at theta to the local tangent, with the right area (grid count of the
+    # region above the floor and inside the circle; outside it and below its centre for a concave meniscus)
+    a, R, yc, alpha = groove_cap_geometry(AREA, theta)
+    b, L = 1e-3, 8e-3
+    q = 2 * math.pi / L
+    phi = math.atan(b * q * math.sin(q * a))
+    assert abs(math.degrees(alpha + phi) - theta) < 1e-9
+    n = 1500
+    xs = np.linspace(-L / 2, L / 2, n)
+    ys = np.linspace(0.0, 2 * b + 2.5e-3, n)
+    X, Y = np.meshgrid(xs, ys)
+    above = Y > b * (1 - np.cos(q * X))
+    inside = X ** 2 + (Y - yc) ** 2 < R * R
+    liquid = above & (inside if R > 0 else (~inside & (Y < yc)))
+    area = liquid.sum() * (xs[1] - xs[0]) * (ys[1] - ys[0])
+    assert abs(area / AREA - 1.0) < 5e-3
+
+
+@pytest.mark.parametrize("floor", ["flat", "groove"])
+def test_lattice_cap_samples_the_area(floor):
+    sc = cap_scene(100, 1.5, kind="groove" if floor == "groove" else "sessile", theta_eq_deg=90.0)
+    for theta in (60.0, 120.0):
+        cap = make_cap(sc, floor, theta, 0.3)
+        assert abs((cap.phase == 1).sum() * sc.dx ** 2 / AREA - 1.0) < 0.03
+
+
+def test_models_are_refsph_models_by_override():
+    """Each name selects its refsph model (a mis-routed override would make two models read the same)."""
+    from verification.contact_balance.models import MODELS, model_scene
+    sc = cap_scene(50, 1.5, theta_eq_deg=90.0)
+    kinds = {m: (None if model_scene(m, sc).method.contact is None else model_scene(m, sc).method.contact.kind)
+             for m in MODELS}
+    assert kinds["none"] is None and kinds["wall_normal"] == "wall-normal"
+    assert kinds["eq21_p"] == kinds["vi_only"] == "virtual-interface" and kinds["cvi"] == "continuous-virtual-interface"
+    assert model_scene("eq21_pwall", sc).method.contact.anchor == "p_wall"
+    assert model_scene("vi_only", sc).method.contact.adjust is None
+
+
+def test_stock_models_reproduce_the_study_figures(subset):
+    ref = json.loads(compare.REFERENCE.read_text())
+    assert ref["study_flat"]
+    for k, v in ref["study_flat"].items():
+        assert abs(subset["flat"][k] - v) < ref["tolerance"]["F_Y"], k
