@@ -3,14 +3,12 @@ field, the mirror symmetry of centred caps, the committed reference subset, and 
 import copy
 import json
 import math
-import sys
 from pathlib import Path
 
 import numpy as np
 import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT))
 
 from verification.contact_balance import compare  # noqa: E402
 from verification.contact_balance.balance import fit_rows  # noqa: E402

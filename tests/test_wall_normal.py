@@ -1,6 +1,5 @@
 """The wall-normal contact condition (refsph.contact.wall_normal) at equation level, and its Simulation stage."""
 import math
-import sys
 from pathlib import Path
 
 import numpy as np
@@ -12,7 +11,6 @@ from refsph import GAS, LIQUID
 from refsph.contact.wall_normal import (blend_normals, blend_weight, blended_surface_tension_force, target_normals,
                                         wall_frame)
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 UP = np.array([0.0, 1.0])
 

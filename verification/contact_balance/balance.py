@@ -27,8 +27,6 @@ from pathlib import Path
 import numpy as np
 
 ROOT = Path(__file__).resolve().parents[2]
-if str(ROOT) not in sys.path:
-    sys.path.insert(0, str(ROOT))
 
 from verification.contact_balance.measure import cap_balance, sigma_eff_curve  # noqa: E402
 from verification.contact_balance.models import MODELS  # noqa: E402
@@ -63,9 +61,9 @@ def get_cap(scene, floor, theta_act, shift, states, cache=CACHE, iterations=300)
 
 def run_state(args):
     """All models on one state: list of record dicts."""
-    (states, floor, nx, hf, the, d, shift, models, seff) = args
+    (states, floor, nx, hf, the, d, shift, models, seff, cache) = args
     sc = cap_scene(nx, hf, kind="groove" if floor == "groove" else "sessile", theta_eq_deg=the)
-    cap = get_cap(sc, floor, the + d, shift, states)
+    cap = get_cap(sc, floor, the + d, shift, states, cache)
     s_eff = float(np.interp(cap.radius, seff[0], seff[1]))
     rows = []
     for m in models:
@@ -178,6 +176,9 @@ def main(argv=None):
     p.add_argument("--dthetas-200", default="-6,0,6", help="dtheta values at nx = 200 (cost)")
     p.add_argument("--models", default=",".join(DEFAULT_MODELS))
     p.add_argument("--jobs", type=int, default=1)
+    p.add_argument("--cache", default=str(CACHE), help="folder of the relaxed caps (npz, made when missing)")
+    p.add_argument("--sigma-cache", default=None, help="sigma_eff JSON cache (default logs/contact_balance/"
+                   "sigma_eff.json; made when missing)")
     p.add_argument("--records", default=None, help="CSV of every record (default logs/contact_balance/...)")
     p.add_argument("--out", default=None, help="fitted table JSON (default: table_<states>.json here)")
     p.add_argument("--from-records", default=None, help="comma-separated record CSVs: re-fit their union (a later "
@@ -200,7 +201,7 @@ def main(argv=None):
     seffs = {}
     for nx in res:
         for hf in hs:
-            seffs[(nx, hf)] = sigma_eff_curve(cap_scene(nx, hf), a.states)
+            seffs[(nx, hf)] = sigma_eff_curve(cap_scene(nx, hf), a.states, cache=a.sigma_cache)
             print(f"sigma_eff/sigma at {nx}x{nx // 2}, h = {hf:g} dx ({a.states}): "
                   + ", ".join(f"R {r * 1e3:.2f} mm {s / SIGMA:.4f}" for r, s in zip(*seffs[(nx, hf)])), flush=True)
     jobs = []
@@ -211,7 +212,7 @@ def main(argv=None):
                 for the in thetas:
                     for d in (dths200 if nx >= 200 else dths):
                         for k in range(ns):
-                            jobs.append((a.states, floor, nx, hf, the, d, k / ns, models, seffs[(nx, hf)]))
+                            jobs.append((a.states, floor, nx, hf, the, d, k / ns, models, seffs[(nx, hf)], a.cache))
     records = []
     if a.jobs > 1:
         from multiprocessing import Pool

@@ -24,8 +24,6 @@ from pathlib import Path
 import numpy as np
 
 ROOT = Path(__file__).resolve().parents[2]
-if str(ROOT) not in sys.path:
-    sys.path.insert(0, str(ROOT))
 
 from verification.contact_balance.balance import fit_rows  # noqa: E402
 from verification.contact_balance.measure import cap_balance, sigma_eff  # noqa: E402
