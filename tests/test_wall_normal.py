@@ -1,13 +1,11 @@
 """The wall-normal contact condition (refsph.contact.wall_normal) at equation level, and its Simulation stage."""
 import math
-from pathlib import Path
 
 import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from refsph import GAS, LIQUID
 from refsph.contact.wall_normal import (blend_normals, blend_weight, blended_surface_tension_force, target_normals,
                                         wall_frame)
 

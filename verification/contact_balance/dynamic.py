@@ -12,8 +12,6 @@ from __future__ import annotations
 
 import argparse
 import csv
-import math
-import sys
 import time
 from pathlib import Path
 

@@ -26,7 +26,7 @@ import numpy as np
 from refsph import GAS, LIQUID
 from refsph.scene import Scene, apply_overrides
 from refsph.scenes import COLOUR, builtin_scene, curved_floor_fluid
-from refsph.walls import box_walls, curved_floor_walls, curve_offset_layers, project_on_curve, sinusoid
+from refsph.walls import box_walls, curved_floor_walls, curve_offset_layers, sinusoid
 
 AREA = 2.6e-3 * 1.3e-3           # the Fig. 9 lump, m^2 per unit depth
 BOX = (10e-3, 5e-3)
