@@ -44,7 +44,8 @@ every K steps (--log-every; the fields are those of the step's last force evalua
                            every K steps, not every step: one measurement costs about 30% of a step
 at the end
   /status                  "<status>: <reason>" (completed, interrupted, unstable, error) with status, at_step
-The contact stages need the contact-angle method; the surface stages need sigma > 0.  Per-particle physics
+A view is recorded only when the run's stage list (refsph.pipeline.build_step) holds a stage it shows
+(`VIEW_STAGES`): the contact views need the contact-line stages, the surface views sigma > 0.  Per-particle physics
 values are float64, positions and arrows float32 (rerun's storage).
 
 Drawing (colours, legend, y up, the view's bounds, the panel names) lives in `Recorder` and `blueprint`, not
@@ -75,6 +76,20 @@ STAGES = {
     "contact_angles": "every K steps: measured contact angles and the Eq. 19 force",
 }
 FORMAT = 1          # version of the entity layout above (checked by refsph.replay)
+
+# Which stages of the step (refsph.pipeline.build_step) each recorded view shows: a view is recorded only when one of
+# its stages is in the run's stage list (and the view is selected), so the recording follows that same list.
+VIEW_STAGES = {
+    "scalars": ("time_step",),
+    "particles": ("density",),
+    "interface": ("normals", "fractional_surface_tension"),
+    "normals": ("normals", "fractional_surface_tension"),
+    "surface_tension": ("surface_tension", "fractional_surface_tension"),
+    "adjusting_force": ("adjusting_force",),
+    "dummies": ("wall_summation", "wall_extrapolation", "dummy_typing", "dummy_fraction"),
+    "contact_line": ("triple_points",),
+    "contact_angles": ("triple_points",),
+}
 
 DUMMY_LIQUID, DUMMY_GAS = 3, 4     # class ids of liquid- and gas-typed wall dummies in /stages/dummies
 # The legend (annotation context): class id -> label, colour (RGB).  Three clearly different hues for the
@@ -134,8 +149,14 @@ class FrameLog:
         pass
 
     # content ------------------------------------------------------------------------------------------
-    def _on(self, stage):
-        return stage in self.stages
+    def _on(self, view):
+        """The view is selected and shows a stage of this run's step (`VIEW_STAGES`)."""
+        if view not in self.stages:
+            return False
+        names = getattr(self, "_step_names", None)
+        if names is None:
+            names = self._step_names = {st.name for st in self.sim.stages}
+        return any(s in names for s in VIEW_STAGES[view])
 
     def start(self):
         """Static entities (scene, initial state, walls) and the step-0 positions."""
@@ -198,7 +219,7 @@ class FrameLog:
             e("/scalars/max_speed", {S: float(np.sqrt(np.max(u2, initial=0.0)))})
             e("/scalars/neighbour_builds", {S: float(sim.verlet.builds)})
             e("/scalars/pairs", {S: float(getattr(sim, "pair_count", 0))})
-        if sim.contact_on and self._on("adjusting_force"):
+        if self._on("adjusting_force"):
             for side, v in self._eq21_per_side().items():
                 e(f"/scalars/adjusting_force/eq21_{side}", {"Scalars:scalars": v})
 
@@ -237,25 +258,25 @@ class FrameLog:
             if has is not None:
                 e("/stages/interface", _points(x[has], 0.5 * dx, phase[has], ids[has]))
             b = sim.outputs().get("boundary_particles", {}).get("is_interface")
-            if sim.contact_on and b is not None:
+            if b is not None:
                 e("/stages/boundary", _points(x[b], 0.55 * dx, phase[b], ids[b]))
         if has is not None and self._on("normals"):
             e("/stages/normals", {"Arrows2D:origins": x[has], "Arrows2D:vectors": ev.normals[:nf][has] * dx})
         if ev.f_surface is not None and self._on("surface_tension"):
             e("/stages/surface_tension", _arrows(x[has], ev.f_surface[:nf][has] / ev.density[:nf][has, None], dx))
-        if sim.contact_on and self._on("adjusting_force"):
+        if self._on("adjusting_force"):
             fa = ev.f_adjust[:nf] if ev.f_adjust is not None else np.zeros((nf, 2))
             m = np.any(fa != 0, axis=1)
             e("/stages/adjusting_force", _arrows(x[m], fa[m] / ev.density[:nf][m, None], 2 * dx))
-        if sim.walls is not None and self._on("dummies"):
+        if self._on("dummies"):
             col = sim.wall_colour
             typed = np.where(col == LIQUID, DUMMY_LIQUID, np.where(col == GAS, DUMMY_GAS, WALL)).astype(np.uint16)
             e("/stages/dummies", {"Points2D:positions": sim.wall_x, "Points2D:radii": 0.25 * dx,
                                   "Points2D:class_ids": typed, "colour": col.astype(np.int8),
                                   "pressure": ev.pressure[nf:]})
-        if sim.contact_on and self._on("contact_line"):
+        if self._on("contact_line"):
             self._contact_line()
-        if sim.contact_on and self._on("contact_angles"):
+        if self._on("contact_angles"):
             self._contact_angles()
 
     def _contact_line(self):

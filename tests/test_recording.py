@@ -207,3 +207,22 @@ def test_recording_draws_y_up_with_a_legend(tmp_path):
     assert x0 < w[:, 0].min() and x1 > w[:, 0].max() and y0 < w[:, 1].min() and y1 > w[:, 1].max()
     assert y1 > r.static["/legend"]["Points2D:positions"].reshape(-1, 2)[:, 1].max()
     assert x1 - x0 < sim.scene.box_x + 12 * sim.dx                          # fitted: the box and its walls
+
+
+def test_views_follow_the_stage_list():
+    """A view is recorded only when the run's step holds a stage it shows: no contact-line views without the
+    contact-line stages (wall-normal model, square drop), all of them with the virtual interface."""
+    from refsph.recording import VIEW_STAGES, FrameLog
+    from refsph.scene import apply_overrides
+    from refsph.scenes import builtin_scene
+    from refsph.simulation import Simulation
+    for overrides, expect in ((["contact=wall-normal"], False), (["contact=virtual-interface"], True)):
+        s = apply_overrides(builtin_scene("sessile").replace(box_x=4e-3, box_y=2e-3, nx=20, lump_x=1.6e-3,
+                                                             lump_y=1.0e-3), overrides)
+        log = FrameLog(Simulation(s))
+        names = {st.name for st in log.sim.stages}
+        for view in ("contact_line", "contact_angles", "adjusting_force"):
+            assert log._on(view) == expect == any(x in names for x in VIEW_STAGES[view])
+        assert log._on("particles") and log._on("dummies")
+    drop = FrameLog(Simulation(builtin_scene("square-drop")))
+    assert not drop._on("dummies") and drop._on("normals")
