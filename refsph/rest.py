@@ -104,10 +104,7 @@ def check_energy(sim, budget: float):
     ke = sim.kinetic_energy()
     e = ke["liquid"] + ke["gas"]
     if not e <= budget:
-        speed = np.sqrt(np.einsum("ij,ij->i", sim.u, sim.u))
-        fast = np.argsort(speed)[::-1][:3]
-        p = sim.fluid_props["ids"][fast]
+        p, fast = sim.fastest_particles()
         raise InstabilityError(f"step {sim.step_count}: kinetic energy {e:.3e} J/m exceeds what the initial state "
                                f"can release ({budget:.3e} J/m, twice its surface, gravitational and kinetic "
-                               f"energy): energy is being created; fastest particle(s) {p.tolist()} at |u| = "
-                               f"{[float(f'{v:.4g}') for v in speed[fast]]} m/s", sim.step_count, "energy", p)
+                               f"energy): energy is being created; {fast}", sim.step_count, "energy", p)

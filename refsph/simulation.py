@@ -402,17 +402,20 @@ class Simulation:
         dt, name = select_time_step(crit)
         return dt, name, crit
 
+    def fastest_particles(self, k: int = 3):
+        """(ids, 'fastest particle(s) [...] at |u| = [...] m/s') of the k fastest fluid particles, for diagnoses."""
+        speed = np.sqrt(np.einsum("ij,ij->i", self.u, self.u))
+        fast = np.argsort(speed)[::-1][:k]
+        p = self.fluid_props["ids"][fast]
+        return p, f"fastest particle(s) {p.tolist()} at |u| = {[float(f'{v:.4g}') for v in speed[fast]]} m/s"
+
     def check_dt_floor(self, dt, name):
         """Stop (InstabilityError) when dt fell below dt_floor times the first dt."""
         if dt < self.scene.dt_floor * self.dt0:
-            speed = np.sqrt(np.einsum("ij,ij->i", self.u, self.u))
-            fast = np.argsort(speed)[::-1][:3]
-            p = self.fluid_props["ids"][fast]
+            p, fast = self.fastest_particles()
             raise InstabilityError(f"step {self.step_count}: time step collapsed to {dt:.3e} s "
                                    f"(< {self.scene.dt_floor:g} x first dt {self.dt0:.3e} s), limited by {name}; "
-                                   f"fastest particle(s) {p.tolist()} at |u| = "
-                                   f"{[float(f'{v:.4g}') for v in speed[fast]]} m/s (stage time step)",
-                                   self.step_count, "time step", p)
+                                   f"{fast} (stage time step)", self.step_count, "time step", p)
 
     def _rebuild_due_this_step(self) -> bool:
         """Will this step's evaluation need a neighbour rebuild?  The drift x + dt (u + dt/2 a) with the last dt
