@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import argparse
 import signal
+import os
 import sys
 from pathlib import Path
 
@@ -280,5 +281,18 @@ def _run_command(a) -> int:
     return 0 if res["status"] == "completed" and not problems else 1
 
 
+def entry(argv=None):
+    """The `refsph` command: main(), then the process exit. If a recording's writer died, rerun's own clean-up
+    at exit (disconnect, orphan sweep) waits without a bound for that writer, so the process ends with
+    os._exit once every file refsph writes is closed and the streams are flushed."""
+    code = main(argv)
+    from refsph.recording import writer_abandoned
+    if writer_abandoned():
+        sys.stdout.flush()
+        sys.stderr.flush()
+        os._exit(code)
+    return code
+
+
 if __name__ == "__main__":
-    sys.exit(main())
+    sys.exit(entry())

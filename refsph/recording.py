@@ -425,6 +425,16 @@ def _archetypes(rr, columns: dict):
     return out
 
 
+FLUSH_TIMEOUT_S = 15.0     # longest wait for one flush to reach the file (a healthy one takes well under 1 s)
+
+_ABANDONED = []           # recording streams whose writer failed (never flushed, disconnected or dropped)
+
+
+def writer_abandoned() -> bool:
+    """Whether a recording's writer failed in this process (see cli.entry for why that matters at exit)."""
+    return bool(_ABANDONED)
+
+
 class Recorder(FrameLog):
     """Writes `path` (.rrd): static entities at construction, `log_step()` after every step (particle
     fields every `log_every` steps), `close(reason)` at the end."""
@@ -476,7 +486,9 @@ class Recorder(FrameLog):
         full disk or a file-size limit kills it silently; its next flush raises)."""
         if not self.failed:
             try:
-                self.rec.flush()
+                # with a bound: a writer thread that died between two flushes can leave an unbounded flush
+                # waiting forever (seen under a file-size limit); a timeout raises and ends the recording
+                self.rec.flush(timeout_sec=FLUSH_TIMEOUT_S)
             except Exception as e:  # noqa: BLE001
                 self._fail(e)
         return not self.failed
@@ -486,8 +498,11 @@ class Recorder(FrameLog):
         self._rows.clear()
         print(f"refsph: warning: recording {self.path}: {self.failed}; recording stopped, the run goes on "
               f"(checkpoint, summary and state are still written)", file=sys.stderr, flush=True)
+        # no disconnect and no shutdown flush at exit: both wait without a bound for a writer that died; the dead
+        # stream is kept referenced so that dropping it cannot wait either
+        _ABANDONED.append(self.rec)
         try:
-            self.rec.disconnect()
+            self.rr.unregister_shutdown()
         except Exception:           # noqa: BLE001
             pass
 
