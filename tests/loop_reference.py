@@ -33,6 +33,11 @@ from pathlib import Path
 
 import numpy as np
 
+if __package__:                          # imported as tests.loop_reference
+    from . import loop_contact as lc
+else:
+    import loop_contact as lc
+
 E9 = math.exp(-9.0)
 GAS, LIQUID = 0, 1
 
@@ -82,7 +87,8 @@ def lattice_sum(kern, dx):
 def flat_scene(scene):
     """The scene fields the loops read, from a manifest scene (case fields plus the nested `method` table:
     numerics, wall, contact with its adjust) as one flat dict; a flat dict is returned as it is.  The loops
-    implement Eq. 21 only (no measured-angle force): NotImplementedError for another adjusting force."""
+    implement the virtual interface with first-layer detection, and Eq. 21 or the measured-angle force read by
+    the arc sensor without integral (D20, D22): NotImplementedError for another contact model or force."""
     if "method" not in scene:
         return dict(scene)
     sc = {k: v for k, v in scene.items() if k != "method"}
@@ -93,16 +99,30 @@ def flat_scene(scene):
     sc["curvature_scheme"] = {"printed": "paper", "renormalised": "renormalised"}[num["curvature"]]
     sc["curvature_correction"] = bool(num["interface_curvature"])
     sc["wall_pressure"], sc["wall_slip"], sc["wall_layers"] = wall["kind"], wall["slip"], wall["layers"]
-    adj = None if con == "none" else con.get("adjust", "none")
-    if adj is not None and adj != "none":
-        if adj["kind"] != "eq21":
-            raise NotImplementedError(f"adjusting force {adj['kind']!r}: the loops implement Eq. 21 only")
-        sc["adjust_radius"], sc["adjust_delta"] = adj["radius"], adj["delta"]
+    sc["contact"], sc["adjust"] = None, None
+    if con == "none" or sc["boundary"] != "box":
+        return sc
+    if con["kind"] != "virtual-interface" or con["detection"] != "first-layer":
+        raise NotImplementedError(f"contact {con['kind']!r} ({con.get('detection')} detection): the loops "
+                                  f"implement the virtual interface with first-layer detection only")
+    sc["contact"] = dict(anchor=con["anchor"], delta_theta_deg=con["delta_theta_deg"])
+    adj = con.get("adjust", "none")
+    if adj == "none":
+        return sc
+    if adj["kind"] == "eq21":
+        sc.update(adjust="eq21", adjust_radius=adj["radius"], adjust_delta=adj["delta"])
+    elif adj["kind"] == "measured-angle" and adj["sensor"] == "arc" and adj["integral_time"] == 0:
+        sc.update(adjust="measured", adjust_radius=adj["radius"], adjust_band=adj["band"],
+                  adjust_curvature_band=adj["curvature_band"])
+    else:
+        raise NotImplementedError(f"adjusting force {adj['kind']!r}: the loops implement Eq. 21 and the "
+                                  f"measured-angle force with the arc sensor and no integral")
     return sc
 
 
 def covers(scene) -> bool:
-    """Whether the loops implement the scene's method (every adjusting force but Eq. 21 is out of scope)."""
+    """Whether the loops implement the scene's method (flat_scene: the virtual interface with Eq. 21 or the
+    measured-angle force of the arc sensor)."""
     try:
         flat_scene(scene)
     except NotImplementedError:
@@ -110,10 +130,18 @@ def covers(scene) -> bool:
     return True
 
 
+def computes_contact(scene) -> bool:
+    """Whether the loops compute the contact-line stages themselves (a virtual interface on a flat floor); on a
+    curved floor run_step takes their golden outputs."""
+    sc = flat_scene(scene)
+    return sc["contact"] is not None and sc["kind"] != "groove"
+
+
 def run_step(inp, scene, contact=None):
-    """One KDK step from the input state `inp` (dict of numpy arrays, as in input.npz).  `contact`: golden
-    outputs of the contact-line stages {'wall_colour': ..., 'triple_points': {...}} when the scene has them.
-    Returns {stage: {array: value}} in the port layout (lists converted to numpy by `write_port`)."""
+    """One KDK step from the input state `inp` (dict of numpy arrays, as in input.npz).  The contact-line stages
+    are computed from the input state on a flat floor (`computes_contact`); on a curved floor `contact` holds
+    their golden outputs {'wall_colour': ..., 'triple_points': {...}}.  Returns {stage: {array: value}} in the
+    port layout (lists converted to numpy by `write_port`)."""
     sc = flat_scene(scene)
     X = inp["positions"].tolist()
     phase = inp["phase"].tolist()
@@ -137,6 +165,26 @@ def run_step(inp, scene, contact=None):
     summation_wall = nw > 0 and sc["wall_pressure"] == "summation"
     p_b = sc["background_pressure"] * sc["rho_l"] * sc["c_l"] ** 2 / sc["gamma_l"]
     out = {}
+
+    # contact line at x^n (section 3.3, Eq. 27, Fig. 4; tests/loop_contact.py)
+    typed = sc.get("contact") is not None
+    wall_colour = inp["wall_colour"].tolist()         # the previous step's typing: the colours seen at x^n
+    tp = []
+    if typed and contact is None:
+        if sc["kind"] == "groove":
+            raise ValueError("a curved floor: pass the golden contact-line outputs (contact=...)")
+        is_int = lc.boundary_particles(X, phase[:nf] + wall_colour, nf, kern)
+        tp = lc.triple_points(X[:nf], phase[:nf], is_int, dx)
+        theta_in = sc["theta_eq_deg"] + sc["contact"]["delta_theta_deg"]
+        reach = 3.0 * h + sc["wall_layers"] * dx
+        wall_colour = lc.dummy_typing(X[nf:], tp, theta_in, reach, sc["contact"]["anchor"] == "p")
+        out["boundary_particles"] = dict(is_interface=is_int)
+        out["triple_points"] = {k: [c[k] for c in tp] for k in lc.CONTACT_ARRAYS}
+        out["dummy_typing"] = dict(wall_colour=wall_colour)
+    elif typed:
+        wall_colour = list(contact["wall_colour"])
+        t = contact["triple_points"]
+        tp = [{k: t[k][c] for k in lc.CONTACT_ARRAYS} for c in range(len(t["side"]))]
 
     # time step (Eqs. 15-17) and drift
     c_max = max(csnd)
@@ -170,7 +218,7 @@ def run_step(inp, scene, contact=None):
                              rx=[p[2] for p in pairs], ry=[p[3] for p in pairs], r2=[p[4] for p in pairs])
     out["kernel"] = dict(pair_i=out["neighbours"]["pair_i"], pair_j=out["neighbours"]["pair_j"],
                          W=[p[5] for p in pairs], F=[p[6] for p in pairs])
-    if contact is not None:
+    if typed:
         out["wall_pairs"] = dict(pair_i=[p[0] for p in wpairs], pair_j=[p[1] for p in wpairs],
                                  rx=[p[2] for p in wpairs], ry=[p[3] for p in wpairs], r2=[p[4] for p in wpairs],
                                  W=[p[5] for p in wpairs], F=[p[6] for p in wpairs])
@@ -212,7 +260,6 @@ def run_step(inp, scene, contact=None):
         out["wall_summation"] = ws
 
     # density (Eq. 6), volumes, colour densities of the dummies
-    wall_colour = list(contact["wall_colour"]) if contact is not None else inp["wall_colour"].tolist()
     nsum = [kern.W(0.0)] * nf
     for (i, j, rx, ry, r2, W, F) in pairs:
         nsum[i] += W
@@ -300,19 +347,26 @@ def run_step(inp, scene, contact=None):
             if has[i]:
                 fs[i] = [-sigma * kappa[i] * gradC[i][0], -sigma * kappa[i] * gradC[i][1]]
         out["surface_tension"] = dict(f_tension=[list(v) for v in fs])
-        if contact is not None and len(contact["triple_points"]["side"]):
-            tp = contact["triple_points"]
-            rv, delta = sc["adjust_radius"] * h, sc["adjust_delta"] * sigma
-            fa = [[0.0, 0.0] for _ in range(n)]
-            count = [0] * n
-            for c in range(len(tp["side"])):
-                pw, tau = tp["p_wall"][c], tp["tangent"][c]
-                for i in range(nf):
-                    if phase[i] == LIQUID and has[i] and math.hypot(x[i][0] - pw[0], x[i][1] - pw[1]) < rv:
-                        b = -delta * kappa[i] * math.hypot(gradC[i][0], gradC[i][1])
-                        fa[i][0] += b * tau[0]
-                        fa[i][1] += b * tau[1]
-                        count[i] += 1
+        if sc.get("adjust") is not None and tp:
+            rv = sc["adjust_radius"] * h
+            if sc["adjust"] == "eq21":
+                delta = sc["adjust_delta"] * sigma
+                fa = [[0.0, 0.0] for _ in range(n)]
+                count = [0] * n
+                for c in tp:
+                    pw, tau = c["p_wall"], c["tangent"]
+                    for i in range(nf):
+                        if phase[i] == LIQUID and has[i] and (x[i][0] - pw[0]) ** 2 + (x[i][1] - pw[1]) ** 2 < rv * rv:
+                            b = -delta * kappa[i] * math.hypot(gradC[i][0], gradC[i][1])
+                            fa[i][0] += b * tau[0]
+                            fa[i][1] += b * tau[1]
+                            count[i] += 1
+            else:                                          # the measured-angle force (D20, D22)
+                band = sc["adjust_band"]
+                pts = lc.interface_points(x, phase, pairs, dx)
+                thetas = lc.measured_angles(pts, tp, dx, band * dx, (band + 4.5) * dx, sc["adjust_curvature_band"] * dx)
+                fa, count = lc.measured_angle_force(x, phase, has, gradC, V, tp, thetas, rv, sigma,
+                                                    sc["theta_eq_deg"], nf)
             fs = [[fs[i][0] + fa[i][0], fs[i][1] + fa[i][1]] for i in range(n)]
             out["adjusting_force"] = dict(f_adjust=fa, adjust_count=count, f_surface=fs)
 
@@ -403,7 +457,9 @@ def curvature_loops(n, allpairs, has, nrm, colour, V, scheme):
     return kappa
 
 
-DTYPES = {"pair_i": np.int64, "pair_j": np.int64, "has_normal": bool, "adjust_count": np.int64}
+DTYPES = {"pair_i": np.int64, "pair_j": np.int64, "has_normal": bool, "adjust_count": np.int64, "is_interface": bool,
+          "wall_colour": np.int8, "side": np.int64, "drop": np.int64, "l": np.int64, "g": np.int64}
+VECTORS = ("p", "p_wall", "tangent", "normal")
 
 
 def write_port(out, port_dir, case):
@@ -411,4 +467,6 @@ def write_port(out, port_dir, case):
     d = Path(port_dir) / case
     d.mkdir(parents=True, exist_ok=True)
     for stage, arrays in out.items():
-        np.savez(d / f"{stage}.npz", **{k: np.asarray(v, dtype=DTYPES.get(k, np.float64)) for k, v in arrays.items()})
+        a = {k: np.asarray(v, dtype=DTYPES.get(k, np.float64)) for k, v in arrays.items()}
+        a.update({k: a[k].reshape(-1, 2) for k in VECTORS if k in a})       # (K, 2), also for K = 0
+        np.savez(d / f"{stage}.npz", **a)

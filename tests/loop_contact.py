@@ -1,0 +1,354 @@
+"""The contact-line stages of the virtual-interface method on a flat floor y = 0, re-implemented in plain Python
+loops with the `math` module only (it does not import refsph or numpy); used by tests/loop_reference.py.
+
+Formulas (section 3.3 and Fig. 4 of the paper; a RIGHT contact point (side +1) has the liquid on its -x side,
+a LEFT one (side -1) on its +x side; tau_w = side (1, 0) points from the liquid to the gas, n_w = (0, 1)):
+  boundary particles (section 3.3 step 1, first-layer rule, D7): at x^n the fluid particles with an
+      other-colour neighbour (W > 0; the dummies coloured by the previous step's typing, input.wall_colour)
+  triple points (section 3.3 steps 2-3): the first-layer liquid (y < 1.5 dx) split into runs along x
+      (a gap > 2.5 dx starts a new drop; consecutive runs merged when the liquid within 2.5 dx of the floor
+      bridges their gap in steps <= 2.5 dx); per run and side, among the interface particles within 1.25 dx
+      of the run's x range and not farther than 2.5 dx inside its end (gas: anywhere), first those with
+      y < 1.5 dx, if none y < 2.5 dx: l = the liquid one farthest out (largest side x), g = the gas one
+      least far out with side x >= side x_l - 2 dx; p = (x_l + x_g)/2 (x_l without g), p' = (p_x, 0)
+  dummy typing (Eq. 27, Fig. 4): theta' = theta_eq + delta_theta; the desired line leaves the wall at
+      p' along t_up = cos(theta') (-tau_w) + sin(theta') n_w; through p' as printed (`paper`), or (D14)
+      through p, i.e. from p' + tau_w p_y cot(theta'); a dummy at x is liquid iff
+      cross(t_up, x - p') cross(tau_w, n_w) > 0 for both contact points of its drop and it lies within
+      3h + layers dx of the wetted segment [p'_left, p'_right] (one contact point: of p'); else gas
+  Eq. 21: f^a_i = -delta kappa_i |gradC_i| tau_w on the liquid particles with normals within r_v of p'
+  measured-angle force (Eq. 19 as the force, D20, read by the arc sensor, D22): interface points = midpoints
+      of the fluid liquid-gas pairs closer than 1.5 dx at x^{n+1}; per drop with two contact points,
+      mid = (p'_left,x + p'_right,x)/2 and the points with x within 12 dx of the wetted segment; per side
+      (side (x - mid) > 0):
+        curvature k: Pratt's circle of the side's points with 1.5 dx <= y <= 12 dx (at least 5; centred,
+          in dx units): the smallest root eta >= 0 of det(M - eta B) = 0 (M = mean z z^T, z = (x^2 + y^2,
+          x, y, 1), B the Pratt constraint D^2 + E^2 - 4AF), by Newton from eta = 0; centre
+          c = ((Myy - eta) Mxz - Mxy Myz, (Mxx - eta) Myz - Mxy Mxz) / (2 det), R^2 = |c|^2 + Mz + 2 eta;
+          k = +1/R if side (c . n) > 0 (convex liquid), else -1/R, with t the points' principal axis
+          (pointing up) and n = t rotated by +90 deg
+        angle: the side's points with 1.5 dx <= y <= 6 dx (at least 4), centred, in their principal frame
+          (s, w); w(s) = c0 + c1 s + g(s), g(s) = (1 - sqrt(1 - K^2 s^2))/K the circle of K = side k dx
+          through the origin (c0, c1 by least squares); sampled at 4000 points from min(s) - 18 to max(s)
+          and crossed with the floor (the last sign change of y, linear in between); tangent
+          t + w'(s0) n, theta = atan2(t_y, -side t_x) (the tangent turned to point away from the wall)
+        F = sigma (cos theta_eq - cos theta) (0 where theta is nan), spread along tau_w over the liquid
+        particles with normals within r_v of p' by |gradC|: f_i = F |gradC_i| tau_w / sum_k |gradC_k| V_k
+"""
+from __future__ import annotations
+
+import math
+
+GAS, LIQUID = 0, 1
+LEFT, RIGHT = -1, 1
+CONTACT_ARRAYS = ("side", "drop", "l", "g", "p", "p_wall", "tangent", "normal")
+
+
+# ---------------------------------------------------------------------------------------------------------------
+# boundary particles, triple points, dummy typing (at x^n)
+def boundary_particles(x, colour, nf, kern):
+    """The first-layer rule: fluid particles with a neighbour of another colour (both coloured, W > 0)."""
+    out = []
+    for i in range(nf):
+        found = False
+        for j in range(len(x)):
+            if j == i or colour[j] < 0 or colour[j] == colour[i]:
+                continue
+            rx, ry = x[i][0] - x[j][0], x[i][1] - x[j][1]
+            r2 = rx * rx + ry * ry
+            if kern.inside(r2) and kern.W(r2) > 0:
+                found = True
+                break
+        out.append(found)
+    return out
+
+
+def _runs(xs, gap):
+    """Sorted x values split where consecutive ones are more than `gap` apart: [(lo, hi), ...]."""
+    xs = sorted(xs)
+    runs = [[xs[0], xs[0]]]
+    for v in xs[1:]:
+        if v - runs[-1][1] > gap:
+            runs.append([v, v])
+        else:
+            runs[-1][1] = v
+    return runs
+
+
+def _merge_bridged(runs, bridge, gap):
+    r = 0
+    while r < len(runs) - 1:
+        pts = sorted(b for b in bridge if runs[r][1] < b < runs[r + 1][0])
+        chain = [runs[r][1]] + pts + [runs[r + 1][0]]
+        if max(chain[k + 1] - chain[k] for k in range(len(chain) - 1)) <= gap:
+            runs[r][1] = runs[r + 1][1]
+            del runs[r + 1]
+        else:
+            r += 1
+    return runs
+
+
+def _lowest(x, phase, cand, dx, side, layer=1.5, widen=2.5, lookback=2.0):
+    """l and g of one contact point among the candidate interface particles (-1: none)."""
+    def pick(ph, largest, bound=None):
+        for depth in (layer, widen):
+            best = -1
+            for i in range(len(x)):
+                if not cand[i] or phase[i] != ph or not x[i][1] < depth * dx:
+                    continue
+                s = side * x[i][0]
+                if bound is not None and not s >= bound:
+                    continue
+                if best < 0 or (s > side * x[best][0] if largest else s < side * x[best][0]):
+                    best = i
+            if best >= 0:
+                return best
+        return -1
+    l = pick(LIQUID, True)
+    if l < 0:
+        return -1, -1
+    return l, pick(GAS, False, side * x[l][0] - lookback * dx)
+
+
+def triple_points(x, phase, is_int, dx, layer=1.5, widen=2.5, gap=2.5):
+    """Contact points on the floor y = 0 (fluid positions x^n): a list of dicts side, drop, l, g, p, p_wall,
+    tangent, normal, left to right; contact points without l are left out."""
+    first = [x[i][0] for i in range(len(x)) if phase[i] == LIQUID and x[i][1] < layer * dx]
+    if not first:
+        return []
+    bridge = [x[i][0] for i in range(len(x)) if phase[i] == LIQUID and x[i][1] < widen * dx]
+    runs = _merge_bridged(_runs(first, gap * dx), bridge, gap * dx)
+    out = []
+    for r, (lo, hi) in enumerate(runs):
+        for side, end in ((LEFT, lo), (RIGHT, hi)):
+            cand = [is_int[i] and (phase[i] == GAS or (lo - 0.5 * gap * dx <= x[i][0] <= hi + 0.5 * gap * dx
+                                                        and side * (x[i][0] - end) >= -gap * dx))
+                    for i in range(len(x))]
+            l, g = _lowest(x, phase, cand, dx, side, layer, widen)
+            if l < 0:
+                continue
+            p = list(x[l]) if g < 0 else [0.5 * (x[l][0] + x[g][0]), 0.5 * (x[l][1] + x[g][1])]
+            out.append(dict(side=side, drop=r, l=l, g=g, p=p, p_wall=[p[0], 0.0], tangent=[float(side), 0.0],
+                            normal=[0.0, 1.0]))
+    return out
+
+
+def _by_drop(contacts):
+    drops = {}
+    for c in contacts:
+        drops.setdefault(c["drop"], []).append(c)
+    return list(drops.values())
+
+
+def dummy_typing(xw, contacts, theta_deg, reach, through_p):
+    """Eq. 27 / Fig. 4 (D14 with through_p): the dummies' colours, 1 liquid, 0 gas."""
+    th = math.radians(theta_deg)
+    lines = []
+    for c in contacts:
+        pw, tau, nrm = list(c["p_wall"]), c["tangent"], c["normal"]
+        if through_p:                                   # D14: the line through p meets the floor here
+            shift = ((c["p"][0] - pw[0]) * nrm[0] + (c["p"][1] - pw[1]) * nrm[1]) / math.tan(th)
+            pw = [pw[0] + shift * tau[0], 0.0]
+        lines.append(dict(c, p_wall=pw))
+    colour = [GAS] * len(xw)
+    for cs in _by_drop(lines):
+        for k, (wx, wy) in enumerate(xw):
+            liquid = True
+            for c in cs:
+                tau, nrm, pw = c["tangent"], c["normal"], c["p_wall"]
+                tx = math.cos(th) * -tau[0] + math.sin(th) * nrm[0]
+                ty = math.cos(th) * -tau[1] + math.sin(th) * nrm[1]
+                s = tx * (wy - pw[1]) - ty * (wx - pw[0])
+                liquid = liquid and s * (tau[0] * nrm[1] - tau[1] * nrm[0]) > 0
+            a = cs[0]["p_wall"]
+            b = cs[1]["p_wall"] if len(cs) == 2 else a
+            abx, aby = b[0] - a[0], b[1] - a[1]
+            t = min(max(((wx - a[0]) * abx + (wy - a[1]) * aby) / max(abx * abx + aby * aby, 1e-300), 0.0), 1.0)
+            dxw, dyw = wx - (a[0] + t * abx), wy - (a[1] + t * aby)
+            if liquid and dxw * dxw + dyw * dyw < reach * reach:
+                colour[k] = LIQUID
+    return colour
+
+
+# ---------------------------------------------------------------------------------------------------------------
+# the measured-angle force (D20, D22), at x^{n+1}
+def _principal_axis(pts, up):
+    """Unit eigenvector of the largest eigenvalue of sum d d^T (pts centred), turned along `up`."""
+    a = sum(p[0] * p[0] for p in pts)
+    b = sum(p[0] * p[1] for p in pts)
+    c = sum(p[1] * p[1] for p in pts)
+    lam = 0.5 * (a + c) + math.sqrt(0.25 * (a - c) ** 2 + b * b)
+    v1, v2 = (b, lam - a), (lam - c, b)
+    vx, vy = v1 if math.hypot(*v1) >= math.hypot(*v2) else v2
+    nv = math.hypot(vx, vy)
+    vx, vy = vx / nv, vy / nv
+    if vx * up[0] + vy * up[1] < 0:
+        vx, vy = -vx, -vy
+    return vx, vy
+
+
+def _centred(pts, scale):
+    mx = sum(p[0] for p in pts) / len(pts)
+    my = sum(p[1] for p in pts) / len(pts)
+    return [((p[0] - mx) / scale, (p[1] - my) / scale) for p in pts], (mx, my)
+
+
+def pratt_signed_curvature(q, side):
+    """Signed curvature (1/length of q, centred) of Pratt's circle through the points q (docstring)."""
+    N = len(q)
+    Mxx = sum(x * x for x, y in q) / N
+    Myy = sum(y * y for x, y in q) / N
+    Mxy = sum(x * y for x, y in q) / N
+    Mxz = sum(x * (x * x + y * y) for x, y in q) / N
+    Myz = sum(y * (x * x + y * y) for x, y in q) / N
+    Mzz = sum((x * x + y * y) ** 2 for x, y in q) / N
+    Mz = Mxx + Myy
+
+    def det(eta):                      # det(M - eta B) of the centred data
+        m = [[Mzz, Mxz, Myz, Mz + 2.0 * eta], [Mxz, Mxx - eta, Mxy, 0.0], [Myz, Mxy, Myy - eta, 0.0],
+             [Mz + 2.0 * eta, 0.0, 0.0, 1.0]]
+        return det4(m)
+    eta = 0.0
+    for _ in range(100):               # Newton from 0: the smallest non-negative root
+        f = det(eta)
+        step = max(1e-7 * abs(eta), 1e-12)
+        d = (det(eta + step) - det(eta - step)) / (2.0 * step)
+        new = eta - f / d
+        if abs(new - eta) <= 1e-15 * max(abs(new), 1e-300):
+            eta = new
+            break
+        eta = new
+    dt = (Mxx - eta) * (Myy - eta) - Mxy * Mxy
+    cx = ((Myy - eta) * Mxz - Mxy * Myz) / (2.0 * dt)
+    cy = ((Mxx - eta) * Myz - Mxy * Mxz) / (2.0 * dt)
+    k = 1.0 / math.sqrt(cx * cx + cy * cy + Mz + 2.0 * eta)
+    tx, ty = _principal_axis(q, (0.0, 1.0))
+    return k if side * (cx * -ty + cy * tx) > 0 else -k
+
+
+def det4(m):
+    """Determinant by Gaussian elimination with partial pivoting."""
+    a = [row[:] for row in m]
+    d = 1.0
+    for c in range(4):
+        p = max(range(c, 4), key=lambda r: abs(a[r][c]))
+        if a[p][c] == 0.0:
+            return 0.0
+        if p != c:
+            a[c], a[p] = a[p], a[c]
+            d = -d
+        d *= a[c][c]
+        for r in range(c + 1, 4):
+            f = a[r][c] / a[c][c]
+            for k in range(c, 4):
+                a[r][k] -= f * a[c][k]
+    return d
+
+
+def _circle(s, c2):
+    """g(s) = (1 - sqrt(1 - K^2 s^2))/K with K = 2 c2, and g'(s); (nan, nan) beyond the circle's reach."""
+    K = 2.0 * c2
+    if K == 0.0:
+        return 0.0, 0.0
+    r2 = 1.0 - (K * s) ** 2
+    if r2 < 0:
+        return math.nan, math.nan
+    r = math.sqrt(r2)
+    return (1.0 - r) / K, (K * s / r if r > 0 else math.copysign(math.inf, K * s))
+
+
+def arc_angle(pts, side, dx, kappa, dmin, dmax):
+    """The angle (deg) of one side by the circle of curvature kappa with a fitted offset and slope (D22)."""
+    if len(pts) < 4:
+        return math.nan
+    q, (ox, oy) = _centred(pts, dx)
+    q, (mx, my) = _centred(q, 1.0)                   # refsph centres twice (the second mean is ~0)
+    tx, ty = _principal_axis(q, (0.0, 1.0))
+    nx, ny = -ty, tx
+    s = [a * tx + b * ty for a, b in q]
+    w = [a * nx + b * ny for a, b in q]
+    c2 = 0.5 * side * kappa * dx
+    g = [_circle(v, c2)[0] for v in s]
+    if not all(math.isfinite(v) for v in g):
+        return math.nan
+    v = [wi - gi for wi, gi in zip(w, g)]
+    sm, vm = sum(s) / len(s), sum(v) / len(v)
+    c1 = sum((a - sm) * (b - vm) for a, b in zip(s, v)) / sum((a - sm) ** 2 for a in s)
+    c0 = vm - c1 * sm
+
+    def y_at(si):                                     # height of the fitted curve at s (nan beyond its reach)
+        gi = _circle(si, c2)[0]
+        wi = c0 + c1 * si + gi
+        return oy + dx * ((my + si * ty) + wi * ny)
+    start, stop = min(s) - 3.0 * dmax / dx, max(s)
+    step = (stop - start) / 3999
+    ss = [k * step + start for k in range(3999)] + [stop]
+    samples = [(si, y_at(si)) for si in ss]
+    samples = [(si, yi) for si, yi in samples if math.isfinite(yi)]
+    k = -1
+    for j in range(len(samples) - 1):
+        if samples[j][1] < 0 <= samples[j + 1][1]:
+            k = j
+    if k < 0:
+        return math.nan
+    (sa, ya), (sb, yb) = samples[k], samples[k + 1]
+    s0 = sa + ya / (ya - yb) * (sb - sa)
+    dw = c1 + _circle(s0, c2)[1]
+    gx, gy = tx + dw * nx, ty + dw * ny
+    if gy < 0:
+        gx, gy = -gx, -gy
+    return math.degrees(math.atan2(gy, -side * gx))
+
+
+def measured_angles(pts, contacts, dx, dmin, dmax, kmax, margin=12.0):
+    """The D22 angle at each contact point (nan where its drop has one contact point or too few points)."""
+    out = {}
+    for cs in _by_drop(contacts):
+        if len(cs) != 2:
+            for c in cs:
+                out[id(c)] = math.nan
+            continue
+        a, b = sorted(c["p_wall"][0] for c in cs)
+        mid = 0.5 * (a + b)
+        own = [p for p in pts if a - margin * dx < p[0] < b + margin * dx]
+        for c in cs:
+            side = c["side"]
+            band = [p for p in own if dmin <= p[1] <= kmax and side * (p[0] - mid) > 0]
+            if len(own) < 5 or len(band) < 5:
+                out[id(c)] = math.nan
+                continue
+            q, _ = _centred(band, dx)
+            kappa = pratt_signed_curvature(q, side) / dx
+            pts_a = [p for p in own if dmin <= p[1] <= dmax and side * (p[0] - mid) > 0]
+            out[id(c)] = arc_angle(pts_a, side, dx, kappa, dmin, dmax)
+    return [out[id(c)] for c in contacts]
+
+
+def interface_points(x, phase, pairs, dx):
+    """Midpoints of the fluid liquid-gas pairs closer than 1.5 dx."""
+    pts = []
+    for (i, j, rx, ry, r2, W, F) in pairs:
+        if phase[j] in (GAS, LIQUID) and phase[i] != phase[j] and r2 < (1.5 * dx) ** 2:
+            pts.append((x[i][0] - 0.5 * rx, x[i][1] - 0.5 * ry))
+    return pts
+
+
+def measured_angle_force(x, phase, has, gradC, V, contacts, thetas, r_v, sigma, theta_eq, nf):
+    """D20: f_i = F |gradC_i| tau_w / sum_k |gradC_k| V_k over the liquid particles with normals within r_v of
+    p', F = sigma (cos theta_eq - cos theta).  Returns (force per volume, count per particle)."""
+    n = len(gradC)
+    fa = [[0.0, 0.0] for _ in range(n)]
+    count = [0] * n
+    for c, th in zip(contacts, thetas):
+        pw, tau = c["p_wall"], c["tangent"]
+        idx = [i for i in range(nf) if phase[i] == LIQUID and has[i]
+               and (x[i][0] - pw[0]) ** 2 + (x[i][1] - pw[1]) ** 2 < r_v * r_v]
+        F = sigma * (math.cos(math.radians(theta_eq)) - math.cos(math.radians(th))) if math.isfinite(th) else 0.0
+        w = {i: math.hypot(gradC[i][0], gradC[i][1]) for i in idx}
+        norm = sum(w[i] * V[i] for i in idx)
+        for i in idx:
+            count[i] += 1
+            if norm > 0 and F != 0.0:
+                fa[i][0] += F * w[i] / norm * tau[0]
+                fa[i][1] += F * w[i] / norm * tau[1]
+    return fa, count
