@@ -21,7 +21,8 @@ def main(golden, port):
     for case, c in m["cases"].items():
         inp = dict(np.load(Path(golden) / case / "input.npz"))
         contact = None
-        if "triple_points" in c["stages"]:    # upstream golden outputs of the stages the loops do not re-implement
+        if "triple_points" in c["stages"] and not loops.computes_contact(c["scene"]):   # a curved floor: the
+            # golden contact points and typing (on a flat floor the loops compute them from input.npz)
             contact = dict(wall_colour=np.load(Path(golden) / case / "dummy_typing.npz")["wall_colour"].tolist(),
                            triple_points={k: v.tolist() for k, v in
                                           np.load(Path(golden) / case / "triple_points.npz").items()})

@@ -19,7 +19,7 @@ from refsph.stages import STAGE_BY_NAME, STEP
 
 import loop_reference as loops
 
-CONTACT_STAGES = ("boundary_particles", "triple_points", "dummy_typing")   # not re-implemented by the loops
+CONTACT_STAGES = ("boundary_particles", "triple_points", "dummy_typing")   # the loops compute them on a flat floor
 
 
 def _active(case):
@@ -32,7 +32,9 @@ ACTIVE = {c.name: _active(c) for c in CASES}
 STAGE_ORDER = []
 for _order in ACTIVE.values():
     STAGE_ORDER += [s for s in _order if s not in STAGE_ORDER]
-LOOP_CASES = [c.name for c in CASES if loops.covers(c.scene.to_dict())]   # the loops implement Eq. 21 only
+LOOP_CASES = [c.name for c in CASES if loops.covers(c.scene.to_dict())]
+# the cases whose contact-line stages the loops compute themselves (a flat floor); the others read them from golden
+LOOP_CONTACT_CASES = [c for c in LOOP_CASES if loops.computes_contact(CASE_BY_NAME[c].scene.to_dict())]
 D7_ARRAYS = ("other_phase_fraction", "interface_distance")      # the curvature referred to the interface only
 
 
@@ -68,7 +70,7 @@ def loop_port(gold, tmp_path_factory):
 def _loop_inputs(gdir, case, c):
     inp = dict(np.load(Path(gdir) / case / "input.npz"))
     contact = None
-    if "triple_points" in c["stages"]:     # upstream golden outputs of the stages the loops do not re-implement
+    if "triple_points" in c["stages"] and not loops.computes_contact(c["scene"]):   # a curved floor: golden
         contact = dict(wall_colour=np.load(Path(gdir) / case / "dummy_typing.npz")["wall_colour"].tolist(),
                        triple_points={k: v.tolist() for k, v in np.load(Path(gdir) / case / "triple_points.npz").items()})
     return inp, c["scene"], contact
@@ -454,14 +456,24 @@ def test_compare_clear_errors_for_missing_files_arrays_shapes(gold, tmp_path, ca
 
 # ------------------------------------------------------------------------------------------------------------
 def test_loop_reimplementation_passes_compare(gold, loop_port, capsys):
-    """The plain-loop port (tests/loop_reference.py, not importing refsph) reproduces every stage it implements
-    (all but the contact-line detection and typing, whose golden outputs it takes as input) within tolerance."""
+    """The plain-loop port (tests/loop_reference.py with tests/loop_contact.py, not importing refsph) reproduces
+    every stage of every case it covers within tolerance, the contact-line stages included (boundary particles,
+    triple points, dummy typing, Eq. 21 and the measured-angle force) on the flat floors; on the curved floor
+    it takes the contact points and the typing from the golden data, so those three stages are not compared."""
     m = load_manifest(gold)
-    stages = [s for s in STAGE_ORDER if s not in CONTACT_STAGES]
-    assert {"disk-periodic", "sessile-mid", "sessile-adami", "groove-mid", "sessile-paper"} <= set(LOOP_CASES)
-    res = compare(gold, loop_port, stages=stages, cases=LOOP_CASES)
+    assert {"disk-periodic", "sessile-mid", "sessile-adami", "groove-mid", "sessile-paper",
+            "sessile-refsph"} <= set(LOOP_CASES)
+    assert {"sessile-mid", "sessile-adami", "sessile-paper", "sessile-refsph"} <= set(LOOP_CONTACT_CASES)
+    assert "groove-mid" not in LOOP_CONTACT_CASES
+    other = [c for c in LOOP_CASES if c not in LOOP_CONTACT_CASES]
+    res = compare(gold, loop_port, stages=STAGE_ORDER, cases=LOOP_CONTACT_CASES)
+    if other:
+        res += compare(gold, loop_port, stages=[s for s in STAGE_ORDER if s not in CONTACT_STAGES], cases=other)
     print(format_report(res, m))
-    assert len(res) == sum(len([s for s in ACTIVE[c] if s in stages]) for c in LOOP_CASES)
+    assert len(res) == sum(len([s for s in ACTIVE[c] if c in LOOP_CONTACT_CASES or s not in CONTACT_STAGES])
+                           for c in LOOP_CASES)
+    for c in LOOP_CONTACT_CASES:      # the contact-line stages were compared, not skipped
+        assert set(CONTACT_STAGES) | {"adjusting_force"} <= {r.stage for r in res if r.case == c}
     assert all(r.ok for r in res), format_report(res, m)
     for r in res:
         assert r.tol_ratio < 0.05, (r.case, r.stage, r.tol_ratio)    # a margin of at least 20 to the tolerance
@@ -475,11 +487,31 @@ def test_loop_port_with_the_wrong_wall_model_fails_at_the_wall(gold, tmp_path):
     case = "sessile-mid"
     inp, sc, contact = _loop_inputs(gold, case, load_manifest(gold)["cases"][case])
     loops.write_port(loops.run_step(inp, dict(loops.flat_scene(sc), wall_pressure="adami"), contact), tmp_path, case)
-    res = compare(gold, tmp_path, cases=[case], stages=[s for s in STAGE_ORDER if s not in CONTACT_STAGES])
+    res = compare(gold, tmp_path, cases=[case])
     bad = {r.stage: r for r in res if not r.ok}
     assert first_failure(res).stage == "wall_summation" and "missing file" in bad["wall_summation"].message
     assert bad["density"].worst_array == "volume" and bad["density"].worst.startswith("dummy")
     assert "pair_forces" in bad and "pressure" not in bad
+
+
+@pytest.mark.parametrize("case, change, stage, array", [
+    ("sessile-paper", dict(theta_eq_deg=70.0), "dummy_typing", "wall_colour"),
+    ("sessile-refsph", dict(theta_eq_deg=60.5), "adjusting_force", "f_adjust"),
+    ("sessile-paper", dict(adjust_radius=3.1), "adjusting_force", "adjust_count"),
+])
+def test_loop_port_with_a_wrong_contact_line_fails_at_the_contact_line(gold, tmp_path, case, change, stage, array):
+    """The contact-line part of the loop port is checked, not copied: the angle of the desired line off by 10 deg
+    mis-types dummies (Eq. 27); off by 0.5 deg it types the same dummies, but the measured-angle force
+    sigma (cos theta_eq - cos theta) moves (D20); Eq. 21's region r_v = 3.1 h instead of 3 h takes other
+    particles.  Every stage before the named one passes."""
+    inp, sc, contact = _loop_inputs(gold, case, load_manifest(gold)["cases"][case])
+    assert contact is None                      # the loops compute the contact line from the input state
+    loops.write_port(loops.run_step(inp, dict(loops.flat_scene(sc), **change)), tmp_path, case)
+    res = compare(gold, tmp_path, cases=[case])
+    f = first_failure(res)
+    assert f is not None and (f.stage, f.worst_array) == (stage, array), format_report(res)
+    before = res[:[r.stage for r in res].index(stage)]
+    assert all(r.ok for r in before) and {"boundary_particles", "triple_points"} <= {r.stage for r in before}
 
 
 def test_loop_paper_curvature_variant(tmp_path):
