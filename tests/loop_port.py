@@ -3,6 +3,9 @@ in the port layout, so `refsph compare` can be run on it by hand:
 
     refsph golden logs/golden && python -m tests.loop_port logs/golden logs/loop_port
     refsph compare logs/golden logs/loop_port
+
+On the curved floor (groove-mid) the port takes the contact-line stages from the golden data and does not
+write them: compare reports boundary_particles, triple_points and dummy_typing missing there.
 """
 import json
 import sys

@@ -1,9 +1,11 @@
 """An independent, deliberately plain re-implementation of one step's stages, written from the paper's formulas
-(and the README deviations the solver adopts), with Python loops over particles and pairs and the `math`
-module only.  It does not import refsph: it is a "port" in the sense of PORTING.md, reading a golden case's
-input state (plus, for the contact-line stages it does not re-implement, their golden outputs) and writing
-its outputs in the port layout, so that `refsph compare` can check it.  numpy is used only to read and
-write the .npz files.
+(and the deviations of docs/deviations.md the solver adopts), with Python loops over particles and pairs and
+the `math` module only.  It does not import refsph: it is a "port" in the sense of PORTING.md, reading a
+golden case's input state and writing its outputs in the port layout, so that `refsph compare` can check it.
+numpy is used only to read and write the .npz files.  The contact-line stages (boundary particles, triple
+points, dummy typing, Eq. 21 and the measured-angle force of D20/D22) are in tests/loop_contact.py, with
+their formulas; they are computed from the input state on a flat floor.  On a curved floor (the groove case)
+the loops do not re-implement the contact line and take the golden contact points and dummy typing as input.
 
 Formulas (r_ij = r_i - r_j, q = |r_ij|/h, 2D):
   kernel (section 2.2, D3): W = A (exp(-q^2) - e^-9 (10 - q^2)), A = 1/(pi h^2 (1 - 50.5 e^-9)),
@@ -24,6 +26,7 @@ Formulas (r_ij = r_i - r_j, q = |r_ij|/h, 2D):
       (sums over neighbours j with normals; phi = +1 same colour, -1 other)
   D8 (solver default): frac_i = sum_{j other colour} W_ij V_j, d = h erfcinv(2 frac), kappa -> kappa/(1 + kappa d)
   Eq. 9: f^S = -sigma kappa |gradC| n;  Eq. 21: f^a = -delta kappa |gradC| tau_w near each contact point
+      (or D20: F |gradC| tau_w/sum |gradC| V with F = sigma (cos theta_eq - cos theta), tests/loop_contact.py)
   Eqs. 15-17, KDK: dt = min(...);  u^{n+1/2} = u + dt/2 a;  x^{n+1} = x + dt u^{n+1/2};  u^{n+1} = u^{n+1/2} + dt/2 a^{n+1}
 """
 from __future__ import annotations
