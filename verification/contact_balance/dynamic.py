@@ -1,6 +1,6 @@
 """Short dynamic checks: does the balance's static angle predict where a drop goes?
 
-Runs one model (a name of models.MODELS) from a relaxed cap at theta_start with gravity off (the balance's
+Runs one model (a name of models.MODELS) from a cap at theta_start (lattice-sampled, or relaxed with --states) with gravity off (the balance's
 setting) and mu_l = 0.1 Pa s (the fig9 scene's damping, D22), for --steps steps, and writes the drop's angle
 every --every steps: the circle fit of the interface points 3 dx and more above the wall (g = 0: the drop is a
 circular arc; `refsph.contact.measure.contact_angle_circle_fit`) and the cap angle from the liquid's area and
@@ -40,9 +40,9 @@ def drop_angles(sim):
 
 
 def run(model, theta_eq, theta_start, nx=50, hf=1.5, steps=4000, every=100, shift=0.25, mu_l=0.1, out=None,
-        log=print):
+        log=print, states="lattice"):
     sc = cap_scene(nx, hf, theta_eq_deg=theta_eq, mu_l=mu_l, t_end=1.0)
-    cap = get_cap(sc, "flat", theta_start, shift, "relaxed")
+    cap = get_cap(sc, "flat", theta_start, shift, states)
     sim = build_model(model, sc, (cap.positions, cap.phase, cap.walls), MODELS)
     rows = []
     t0 = time.time()
@@ -75,11 +75,14 @@ def main(argv=None):
     p.add_argument("--steps", type=int, default=4000)
     p.add_argument("--every", type=int, default=100)
     p.add_argument("--mu-l", type=float, default=0.1)
+    p.add_argument("--states", choices=("lattice", "relaxed"), default="lattice",
+                   help="initial cap: lattice-sampled (seconds) or relaxed (minutes, cached)")
     p.add_argument("--out", default=None, help="CSV (default logs/contact_balance/dynamic_<model>_<eq>_<start>.csv)")
     a = p.parse_args(argv)
     out = a.out or str(ROOT / "logs" / "contact_balance" /
                        f"dynamic_{a.model}_{a.nx}_{a.theta_eq:g}_{a.start:g}.csv")
-    c, k, _ = run(a.model, a.theta_eq, a.start, a.nx, a.h, a.steps, a.every, mu_l=a.mu_l, out=out)
+    c, k, _ = run(a.model, a.theta_eq, a.start, a.nx, a.h, a.steps, a.every, mu_l=a.mu_l, out=out,
+                   states=a.states)
     print(f"FINAL {a.model} nx {a.nx} theta_eq {a.theta_eq:g} start {a.start:g}: last 20% circle {c:.2f} "
           f"cap {k:.2f} deg ({out})")
 
