@@ -213,12 +213,12 @@ class WallNormal(Model):
     """The wall adhesion condition of CSF (Brackbill, Kothe & Zemach 1992; SPHinXsys SurfaceNormWithWall, 4C's
     triple-point normal), beyond the paper (`refsph.contact.wall_normal`): near the floor each interface particle's
     normal is blended towards n* = t sin(theta) + n_w cos(theta) (theta_eq for the liquid, pi - theta_eq for the
-    gas), weight 1 below `inner` h from the floor, 0 above `outer` h; the curvature is taken of the blended
-    normals, Eq. 9 is as printed.  No dummy typing, no triple points, no adjusting force: nothing in it is discontinuous."""
+    gas), weight 1 below `inner` h from the floor, 0 above `outer` h; the curvature and Eq. 9 use the blended
+    normals.  No dummy typing, no triple points, no adjusting force: nothing in it is discontinuous."""
     kind: ClassVar[str] = "wall-normal"
     slot: ClassVar[str] = "contact"
     types_dummies: ClassVar[bool] = False
-    equation: ClassVar[str] = "Brackbill 1992 wall adhesion (Eqs. 11, 13 with blended normals, Eq. 9)"
+    equation: ClassVar[str] = "Brackbill 1992 wall adhesion (Eqs. 11, 13, 9 with blended normals)"
     inner: float = _f(1.5, "h", "below this distance from the floor the normal is n* (the blend's lower edge)",
                       lo=0.0, hi=6.0)
     outer: float = _f(3.0, "h", "above this distance the colour-gradient normal is kept (the blend's upper edge)",

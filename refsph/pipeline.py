@@ -433,6 +433,17 @@ def run_wall_normal(sim, ev):
     ev.out["wall_normal"] = dict(normals=ev.normals, weight=_spread(w, b.nodes, sim.n))
 
 
+def run_surface_tension_blended(sim, ev):
+    """Eq. 9 along the blended normals: f^S_i = -sigma kappa_i |grad C_i| n_i, n_i the wall-normal stage's (the
+    field whose divergence kappa is); dummies carry no force."""
+    from .contact.wall_normal import blended_surface_tension_force
+    b = ev.band
+    fs = blended_surface_tension_force(b.kappa, b.gradC, b.normals, sim.scene.sigma, b.has)
+    fs[b.dummy] = 0.0
+    ev.f_surface = _spread(fs, b.nodes, sim.n)
+    ev.out["surface_tension"] = dict(f_tension=ev.f_surface)
+
+
 def _adjust_inputs(sim, ev):
     nf = sim.nf
     liq = np.zeros(sim.n, bool)
@@ -565,7 +576,7 @@ def evaluation_stages(scene, has_walls: bool) -> tuple:
         if wall_normal:
             st.append(_eval_stage("wall_normal", run_wall_normal))
         st += [_eval_stage("curvature", curv, at_interface=m.numerics.interface_curvature),
-               _eval_stage("surface_tension", run_surface_tension)]
+               _eval_stage("surface_tension", run_surface_tension_blended if wall_normal else run_surface_tension)]
         if has_walls and scene.typed_contact and m.contact.adjust is not None:
             adj = m.contact.adjust
             if isinstance(adj, Eq21):

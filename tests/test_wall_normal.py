@@ -6,7 +6,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from refsph.contact.wall_normal import (blend_normals, blend_weight, target_normals,
+from refsph.contact.wall_normal import (blend_normals, blend_weight, blended_surface_tension_force, target_normals,
                                         wall_frame)
 
 
@@ -114,18 +114,12 @@ def test_correction_vanishes_against_a_tilted_wall():
     assert not np.allclose(out, [n_l])
 
 
-def test_surface_tension_is_eq9_as_printed_with_the_blended_curvature():
-    """Eq. 9 with the wall-normal model: f_i = -sigma kappa_i grad C_i on every fluid particle with a normal
-    (kappa from the blended normals, the force along grad C), zero on dummies; and the blend changes kappa."""
-    sim, ev = _frozen("wall_normal")
-    _, e0 = _frozen("wall_normal", ["contact.inner=0.0", "contact.outer=1e-6"])
-    fluid = np.arange(sim.n) < sim.nf
-    has = ev.has_normal & fluid
-    expect = -sim.scene.sigma * ev.curvature[:, None] * ev.grad_c
-    scale = np.abs(expect[has]).max()
-    assert np.allclose(ev.f_surface[has], expect[has], rtol=1e-12, atol=1e-12 * scale)
-    assert not np.any(ev.f_surface[~fluid])
-    assert np.abs(ev.curvature[has] - e0.curvature[has]).max() > 1e-2 * np.abs(e0.curvature[has]).max()
+def test_blended_force_direction_and_no_normal_rows():
+    k = np.array([2.0, 2.0, 0.0])
+    g = np.array([[3.0, 4.0], [0.0, 2.0], [1.0, 0.0]])
+    n = np.array([[1.0, 0.0], [0.0, 1.0], [1.0, 0.0]])
+    f = blended_surface_tension_force(k, g, n, 0.5, np.array([True, True, False]))
+    assert np.allclose(f, [[-5.0, 0.0], [0.0, -2.0], [0.0, 0.0]])
 
 
 # ------------------------------------------------------------------------------------------------------------
@@ -176,3 +170,14 @@ def test_cap_young_force_has_the_sign_of_cos_theta_eq_minus_cos_theta(theta_eq):
 def test_left_and_right_halves_mirror_on_a_centred_cap():
     r = _cap_force(90.0, 96.0, shift=0.0)
     assert abs(r[1]["F"] - r[-1]["F"]) < 1e-9 * abs(r[1]["F"])
+
+
+def test_drop_spreads_to_theta_eq_and_not_into_a_film():
+    """Dynamic: a 50x25 cap released at 90 deg on a theta_eq = 60 floor (g = 0, mu_l = 0.1 Pa s) is within 3 deg
+    of 60 after 8000 steps (17 ms; 61.5 deg measured).  The frozen-state balance alone does not catch a drop that
+    keeps spreading: Eq. 9 as printed with the blended curvature passed it and was at 50.5 deg here, on its way
+    to a film (docs/deviations.md D35)."""
+    from verification.contact_balance.dynamic import run
+    circle, _, rows = run("wall_normal", 60.0, 90.0, nx=50, steps=8000, every=4000, log=lambda *a: None)
+    assert rows[-1]["step"] == 8000
+    assert abs(rows[-1]["circle_deg"] - 60.0) < 3.0, rows[-1]

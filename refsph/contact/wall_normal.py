@@ -1,7 +1,6 @@
 """Wall-normal contact-angle condition (beyond the paper): the colour-gradient normals near the wall are blended
-towards the normal an interface at theta_eq would have there, and the curvature (Eq. 13 / D9, D8) is computed from
-the blended normals; Eq. 9 stays as printed, f = -sigma kappa grad C (Brackbill's condition changes only the normal
-the curvature is taken of).  No dummy typing, no triple points, no Eq. 21.
+towards the normal an interface at theta_eq would have there, and the curvature (Eq. 13 / D8) and Eq. 9 are
+computed from the blended normals.  No dummy typing, no triple points, no Eq. 21.
 
 This is the wall adhesion condition of the CSF model (Brackbill, Kothe & Zemach 1992, J. Comput. Phys. 100,
 335, Eq. 49: n_wall = n_w cos theta_eq + t_w sin theta_eq), in the form SPH codes use it (SPHinXsys
@@ -17,9 +16,7 @@ theta, the liquid's outward normal is (sin theta, cos theta) and the gas's (-sin
 exactly n*_i at theta = theta_eq, so the correction vanishes on an interface already at theta_eq (tested).  The
 curvature of the blended field integrates (in the continuum) to the turn from the interface above the band to
 n* at the wall, so the net force of Eq. 9 on a drop's half is the free arc's part plus sigma (cos theta_eq -
-cos theta): zero at theta_eq and a continuous function of the positions.  Eq. 9 along the blended normal instead
-of along grad C (f = -sigma kappa |grad C| n_blended) was measured worse by the force balance and removed
-(docs/deviations.md D35).
+cos theta): zero at theta_eq and a continuous function of the positions.
 
 Where n_i is (nearly) parallel to n_w (a film at 0 or 180 deg, the top of a thin drop) t_i is undefined; the
 factor g_i fades the correction out as |n_i - (n_i . n_w) n_w| falls below s_min (default sin 10 deg), so that
@@ -95,3 +92,13 @@ def blend_normals(normals, has_normal, is_liquid, wall_distance, wall_normal, th
     out = np.where(has[:, None], n, 0.0)
     out[ok] = m[ok] / mag[ok, None]
     return out, w
+
+
+def blended_surface_tension_force(kappa, grad_c, normals, sigma: float, has_normal):
+    """Eq. (9) with the blended normals: f_i = -sigma kappa_i |gradC_i| n_i (force per volume, N/m^3).  The
+    magnitude of the colour gradient is Eq. 12's; its direction is the blended normal's, the field whose
+    divergence kappa is (so that the force of a band telescopes to sigma times the turn of n)."""
+    mag = np.sqrt(grad_c[:, 0] ** 2 + grad_c[:, 1] ** 2)
+    f = (-sigma * kappa * mag)[:, None] * normals
+    f[~np.asarray(has_normal, bool)] = 0.0
+    return f
