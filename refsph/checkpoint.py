@@ -272,7 +272,7 @@ def _check_arrays(arrays: dict, meta: dict, where: str):
             bad("young_integral", f"has shape {a.shape}, expected a 1-D finite float array")
 
 
-def restore_simulation(arrays: dict, meta: dict, where: str = "checkpoint", threads: int = 1):
+def restore_simulation(arrays: dict, meta: dict, where: str = "checkpoint"):
     """A Simulation in exactly the saved state (the inverse of `simulation_state`)."""
     from .scene import Scene, SceneError
     from .simulation import Simulation
@@ -282,7 +282,7 @@ def restore_simulation(arrays: dict, meta: dict, where: str = "checkpoint", thre
         check_scene(scene)
     except (SceneError, TypeError) as e:
         raise CheckpointError(f"{where}: its scene is not valid for this refsph ({e})") from None
-    sim = Simulation(scene, threads=threads)
+    sim = Simulation(scene)
     if (sim.nf, sim.nw) != (meta["nf"], meta["nw"]):
         raise CheckpointError(f"{where}: its scene builds {sim.nf} fluid + {sim.nw} dummy particles, the "
                               f"checkpoint holds {meta['nf']} + {meta['nw']}")
@@ -316,10 +316,10 @@ def restore_simulation(arrays: dict, meta: dict, where: str = "checkpoint", thre
     return sim
 
 
-def load_checkpoint(path, threads: int = 1):
-    """(Simulation restored from `path`, the run loop state saved with it); `threads` as in Simulation."""
+def load_checkpoint(path):
+    """(Simulation restored from `path`, the run loop state saved with it)."""
     arrays, meta = read_checkpoint(path)
-    sim = restore_simulation(arrays, meta, f"checkpoint {str(path)!r}", threads)
+    sim = restore_simulation(arrays, meta, f"checkpoint {str(path)!r}")
     return sim, meta.get("run", {})
 
 

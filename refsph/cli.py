@@ -104,9 +104,6 @@ def main(argv=None):
     r.add_argument("--resume", metavar="CHECKPOINT",
                    help="continue the run saved in CHECKPOINT (its scene; bit for bit the uninterrupted run); "
                         "default --out: the checkpoint's folder, default end: the saved run's")
-    r.add_argument("--threads", type=int, default=1, metavar="N",
-                   help="split the pair work over N threads (a run setting: the results do not depend on it; "
-                        "default 1)")
     sub.add_parser("scenes", help="list the built-in scenes and the scene fields")
     sub.add_parser("presets", help="show the method presets (paper, refsph) and what each resolves to")
     sp = sub.add_parser("stages", help="the stage list of a step for a scene (the one the solver runs), as text or "
@@ -247,7 +244,7 @@ def _run_command(a) -> int:
             preflight.check_scene(scene)
         if a.t_end is not None and not 0 < a.t_end < float("inf"):
             raise SceneError(f"--t-end {a.t_end}: must be > 0 s and finite")
-        for opt, v, lo in (("--steps", a.steps, 1), ("--log-every", a.log_every, 1), ("--threads", a.threads, 1),
+        for opt, v, lo in (("--steps", a.steps, 1), ("--log-every", a.log_every, 1),
                            ("--checkpoint-every", a.checkpoint_every, 0)):
             if v is not None and v < lo:
                 extra = " (0: only on SIGINT, SIGTERM or SIGHUP)" if opt == "--checkpoint-every" else ""
@@ -267,7 +264,7 @@ def _run_command(a) -> int:
         from .run import run
         res = run(None if a.resume else scene, out, t_end=a.t_end, steps=a.steps, record=not a.no_record,
                   log_every=a.log_every, progress=not a.quiet, checkpoint_every=a.checkpoint_every, stages=stages,
-                  resume=a.resume, out_option=label, threads=a.threads)
+                  resume=a.resume, out_option=label)
     except (SceneError, CheckpointError) as e:
         print(f"refsph: error: {e}", file=sys.stderr)
         return 2

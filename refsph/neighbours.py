@@ -150,22 +150,5 @@ class PairIndex:
     def sum_j(self, w):
         return np.bincount(self.j, w, self.n)
 
-    def block(self, a: int, b: int):
-        """The gathers of the pairs [a, b) (one block of `refsph.parallel.PairBlocks`); all pairs: self."""
-        return self if (a, b) == (0, len(self.i)) else PairBlock(self.i[a:b], self.j[a:b])
-
     def subset(self, mask_or_index, fast: bool = False) -> "PairIndex":
         return PairIndex(self.i[mask_or_index], self.j[mask_or_index], self.n, fast)
-
-
-class PairBlock:
-    """A contiguous block of a pair list: its gathers v[i], v[j] only (the per-pair work of one thread)."""
-
-    def __init__(self, i, j):
-        self.i, self.j = i, j
-
-    def gather_i(self, v):
-        return np.take(v, self.i)
-
-    def gather_j(self, v):
-        return np.take(v, self.j)

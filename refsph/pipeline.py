@@ -499,46 +499,28 @@ def _finish_adjust(sim, ev, fa, members, extra):
                                      f_surface=ev.f_surface, **extra)
 
 
-def _block_override(override, a, b):
-    """The part of a (sorted pair indices, values) override that falls in the pairs [a, b), indices from a."""
-    if override is None:
-        return None
-    idx, val = override
-    s0, s1 = np.searchsorted(idx, (a, b))
-    return idx[s0:s1] - a, val[s0:s1]
-
-
 def run_pair_forces(sim, ev, viscous):
     """Eqs. 7-8: pressure and viscous pair forces, one scatter (action = -reaction):
     g_ij = -(P_i V_i^2 + P_j V_j^2) F_ij r_ij + mu_ij (V_i^2 + V_j^2) F_ij/(r^2 + eta^2) r^2 u_ij."""
     pg = ev.pairs
     pi = pg.index
     V2 = ev.volume * ev.volume
-    PV2 = ev.pressure * V2
-    uall = _velocities(sim, ev) if viscous else None
-    eta2 = sim.scene.method.numerics.viscosity_eta2 * sim.h ** 2
-
-    def forces(a, b):                       # the pairs [a, b) (a block of sim.blocks)
-        pb, F, rx, ry = pi.block(a, b), pg.F[a:b], pg.rx[a:b], pg.ry[a:b]
-        sp = pressure_pair_coefficient(pb, F, PV2, _block_override(ev.p_override, a, b))  # Eq. 7: g_ij = -s r_ij
-        if not viscous:
-            return sp, -sp * rx, -sp * ry
-        dux, duy = pair_velocity_difference(pb, uall, _block_override(ev.u_override, a, b))   # Eq. 8: g_ij = v u_ij
-        vp = viscous_pair_coefficient(pb, F, pg.r2[a:b], sim.mu_ij[a:b], V2, eta2)
+    sp = pressure_pair_coefficient(pi, pg.F, ev.pressure * V2, ev.p_override)    # Eq. 7: g_ij = -s r_ij
+    out = dict(pressure_coefficient=sp)
+    if viscous:                                                         # Eq. 8: g_ij = v u_ij
+        dux, duy = pair_velocity_difference(pi, _velocities(sim, ev), ev.u_override)
+        vp = viscous_pair_coefficient(pi, pg.F, pg.r2, sim.mu_ij, V2,
+                                      sim.scene.method.numerics.viscosity_eta2 * sim.h ** 2)
         gx, gy = dux, duy                                               # in place: u_ij is not kept
         gx *= vp
-        t = sp * rx
+        t = sp * pg.rx
         gx -= t
         gy *= vp
-        np.multiply(sp, ry, out=t)
+        np.multiply(sp, pg.ry, out=t)
         gy -= t
-        return sp, gx, gy, vp
-
-    res = sim.blocks.map(forces, len(pi), 4 if viscous else 3)
-    sp, gx, gy = res[:3]
-    out = dict(pressure_coefficient=sp)
-    if viscous:
-        out["viscous_coefficient"] = res[3]
+        out["viscous_coefficient"] = vp
+    else:
+        gx, gy = -sp * pg.rx, -sp * pg.ry
     ev.f_pair = scatter_pair_forces(pi, gx, gy)
     out["f_pair"] = ev.f_pair[:sim.nf]
     ev.out["pair_forces"] = out

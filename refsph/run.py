@@ -53,8 +53,7 @@ def _angle(v):
 
 def run(scene: Scene, out_dir: str | Path, t_end: float | None = None, steps: int | None = None,
         record: bool = True, log_every: int | None = None, stages=None, progress: bool = True,
-        observers=(), checkpoint_every: int | None = None, resume=None, out_option: str = "--out",
-        threads: int = 1) -> dict:
+        observers=(), checkpoint_every: int | None = None, resume=None, out_option: str = "--out") -> dict:
     """Run `scene` (or, with `resume`, the run saved in that checkpoint file) to t_end / `steps`.
     checkpoint_every: write out_dir/checkpoint.npz every N steps and at the end of a completed run (None: about
     10% of the run, see refsph.checkpoint; 0: only on SIGINT, SIGTERM or SIGHUP).
@@ -65,13 +64,13 @@ def run(scene: Scene, out_dir: str | Path, t_end: float | None = None, steps: in
     checkpoint, summary and state (status 'interrupted', `signal` in the summary).  The final state is checked
     (Simulation.check_invariants) whatever check_every is.  A failing write (checkpoint, state, summary) is
     listed in summary['write_errors']; a recording whose writer failed is marked in summary['recording'] and
-    the run goes on without it.  threads: the pair work split over that many threads (refsph.parallel)."""
+    the run goes on without it."""
     from . import preflight
     out = Path(out_dir)
     resumed = None
     if resume is not None:
         from .checkpoint import load_checkpoint
-        sim, resumed = load_checkpoint(resume, threads)          # checks the checkpoint's scene (preflight) before building
+        sim, resumed = load_checkpoint(resume)          # checks the checkpoint's scene (preflight) before building
         scene = sim.scene
         if t_end is None and steps is None:
             t_end, steps = resumed.get("t_end"), resumed.get("max_steps")
@@ -90,7 +89,7 @@ def run(scene: Scene, out_dir: str | Path, t_end: float | None = None, steps: in
         preflight.check_scene(scene)
         nf, nw = preflight.estimate_particles(scene)
         preflight.check_output_dir(out, out_option, preflight.expected_output_bytes(nf, nw, 201, record))
-        sim = Simulation(scene, threads=threads)
+        sim = Simulation(scene)
     t_end = scene.t_end if t_end is None else t_end
     max_steps = steps if steps is not None else (scene.max_steps or None)
     from .checkpoint import default_checkpoint_every, save_checkpoint

@@ -15,7 +15,6 @@ from .fluid import tait_internal_energy, harmonic_mean_viscosity, reference_dens
 from .kernel import SUPPORT, kernel, kernel_pair_values, lattice_kernel_sum
 from ._perf import tune_malloc
 from .neighbours import PairIndex, VerletList, row_norm2, spatial_order
-from .parallel import PairBlocks
 from .scene import Scene
 from .scenes import build
 from .timestep import select_time_step, time_step_criteria
@@ -108,12 +107,10 @@ def _finite_sum(a) -> bool:
 class Simulation:
     """State + walls + neighbour list for one Scene; `step()` runs the stage list once."""
 
-    def __init__(self, scene: Scene, particles=None, threads: int = 1):
+    def __init__(self, scene: Scene, particles=None):
         """`particles` = (fluid positions, fluid phases, Walls or None) replaces the scene builder's lattice
-        (e.g. a disk instead of the square lump); None builds them from the scene.  `threads`: the pair work
-        split over that many threads (`refsph.parallel`; a run setting, the results do not depend on it)."""
+        (e.g. a disk instead of the square lump); None builds them from the scene."""
         self.scene = s = scene
-        self.blocks = PairBlocks(threads)
         num = s.method.numerics
         tune_malloc()
         pos_f, phase_f, walls = build(s) if particles is None else particles
@@ -320,24 +317,16 @@ class Simulation:
             self.resort_pending = True
         pl, pi = self.verlet.pairs, self.pair_index
         xs, ys = np.ascontiguousarray(xall[:, 0]), np.ascontiguousarray(xall[:, 1])
-
-        def geometry(a, b):                      # the pairs [a, b): r_ij, |r_ij|^2, W_ij, F_ij
-            pb = pi.block(a, b)
-            rx = pb.gather_i(xs)
-            rx -= pb.gather_j(xs)
-            ry = pb.gather_i(ys)
-            ry -= pb.gather_j(ys)
-            if pl.shift is not None:
-                s0, s1 = np.searchsorted(pl.shifted, (a, b))
-                k = pl.shifted[s0:s1] - a
-                rx[k] += pl.shift[s0:s1, 0]
-                ry[k] += pl.shift[s0:s1, 1]
-            r2 = rx * rx
-            r2 += ry * ry
-            W, F = kernel_pair_values(r2, self.h)
-            return rx, ry, r2, W, F
-
-        rx, ry, r2, W, F = self.blocks.map(geometry, len(pi), 5)
+        rx = pi.gather_i(xs)
+        rx -= pi.gather_j(xs)
+        ry = pi.gather_i(ys)
+        ry -= pi.gather_j(ys)
+        if pl.shift is not None:
+            rx[pl.shifted] += pl.shift[:, 0]
+            ry[pl.shifted] += pl.shift[:, 1]
+        r2 = rx * rx
+        r2 += ry * ry
+        W, F = kernel_pair_values(r2, self.h)
         return PairGeometry(pi, rx, ry, r2, W, F)
 
     # ------------------------------------------------------------------------------------------------
