@@ -40,10 +40,10 @@ def drop_angles(sim):
 
 
 def run(model, theta_eq, theta_start, nx=50, hf=1.5, steps=4000, every=100, shift=0.25, mu_l=0.1, out=None,
-        log=print, states="lattice"):
+        log=print, states="lattice", extra=()):
     sc = cap_scene(nx, hf, theta_eq_deg=theta_eq, mu_l=mu_l, t_end=1.0)
     cap = get_cap(sc, "flat", theta_start, shift, states)
-    sim = build_model(model, sc, (cap.positions, cap.phase, cap.walls), MODELS)
+    sim = build_model(model, sc, (cap.positions, cap.phase, cap.walls), MODELS, extra)
     rows = []
     t0 = time.time()
     for k in range(steps + 1):
@@ -75,6 +75,7 @@ def main(argv=None):
     p.add_argument("--steps", type=int, default=4000)
     p.add_argument("--every", type=int, default=100)
     p.add_argument("--mu-l", type=float, default=0.1)
+    p.add_argument("--set", action="append", default=[], help="extra scene override FIELD=VALUE (repeatable)")
     p.add_argument("--states", choices=("lattice", "relaxed"), default="lattice",
                    help="initial cap: lattice-sampled (seconds) or relaxed (minutes, cached)")
     p.add_argument("--out", default=None, help="CSV (default logs/contact_balance/dynamic_<model>_<eq>_<start>.csv)")
@@ -82,7 +83,7 @@ def main(argv=None):
     out = a.out or str(ROOT / "logs" / "contact_balance" /
                        f"dynamic_{a.model}_{a.nx}_{a.theta_eq:g}_{a.start:g}.csv")
     c, k, _ = run(a.model, a.theta_eq, a.start, a.nx, a.h, a.steps, a.every, mu_l=a.mu_l, out=out,
-                   states=a.states)
+                   states=a.states, extra=a.set)
     print(f"FINAL {a.model} nx {a.nx} theta_eq {a.theta_eq:g} start {a.start:g}: last 20% circle {c:.2f} "
           f"cap {k:.2f} deg ({out})")
 
