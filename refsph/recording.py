@@ -443,7 +443,7 @@ class Recorder(FrameLog):
         import rerun as rr
         super().__init__(sim, log_every, stages)
         self.rr = rr
-        self.path, self.failed = str(path), None      # failed: why the writer stopped (the run goes on without it)
+        self.path, self.failed = str(path), None      # failed: why the writer stopped (the run stops)
         self._rows, self._now, self._rerun_time = {}, (0, 0.0), None
         self.rec = rr.RecordingStream("refsph", recording_id=recording_id or
                                       f"refsph-{sim.scene.name}-{uuid.uuid4().hex[:12]}")
@@ -496,8 +496,6 @@ class Recorder(FrameLog):
     def _fail(self, e):
         self.failed = f"writer failed at step {self._now[0]}: {type(e).__name__}: {e}"
         self._rows.clear()
-        print(f"refsph: warning: recording {self.path}: {self.failed}; recording stopped, the run goes on "
-              f"(checkpoint, summary and state are still written)", file=sys.stderr, flush=True)
         # no disconnect and no shutdown flush at exit: both wait without a bound for a writer that died; the dead
         # stream is kept referenced so that dropping it cannot wait either
         _ABANDONED.append(self.rec)

@@ -63,8 +63,8 @@ def run(scene: Scene, out_dir: str | Path, t_end: float | None = None, steps: in
     for the run (.refsph.lock).  SIGINT, SIGTERM and SIGHUP end the run after the current step with a
     checkpoint, summary and state (status 'interrupted', `signal` in the summary).  The final state is checked
     (Simulation.check_invariants) whatever check_every is.  A failing write (checkpoint, state, summary) is
-    listed in summary['write_errors']; a recording whose writer failed is marked in summary['recording'] and
-    the run goes on without it."""
+    listed in summary['write_errors']; a recording whose writer failed stops the run at once (status
+    'error', summary['recording'] says why) with a checkpoint of that step, so nothing is lost."""
     from . import preflight
     out = Path(out_dir)
     resumed = None
@@ -183,6 +183,10 @@ def _run_locked(scene, sim, out, t_end, max_steps, record, log_every, stages, pr
                     check_energy(sim, budget)
                 if rec is not None:
                     rec.log_step()
+                    if rec.failed:         # a write failure stops the run: never a finished run over a lost recording
+                        status, reason = "error", (f"recording {out / rec_name}: {rec.failed}; the run stopped "
+                                                   f"(checkpoint.npz holds this step: resume with --resume)")
+                        break
                 for ob in observers:
                     ob(sim)
                 if checkpoint_every and sim.step_count % checkpoint_every == 0:
@@ -209,7 +213,7 @@ def _run_locked(scene, sim, out, t_end, max_steps, record, log_every, stages, pr
                           f"{rate:.0f} steps/s  KE = {ke['liquid'] + ke['gas']:.3e} J/m", flush=True)
                     last_print = now
             got["closing"] = True
-            if status in ("completed", "interrupted"):
+            if status in ("completed", "interrupted") or (rec is not None and rec.failed):
                 sim.check_invariants()     # the final state, whatever check_every is
         except InstabilityError as e:
             status, reason = "unstable", str(e)
@@ -221,8 +225,9 @@ def _run_locked(scene, sim, out, t_end, max_steps, record, log_every, stages, pr
         if status == "completed" and reason is None:
             reached_t = not sim.time < t_end * (1 - 1e-12)
             reason = "reached t_end" if reached_t else "reached the step count"
-        if status == "interrupted" or (status == "completed" and checkpoint_every
-                                       and sim.step_count % checkpoint_every):
+        rec_failed = rec is not None and rec.failed is not None
+        if status == "interrupted" or rec_failed or (status == "completed" and checkpoint_every
+                                                     and sim.step_count % checkpoint_every):
             try:               # the final state too, so a finished run can be extended (--resume, --t-end)
                 save_checkpoint(ckpt_path, sim, dict(t_end=t_end, max_steps=max_steps, limiting_dt_counts=crit_count,
                                                      wall_time=wall0 + time.perf_counter() - t0,

@@ -79,27 +79,33 @@ def _limited(limit):
     return pre
 
 
-def test_full_disk_under_the_recorder_keeps_checkpoint_summary_and_state(tmp_path):
+def test_full_disk_under_the_recorder_stops_the_run_and_keeps_checkpoint_summary_and_state(tmp_path):
     """A file-size limit above the checkpoint but below the recording: the recorder's writer dies mid-run; the
-    run notices at the next flush, says so, goes on, and writes a complete checkpoint, state and summary
-    (which marks the recording as failed); exit 1 with the reason, no traceback."""
+    run notices at the next flush and stops at once (status error, never a completed run over a lost
+    recording), with one line naming run.rrd and the cause; the checkpoint of the step it stopped at, the
+    state and the summary are written and the run resumes from that checkpoint; exit 1, no traceback."""
     out = tmp_path / "full"
     p = cli("run", "sessile", *TINY, "--steps", "40", "--log-every", "1", "--checkpoint-every", "10", "--quiet",
             "--out", str(out), preexec_fn=_limited(400_000))
     _, err = p.communicate(timeout=300)
     assert p.returncode == 1, err
     assert "Traceback" not in err
-    assert "recording" in err and "writer failed at step" in err and "the run goes on" in err
+    mine = [ln for ln in err.splitlines() if ln.startswith("refsph:")]
+    assert len(mine) == 1 and "run.rrd" in mine[0] and "writer failed at step" in mine[0], err
     s = json.loads((out / "summary.json").read_text())
-    assert s["status"] == "completed" and s["steps"] == 40
+    assert s["status"] == "error" and "the run stopped" in s["reason"] and 0 < s["steps"] < 40
     # rerun either reports the dead writer at the flush or the flush times out (a race inside rerun)
     assert s["recording"]["status"] == "failed"
     assert "File-writer" in s["recording"]["error"] or "timed out" in s["recording"]["error"]
     failed_at = int(s["recording"]["error"].split("step ")[1].split(":")[0])
-    assert 0 < failed_at < 40                                 # detected during the run, not at the end
+    assert failed_at == s["steps"]                            # stopped at the step the failure was seen
     sim, _ = load_checkpoint(out / "checkpoint.npz")
-    assert sim.step_count == 40
+    assert sim.step_count == s["steps"]
     assert len(np.load(out / "state.npz")["positions"]) == s["n_fluid"] + s["n_dummy"]
+    # nothing lost: the run goes on from that checkpoint (without a recording here) to the 40 steps asked
+    assert main(["run", "--resume", str(out / "checkpoint.npz"), "--steps", "40", "--no-record",
+                 "--quiet"]) == 0
+    assert json.loads((out / "summary.json").read_text())["steps"] == 40
 
 
 def test_failing_final_state_write_leaves_no_truncated_file(tmp_path, monkeypatch, capsys):
