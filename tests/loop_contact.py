@@ -37,6 +37,7 @@ a LEFT one (side -1) on its +x side; tau_w = side (1, 0) points from the liquid 
 """
 from __future__ import annotations
 
+import bisect
 import math
 
 GAS, LIQUID = 0, 1
@@ -88,49 +89,10 @@ def _merge_bridged(runs, bridge, gap):
     return runs
 
 
-def _lowest(x, phase, cand, dx, side, layer=1.5, widen=2.5, lookback=2.0):
-    """l and g of one contact point among the candidate interface particles (-1: none)."""
-    def pick(ph, largest, bound=None):
-        for depth in (layer, widen):
-            best = -1
-            for i in range(len(x)):
-                if not cand[i] or phase[i] != ph or not x[i][1] < depth * dx:
-                    continue
-                s = side * x[i][0]
-                if bound is not None and not s >= bound:
-                    continue
-                if best < 0 or (s > side * x[best][0] if largest else s < side * x[best][0]):
-                    best = i
-            if best >= 0:
-                return best
-        return -1
-    l = pick(LIQUID, True)
-    if l < 0:
-        return -1, -1
-    return l, pick(GAS, False, side * x[l][0] - lookback * dx)
-
-
 def triple_points(x, phase, is_int, dx, layer=1.5, widen=2.5, gap=2.5):
     """Contact points on the floor y = 0 (fluid positions x^n): a list of dicts side, drop, l, g, p, p_wall,
     tangent, normal, left to right; contact points without l are left out."""
-    first = [x[i][0] for i in range(len(x)) if phase[i] == LIQUID and x[i][1] < layer * dx]
-    if not first:
-        return []
-    bridge = [x[i][0] for i in range(len(x)) if phase[i] == LIQUID and x[i][1] < widen * dx]
-    runs = _merge_bridged(_runs(first, gap * dx), bridge, gap * dx)
-    out = []
-    for r, (lo, hi) in enumerate(runs):
-        for side, end in ((LEFT, lo), (RIGHT, hi)):
-            cand = [is_int[i] and (phase[i] == GAS or (lo - 0.5 * gap * dx <= x[i][0] <= hi + 0.5 * gap * dx
-                                                        and side * (x[i][0] - end) >= -gap * dx))
-                    for i in range(len(x))]
-            l, g = _lowest(x, phase, cand, dx, side, layer, widen)
-            if l < 0:
-                continue
-            p = list(x[l]) if g < 0 else [0.5 * (x[l][0] + x[g][0]), 0.5 * (x[l][1] + x[g][1])]
-            out.append(dict(side=side, drop=r, l=l, g=g, p=p, p_wall=[p[0], 0.0], tangent=[float(side), 0.0],
-                            normal=[0.0, 1.0]))
-    return out
+    return _triple_points_in(x, phase, is_int, dx, [p[1] for p in x], [p[0] for p in x], layer, widen, gap, None)
 
 
 def _by_drop(contacts):
@@ -352,3 +314,273 @@ def measured_angle_force(x, phase, has, gradC, V, contacts, thetas, r_v, sigma, 
                 fa[i][0] += F * w[i] / norm * tau[0]
                 fa[i][1] += F * w[i] / norm * tau[1]
     return fa, count
+
+
+# ---------------------------------------------------------------------------------------------------------------
+# the curved floor (section 4.3, Eqs. 28-30) and its contact line
+def _linspace(a, b, m):
+    """m points from a to b: k (b - a)/(m - 1) + a, the last one b (the rounding of numpy.linspace)."""
+    step = (b - a) / (m - 1)
+    out = [k * step + a for k in range(m)]
+    out[-1] = b
+    return out
+
+
+def _interp(v, xp, fp):
+    """Piecewise-linear interpolation of fp(xp) at v (xp increasing; the end values beyond the ends)."""
+    if v <= xp[0]:
+        return fp[0]
+    if v >= xp[-1]:
+        return fp[-1]
+    j = bisect.bisect_right(xp, v) - 1
+    if v == xp[j]:
+        return fp[j]
+    return (fp[j + 1] - fp[j]) / (xp[j + 1] - xp[j]) * (v - xp[j]) + fp[j]
+
+
+def _unit(vx, vy):
+    m = math.sqrt(vx * vx + vy * vy)
+    return vx / m, vy / m
+
+
+def _arc(pts):
+    """Cumulative arc length of a polyline."""
+    arc = [0.0]
+    for k in range(1, len(pts)):
+        ax, ay = pts[k][0] - pts[k - 1][0], pts[k][1] - pts[k - 1][1]
+        arc.append(arc[-1] + math.sqrt(ax * ax + ay * ay))
+    return arc
+
+
+class FloorCurve:
+    """The sinusoidal floor of Eq. 28, y = b (1 - cos(2 pi (x - x_c)/L)), x_c = box_x/2, over [0, box_x], as
+    the solver's walls sample it (module docstring of tests/loop_reference.py, 'curved floor'): the dense
+    polyline, the surface points with their arc lengths and Eq. 29-30 tangents and normals, the projection
+    on the surface-point polyline and the dummy layers hung from the dense polyline."""
+
+    OVERSAMPLE = 64
+
+    def __init__(self, b, L, box_x, dx):
+        self.b, self.q, self.xc, self.box_x, self.dx = b, 2.0 * math.pi / L, 0.5 * box_x, box_x, dx
+        m = int(math.ceil((box_x - 0.0) / dx)) * self.OVERSAMPLE + 1
+        self.dense = [(x, self.f(x)) for x in _linspace(0.0, box_x, m)]
+        self.dense_arc = _arc(self.dense)
+        S = self.dense_arc[-1]
+        n = max(2, int(round(S / dx)))
+        self.arc = [(k + 0.5) * (S / n) for k in range(n)]
+        xs = [self.dense[k][0] for k in range(m)]
+        pts = []
+        for s in self.arc:
+            x = _interp(s, self.dense_arc, xs)
+            pts.append((x, self.f(x)))              # exactly on the curve
+        self.points = pts
+        # Eq. 29-30 by central differences, ghost neighbours at the ends mirrored in x
+        g0, g1 = 2 * pts[0][0] - pts[1][0], 2 * pts[-1][0] - pts[-2][0]
+        ext = [(g0, self.f(g0))] + pts + [(g1, self.f(g1))]
+        self.tangents, self.normals = [], []
+        for k in range(1, len(ext) - 1):
+            tx, ty = _unit(ext[k + 1][0] - ext[k - 1][0], ext[k + 1][1] - ext[k - 1][1])
+            self.tangents.append((tx, ty))
+            self.normals.append((-ty, tx))
+
+    def f(self, x):
+        return 0.0 + self.b * (1.0 - math.cos(self.q * (x - self.xc)))
+
+    def project(self, pt):
+        """The nearest point of the surface-point polyline: foot, arc length s, signed distance (> 0 in the
+        fluid), tangent (left -> right) and normal (into the fluid) interpolated along the segment."""
+        cp, n = self.points, len(self.points)
+        k = min(range(n), key=lambda i: (pt[0] - cp[i][0]) ** 2 + (pt[1] - cp[i][1]) ** 2)
+        best = None
+        for a in (min(max(k - 1, 0), n - 2), min(max(k, 0), n - 2)):
+            b = a + 1
+            abx, aby = cp[b][0] - cp[a][0], cp[b][1] - cp[a][1]
+            t = ((pt[0] - cp[a][0]) * abx + (pt[1] - cp[a][1]) * aby) / (abx * abx + aby * aby)
+            lo = -math.inf if a == 0 else 0.0            # the end segments extend beyond the end points
+            hi = math.inf if b == n - 1 else 1.0
+            t = min(max(t, lo), hi)
+            foot = (cp[a][0] + t * abx, cp[a][1] + t * aby)
+            dist = math.sqrt((pt[0] - foot[0]) ** 2 + (pt[1] - foot[1]) ** 2)
+            if best is None or dist < best[3]:
+                best = (a, t, foot, dist)
+        a, t, foot, dist = best
+        b = a + 1
+        s = self.arc[a] + t * (self.arc[b] - self.arc[a])
+        tx, ty = _unit(self.tangents[a][0] * (1 - t) + self.tangents[b][0] * t,
+                       self.tangents[a][1] * (1 - t) + self.tangents[b][1] * t)
+        nx, ny = -ty, tx
+        sign = -1.0 if (pt[0] - foot[0]) * nx + (pt[1] - foot[1]) * ny < 0 else 1.0
+        return dict(foot=foot, s=s, distance=sign * dist, tangent=(tx, ty), normal=(nx, ny))
+
+    def dummy_layers(self, layers):
+        """The curve's dummies before the box's cut and thinning: per layer l = 1..layers the dense polyline
+        offset by d = (l - 1/2) dx along its inward normal (normals by central differences of the dense
+        points, one-sided at the ends), the pieces at distance >= d from the dense points (D15: a fold cut)
+        resampled at round(length/dx) points uniformly along their own arc.  Returns [(x, y, s_foot, d)]."""
+        dx, P = self.dx, self.dense
+        m = len(P)
+        nrm = []
+        for k in range(m):
+            if k == 0:
+                gx, gy = P[1][0] - P[0][0], P[1][1] - P[0][1]
+            elif k == m - 1:
+                gx, gy = P[-1][0] - P[-2][0], P[-1][1] - P[-2][1]
+            else:
+                gx, gy = (P[k + 1][0] - P[k - 1][0]) / 2.0, (P[k + 1][1] - P[k - 1][1]) / 2.0
+            tx, ty = _unit(gx, gy)
+            nrm.append((-ty, tx))
+        xs = [p[0] for p in P]
+        out = []
+        for layer in range(1, layers + 1):
+            off = -(layer - 0.5) * dx
+            d = abs(off)
+            o = [(P[k][0] + off * nrm[k][0], P[k][1] + off * nrm[k][1]) for k in range(m)]
+            keep = []
+            for (ox, oy) in o:                    # the dense points within d of o lie within d of it in x
+                lo, hi = bisect.bisect_left(xs, ox - d), bisect.bisect_right(xs, ox + d)
+                near = min([math.sqrt((P[j][0] - ox) ** 2 + (P[j][1] - oy) ** 2) for j in range(lo, hi)],
+                           default=math.inf)
+                keep.append(near >= d - 1e-6 * dx)
+            k = 0
+            while k < m:
+                if not keep[k]:
+                    k += 1
+                    continue
+                a = k
+                while k < m and keep[k]:
+                    k += 1
+                oo, whole = o[a:k], k - a == m
+                arc_o = _arc(oo)
+                n = int(round(arc_o[-1] / dx))
+                if n < 1:
+                    if whole or arc_o[-1] < 0.25 * dx:
+                        continue
+                    n = 1
+                n = max(n, 2) if whole else n
+                ox, oy, foot = [p[0] for p in oo], [p[1] for p in oo], self.dense_arc[a:k]
+                for j in range(n):
+                    so = (j + 0.5) * (arc_o[-1] / n)
+                    out.append((_interp(so, arc_o, ox), _interp(so, arc_o, oy), _interp(so, arc_o, foot), d))
+        return out
+
+
+def curve_dummy_frames(curve, xw, layers, box_x, box_y):
+    """(foot arc length, depth) of each dummy hung from the curve (nan, nan for the side walls and ceiling,
+    the dummies with x < 0, x > box_x or y > box_y): the input dummy matched to the nearest rebuilt one, which
+    must coincide with it to rounding (a check that the layers are rebuilt as the solver built them)."""
+    built = curve.dummy_layers(layers)
+    out = []
+    for (wx, wy) in xw:
+        if wx < 0 or wx > box_x or wy > box_y:
+            out.append((math.nan, math.nan))
+            continue
+        e2, bx = min(((bx[0] - wx) ** 2 + (bx[1] - wy) ** 2, bx) for bx in built)
+        if not e2 <= (1e-9 * curve.dx) ** 2:
+            raise ValueError(f"dummy at ({wx!r}, {wy!r}) is not a rebuilt curve dummy (off by {math.sqrt(e2)!r} m)")
+        out.append((bx[2], bx[3]))
+    return out
+
+
+def triple_points_curved(x, phase, is_int, dx, curve, layer=1.5, widen=2.5, gap=2.5):
+    """Contact points on the curve: the flat rule in (s, signed distance) (module docstring); p' the foot of p
+    on the curve, tau_w = side (the curve tangent there), n the normal there."""
+    pr = [curve.project(p) for p in x]
+    wd, s = [r["distance"] for r in pr], [r["s"] for r in pr]
+    return _triple_points_in(x, phase, is_int, dx, wd, s, layer, widen, gap, curve)
+
+
+def _triple_points_in(x, phase, is_int, dx, wd, s, layer, widen, gap, curve):
+    first = [s[i] for i in range(len(x)) if phase[i] == LIQUID and wd[i] < layer * dx]
+    if not first:
+        return []
+    bridge = [s[i] for i in range(len(x)) if phase[i] == LIQUID and wd[i] < widen * dx]
+    runs = _merge_bridged(_runs(first, gap * dx), bridge, gap * dx)
+    out = []
+    for r, (lo, hi) in enumerate(runs):
+        for side, end in ((LEFT, lo), (RIGHT, hi)):
+            cand = [is_int[i] and (phase[i] == GAS or (lo - 0.5 * gap * dx <= s[i] <= hi + 0.5 * gap * dx
+                                                        and side * (s[i] - end) >= -gap * dx))
+                    for i in range(len(x))]
+            l, g = _lowest_in(phase, cand, dx, side, wd, s, layer, widen)
+            if l < 0:
+                continue
+            p = list(x[l]) if g < 0 else [0.5 * (x[l][0] + x[g][0]), 0.5 * (x[l][1] + x[g][1])]
+            if curve is None:
+                out.append(dict(side=side, drop=r, l=l, g=g, p=p, p_wall=[p[0], 0.0], tangent=[float(side), 0.0],
+                                normal=[0.0, 1.0]))
+            else:
+                w = curve.project(p)
+                out.append(dict(side=side, drop=r, l=l, g=g, p=p, p_wall=list(w["foot"]),
+                                tangent=[side * w["tangent"][0], side * w["tangent"][1]], normal=list(w["normal"])))
+    return out
+
+
+def _lowest_in(phase, cand, dx, side, wd, s, layer=1.5, widen=2.5, lookback=2.0):
+    """l and g of one contact point by wall distance wd and along-wall coordinate s (-1: none)."""
+    def pick(ph, largest, bound=None):
+        for depth in (layer, widen):
+            best = -1
+            for i in range(len(phase)):
+                if not cand[i] or phase[i] != ph or not wd[i] < depth * dx:
+                    continue
+                v = side * s[i]
+                if bound is not None and not v >= bound:
+                    continue
+                if best < 0 or (v > side * s[best] if largest else v < side * s[best]):
+                    best = i
+            if best >= 0:
+                return best
+        return -1
+    l = pick(LIQUID, True)
+    if l < 0:
+        return -1, -1
+    return l, pick(GAS, False, side * s[l] - lookback * dx)
+
+
+def _liquid_side(px, py, c, th):
+    """Eq. 27: (px, py) on the liquid side of the desired line through c's p_wall at theta' to its wall."""
+    tau, nrm, pw = c["tangent"], c["normal"], c["p_wall"]
+    tx = math.cos(th) * -tau[0] + math.sin(th) * nrm[0]
+    ty = math.cos(th) * -tau[1] + math.sin(th) * nrm[1]
+    s = tx * (py - pw[1]) - ty * (px - pw[0])
+    return s * (tau[0] * nrm[1] - tau[1] * nrm[0]) > 0
+
+
+def dummy_typing_curved(xw, frames, contacts, theta_deg, reach, through_p, curve):
+    """Eq. 27 / Fig. 4 on the curve (D14 with through_p): the dummies' colours, 1 liquid, 0 gas."""
+    th = math.radians(theta_deg)
+    lines = []
+    for c in contacts:
+        if through_p:        # D14: p' + tau_w |p - p'| cot(theta'), projected back on the curve, its frame there
+            pw, tau, nrm = c["p_wall"], c["tangent"], c["normal"]
+            shift = ((c["p"][0] - pw[0]) * nrm[0] + (c["p"][1] - pw[1]) * nrm[1]) / math.tan(th)
+            w = curve.project((pw[0] + shift * tau[0], pw[1] + shift * tau[1]))
+            c = dict(c, p_wall=list(w["foot"]), tangent=[c["side"] * w["tangent"][0], c["side"] * w["tangent"][1]],
+                     normal=list(w["normal"]))
+        lines.append(c)
+    colour = [GAS] * len(xw)
+    for cs in _by_drop(lines):
+        arcs = [curve.project(c["p_wall"])["s"] for c in cs]
+        a_s, b_s = min(arcs), max(arcs)
+        for k, (wx, wy) in enumerate(xw):
+            fs, dep = frames[k]
+            if math.isnan(fs):                        # side walls and ceiling: the line test on the position
+                liquid = all(_liquid_side(wx, wy, c, th) for c in cs)
+                a = cs[0]["p_wall"]
+                b = cs[1]["p_wall"] if len(cs) == 2 else a
+                abx, aby = b[0] - a[0], b[1] - a[1]
+                t = min(max(((wx - a[0]) * abx + (wy - a[1]) * aby) / max(abx * abx + aby * aby, 1e-300), 0.0), 1.0)
+                dxw, dyw = wx - (a[0] + t * abx), wy - (a[1] + t * aby)
+                near = dxw * dxw + dyw * dyw < reach * reach
+            else:                                     # curve dummies: placed in each contact point's unrolled frame
+                liquid = True
+                for c, s_p in zip(cs, arcs):
+                    tc = (c["side"] * c["tangent"][0], c["side"] * c["tangent"][1])
+                    ux = c["p_wall"][0] + (fs - s_p) * tc[0] - dep * c["normal"][0]
+                    uy = c["p_wall"][1] + (fs - s_p) * tc[1] - dep * c["normal"][1]
+                    liquid = liquid and _liquid_side(ux, uy, c, th)
+                ds = max(a_s - fs, 0.0, fs - b_s)
+                near = math.hypot(ds, dep) < reach
+            if liquid and near:
+                colour[k] = LIQUID
+    return colour

@@ -140,7 +140,7 @@ def computes_contact(scene) -> bool:
     return sc["contact"] is not None and sc["kind"] != "groove"
 
 
-def run_step(inp, scene, contact=None):
+def run_step(inp, scene):
     """One KDK step from the input state `inp` (dict of numpy arrays, as in input.npz).  The contact-line stages
     are computed from the input state on a flat floor (`computes_contact`); on a curved floor `contact` holds
     their golden outputs {'wall_colour': ..., 'triple_points': {...}}.  Returns {stage: {array: value}} in the
@@ -169,25 +169,26 @@ def run_step(inp, scene, contact=None):
     p_b = sc["background_pressure"] * sc["rho_l"] * sc["c_l"] ** 2 / sc["gamma_l"]
     out = {}
 
-    # contact line at x^n (section 3.3, Eq. 27, Fig. 4; tests/loop_contact.py)
+    # contact line at x^n (section 3.3, Eq. 27, Fig. 4; on a curved floor section 4.3; tests/loop_contact.py)
     typed = sc.get("contact") is not None
     wall_colour = inp["wall_colour"].tolist()         # the previous step's typing: the colours seen at x^n
     tp = []
-    if typed and contact is None:
-        if sc["kind"] == "groove":
-            raise ValueError("a curved floor: pass the golden contact-line outputs (contact=...)")
+    if typed:
         is_int = lc.boundary_particles(X, phase[:nf] + wall_colour, nf, kern)
-        tp = lc.triple_points(X[:nf], phase[:nf], is_int, dx)
         theta_in = sc["theta_eq_deg"] + sc["contact"]["delta_theta_deg"]
         reach = 3.0 * h + sc["wall_layers"] * dx
-        wall_colour = lc.dummy_typing(X[nf:], tp, theta_in, reach, sc["contact"]["anchor"] == "p")
+        through_p = sc["contact"]["anchor"] == "p"
+        if sc["kind"] == "groove":
+            curve = lc.FloorCurve(sc["groove_amplitude"], sc["groove_wavelength"], sc["box_x"], dx)
+            tp = lc.triple_points_curved(X[:nf], phase[:nf], is_int, dx, curve)
+            frames = lc.curve_dummy_frames(curve, X[nf:], sc["wall_layers"], sc["box_x"], sc["box_y"])
+            wall_colour = lc.dummy_typing_curved(X[nf:], frames, tp, theta_in, reach, through_p, curve)
+        else:
+            tp = lc.triple_points(X[:nf], phase[:nf], is_int, dx)
+            wall_colour = lc.dummy_typing(X[nf:], tp, theta_in, reach, through_p)
         out["boundary_particles"] = dict(is_interface=is_int)
         out["triple_points"] = {k: [c[k] for c in tp] for k in lc.CONTACT_ARRAYS}
         out["dummy_typing"] = dict(wall_colour=wall_colour)
-    elif typed:
-        wall_colour = list(contact["wall_colour"])
-        t = contact["triple_points"]
-        tp = [{k: t[k][c] for k in lc.CONTACT_ARRAYS} for c in range(len(t["side"]))]
 
     # time step (Eqs. 15-17) and drift
     c_max = max(csnd)
