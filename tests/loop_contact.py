@@ -1,5 +1,6 @@
-"""The contact-line stages of the virtual-interface method on a flat floor y = 0, re-implemented in plain Python
-loops with the `math` module only (it does not import refsph or numpy); used by tests/loop_reference.py.
+"""The contact-line stages of the virtual-interface method, on the flat floor y = 0 and on the curved floor of
+Eq. 28, re-implemented in plain Python loops with the `math` module only (it does not import refsph or
+numpy); used by tests/loop_reference.py.
 
 Formulas (section 3.3 and Fig. 4 of the paper; a RIGHT contact point (side +1) has the liquid on its -x side,
 a LEFT one (side -1) on its +x side; tau_w = side (1, 0) points from the liquid to the gas, n_w = (0, 1)):
@@ -34,6 +35,44 @@ a LEFT one (side -1) on its +x side; tau_w = side (1, 0) points from the liquid 
           t + w'(s0) n, theta = atan2(t_y, -side t_x) (the tangent turned to point away from the wall)
         F = sigma (cos theta_eq - cos theta) (0 where theta is nan), spread along tau_w over the liquid
         particles with normals within r_v of p' by |gradC|: f_i = F |gradC_i| tau_w / sum_k |gradC_k| V_k
+
+The curved floor (section 4.3, Eqs. 28-30; the solver's walls and contact.curved; D14, D15, D34):
+  the curve: Eq. 28, y = b (1 - cos(2 pi (x - box_x/2)/L)) over [0, box_x] (groove bottom at the box centre);
+      the solver samples it, and the loops reproduce the sampling: a dense polyline of ceil(box_x/dx) 64 + 1
+      points evenly spaced in x (numpy.linspace's rounding), its cumulative chord length s (S the total);
+      N = round(S/dx) surface points at s_k = (k + 1/2) S/N, placed by linear interpolation in s on the dense
+      polyline and then put on the curve (y = f(x)); Eqs. 29-30 at them by central differences,
+      tau_k = (x_{k+1} - x_{k-1})/|..| (left -> right), n_k = tau_k turned by +90 deg (into the fluid), the
+      end points with ghost neighbours mirrored in x.  The sampling matters: with the dense polyline at 256
+      points per dx instead of 64, p' and tau_w move by about 1e-9 (tau_w) and the triple points fail the
+      comparator's rtol of 1e-10 (11.6 x the tolerance), at 16 per dx 185 x; the exact sinusoid is farther
+      off still (the chord of a surface segment lies up to kappa dx^2/8 = 1e-2 dx under the curve)
+  projection of a point q (walls.project_on_curve): the nearest surface point k, then the two segments
+      (k-1, k) and (k, k+1) (clipped to the curve; the end segments extended beyond the ends), on each the foot
+      at t = (q - x_a).(x_b - x_a)/|x_b - x_a|^2 clipped to [0, 1]; the nearer foot wins (the first on a tie);
+      s = s_a + t (s_b - s_a), tangent = the normalised (1 - t) tau_a + t tau_b, normal = it turned by +90 deg,
+      signed distance = |q - foot|, negative where (q - foot).n < 0
+  the dummies' wall frames: every curve dummy hangs from the curve by (s_f, d), the arc position of its foot
+      and its depth.  They are not in input.npz; the loops rebuild the layers as the solver does and take
+      (s_f, d) of the rebuilt dummy that coincides with each input dummy (within 1e-9 dx, else an error):
+      layer l = 1..layers is the dense polyline offset by d = (l - 1/2) dx along -n (n from central
+      differences of the dense points, one-sided at the ends), with its points nearer than d to the dense
+      points cut (D15; no point is cut under the groove-mid curve, whose smallest radius L^2/(4 pi^2 b) is
+      11 dx), each piece resampled at round(length/dx) points evenly along its own chord length, s_f
+      interpolated there from the dense polyline's s.  The dummies with x < 0, x > box_x or y > box_y are the
+      side walls' and the ceiling's (no foot on the curve)
+  boundary particles: as on the flat floor
+  triple points (contact.curved.contact_points_curved): the flat rule with the height y replaced by the signed
+      distance to the curve and the along-wall x by the foot's arc position s; p as on the flat floor,
+      p' = the foot of p, tau_w = side (the tangent there), n = the normal there
+  dummy typing (Eq. 27 with the local tangent; contact.curved.type_dummies_curved): D14 moves the line's wall
+      point to p' + tau_w ((p - p').n) cot(theta') projected back on the curve, tau_w and n re-taken there;
+      a curve dummy (s_f, d) is placed in each contact point's unrolled wall frame,
+      u = p'_line + (s_f - s_line) side tau_w - d n (s_line the arc position of the line's wall point), and is
+      liquid iff u is on the liquid side of both lines of its drop (the flat test, with the local tau_w and n)
+      and hypot(max(s_a - s_f, 0, s_f - s_b), d) < 3h + layers dx, [s_a, s_b] the arcs of the drop's lines;
+      the side-wall and ceiling dummies by the flat rule on their positions
+  Eq. 21: as on the flat floor, with p' and tau_w of the curve
 """
 from __future__ import annotations
 
@@ -464,10 +503,11 @@ class FloorCurve:
         return out
 
 
-def curve_dummy_frames(curve, xw, layers, box_x, box_y):
+def curve_dummy_frames(curve, xw, layers, box_x, box_y, tol=1e-9):
     """(foot arc length, depth) of each dummy hung from the curve (nan, nan for the side walls and ceiling,
-    the dummies with x < 0, x > box_x or y > box_y): the input dummy matched to the nearest rebuilt one, which
-    must coincide with it to rounding (a check that the layers are rebuilt as the solver built them)."""
+    the dummies with x < 0, x > box_x or y > box_y): those of the rebuilt curve dummy nearest to it, which must
+    coincide with it within tol dx (a check that the layers are rebuilt as the solver built them; tol = 0.25
+    only asks for an unambiguous match)."""
     built = curve.dummy_layers(layers)
     out = []
     for (wx, wy) in xw:
@@ -475,8 +515,9 @@ def curve_dummy_frames(curve, xw, layers, box_x, box_y):
             out.append((math.nan, math.nan))
             continue
         e2, bx = min(((bx[0] - wx) ** 2 + (bx[1] - wy) ** 2, bx) for bx in built)
-        if not e2 <= (1e-9 * curve.dx) ** 2:
-            raise ValueError(f"dummy at ({wx!r}, {wy!r}) is not a rebuilt curve dummy (off by {math.sqrt(e2)!r} m)")
+        if not e2 <= (tol * curve.dx) ** 2:
+            raise ValueError(f"the dummy at ({wx!r}, {wy!r}) m is not a rebuilt curve dummy: the nearest is "
+                             f"{math.sqrt(e2)!r} m away (tolerance {tol} dx)")
         out.append((bx[2], bx[3]))
     return out
 

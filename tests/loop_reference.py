@@ -4,8 +4,14 @@ the `math` module only.  It does not import refsph: it is a "port" in the sense 
 golden case's input state and writing its outputs in the port layout, so that `refsph compare` can check it.
 numpy is used only to read and write the .npz files.  The contact-line stages (boundary particles, triple
 points, dummy typing, Eq. 21 and the measured-angle force of D20/D22) are in tests/loop_contact.py, with
-their formulas; they are computed from the input state on a flat floor.  On a curved floor (the groove case)
-the loops do not re-implement the contact line and take the golden contact points and dummy typing as input.
+their formulas; they are computed from the input state, on the flat floor y = 0 and on the curved floor of
+the groove case (Eq. 28, section 4.3: the curve rebuilt from the scene, the dummies' wall frames from the
+rebuilt dummy layers).  No stage of any golden case is read from the golden data: the loops compute every
+stage of every golden case (refsph/golden.py CASES).  Not implemented (NotImplementedError from `flat_scene`,
+no golden case uses them): contact models other than the virtual interface with first-layer detection, the
+measured-angle force with another sensor, with integral action (D21) or on a curved floor; a curved floor
+other than the groove's sinusoid (a polyline floor); the predictor-corrector integrator (the golden step is
+KDK).
 
 Formulas (r_ij = r_i - r_j, q = |r_ij|/h, 2D):
   kernel (section 2.2, D3): W = A (exp(-q^2) - e^-9 (10 - q^2)), A = 1/(pi h^2 (1 - 50.5 e^-9)),
@@ -114,6 +120,9 @@ def flat_scene(scene):
         return sc
     if adj["kind"] == "eq21":
         sc.update(adjust="eq21", adjust_radius=adj["radius"], adjust_delta=adj["delta"])
+    elif adj["kind"] == "measured-angle" and sc["kind"] == "groove":
+        raise NotImplementedError("the measured-angle force on a curved floor: the loops read the angle against "
+                                  "a flat floor only")
     elif adj["kind"] == "measured-angle" and adj["sensor"] == "arc" and adj["integral_time"] == 0:
         sc.update(adjust="measured", adjust_radius=adj["radius"], adjust_band=adj["band"],
                   adjust_curvature_band=adj["curvature_band"])
@@ -134,17 +143,18 @@ def covers(scene) -> bool:
 
 
 def computes_contact(scene) -> bool:
-    """Whether the loops compute the contact-line stages themselves (a virtual interface on a flat floor); on a
-    curved floor run_step takes their golden outputs."""
-    sc = flat_scene(scene)
-    return sc["contact"] is not None and sc["kind"] != "groove"
+    """Whether the scene has the contact-line stages (a virtual interface in a box); the loops compute them from
+    the input state, on the flat floor and on the curved floor of the groove alike."""
+    return flat_scene(scene)["contact"] is not None
 
 
-def run_step(inp, scene):
-    """One KDK step from the input state `inp` (dict of numpy arrays, as in input.npz).  The contact-line stages
-    are computed from the input state on a flat floor (`computes_contact`); on a curved floor `contact` holds
-    their golden outputs {'wall_colour': ..., 'triple_points': {...}}.  Returns {stage: {array: value}} in the
-    port layout (lists converted to numpy by `write_port`)."""
+def run_step(inp, scene, strict=True):
+    """One KDK step from the input state `inp` (dict of numpy arrays, as in input.npz); the contact-line stages
+    too are computed from it (on a curved floor with the curve rebuilt from the scene's groove_amplitude,
+    groove_wavelength and box_x, and the dummies' foot arc lengths and depths from the rebuilt dummy layers,
+    which must coincide with input.positions' dummies within 1e-9 dx; `strict=False` only asks for an
+    unambiguous match, dx/4, so that a port with a wrong curve still writes its outputs).  Returns
+    {stage: {array: value}} in the port layout (lists converted to numpy by `write_port`)."""
     sc = flat_scene(scene)
     X = inp["positions"].tolist()
     phase = inp["phase"].tolist()
@@ -181,7 +191,8 @@ def run_step(inp, scene):
         if sc["kind"] == "groove":
             curve = lc.FloorCurve(sc["groove_amplitude"], sc["groove_wavelength"], sc["box_x"], dx)
             tp = lc.triple_points_curved(X[:nf], phase[:nf], is_int, dx, curve)
-            frames = lc.curve_dummy_frames(curve, X[nf:], sc["wall_layers"], sc["box_x"], sc["box_y"])
+            frames = lc.curve_dummy_frames(curve, X[nf:], sc["wall_layers"], sc["box_x"], sc["box_y"],
+                                           1e-9 if strict else 0.25)
             wall_colour = lc.dummy_typing_curved(X[nf:], frames, tp, theta_in, reach, through_p, curve)
         else:
             tp = lc.triple_points(X[:nf], phase[:nf], is_int, dx)

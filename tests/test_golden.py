@@ -19,7 +19,7 @@ from refsph.stages import STAGE_BY_NAME, STEP
 
 import loop_reference as loops
 
-CONTACT_STAGES = ("boundary_particles", "triple_points", "dummy_typing")   # the loops compute them on a flat floor
+CONTACT_STAGES = ("boundary_particles", "triple_points", "dummy_typing")   # the loops compute them, flat or curved
 
 
 def _active(case):
@@ -33,7 +33,7 @@ STAGE_ORDER = []
 for _order in ACTIVE.values():
     STAGE_ORDER += [s for s in _order if s not in STAGE_ORDER]
 LOOP_CASES = [c.name for c in CASES if loops.covers(c.scene.to_dict())]
-# the cases whose contact-line stages the loops compute themselves (a flat floor); the others read them from golden
+# the cases with contact-line stages: the loops compute them from the input state (flat floors and the groove)
 LOOP_CONTACT_CASES = [c for c in LOOP_CASES if loops.computes_contact(CASE_BY_NAME[c].scene.to_dict())]
 D7_ARRAYS = ("other_phase_fraction", "interface_distance")      # the curvature referred to the interface only
 
@@ -68,12 +68,8 @@ def loop_port(gold, tmp_path_factory):
 
 
 def _loop_inputs(gdir, case, c):
-    inp = dict(np.load(Path(gdir) / case / "input.npz"))
-    contact = None
-    if "triple_points" in c["stages"] and not loops.computes_contact(c["scene"]):   # a curved floor: golden
-        contact = dict(wall_colour=np.load(Path(gdir) / case / "dummy_typing.npz")["wall_colour"].tolist(),
-                       triple_points={k: v.tolist() for k, v in np.load(Path(gdir) / case / "triple_points.npz").items()})
-    return inp, c["scene"], contact
+    """The loops' inputs: the case's input state and its scene (nothing else is read from the golden data)."""
+    return dict(np.load(Path(gdir) / case / "input.npz")), c["scene"]
 
 
 def _copy(src, dst):
@@ -457,21 +453,17 @@ def test_compare_clear_errors_for_missing_files_arrays_shapes(gold, tmp_path, ca
 # ------------------------------------------------------------------------------------------------------------
 def test_loop_reimplementation_passes_compare(gold, loop_port, capsys):
     """The plain-loop port (tests/loop_reference.py with tests/loop_contact.py, not importing refsph) reproduces
-    every stage of every case it covers within tolerance, the contact-line stages included (boundary particles,
-    triple points, dummy typing, Eq. 21 and the measured-angle force) on the flat floors; on the curved floor
-    it takes the contact points and the typing from the golden data, so those three stages are not compared."""
+    every stage of every golden case within tolerance, the contact-line stages included (boundary particles,
+    triple points, dummy typing, Eq. 21 and the measured-angle force), on the flat floors and on the groove's
+    curved floor (Eq. 28): nothing but input.npz and the scene is read from the golden data."""
     m = load_manifest(gold)
-    assert {"disk-periodic", "sessile-mid", "sessile-adami", "groove-mid", "sessile-paper",
-            "sessile-refsph"} <= set(LOOP_CASES)
-    assert {"sessile-mid", "sessile-adami", "sessile-paper", "sessile-refsph"} <= set(LOOP_CONTACT_CASES)
-    assert "groove-mid" not in LOOP_CONTACT_CASES
-    other = [c for c in LOOP_CASES if c not in LOOP_CONTACT_CASES]
-    res = compare(gold, loop_port, stages=STAGE_ORDER, cases=LOOP_CONTACT_CASES)
-    if other:
-        res += compare(gold, loop_port, stages=[s for s in STAGE_ORDER if s not in CONTACT_STAGES], cases=other)
+    assert set(LOOP_CASES) == set(m["cases"]) == {"disk-periodic", "sessile-mid", "sessile-adami", "groove-mid",
+                                                  "sessile-paper", "sessile-refsph"}
+    assert set(LOOP_CONTACT_CASES) == {c for c in LOOP_CASES if "triple_points" in ACTIVE[c]} \
+        == {"sessile-mid", "sessile-adami", "groove-mid", "sessile-paper", "sessile-refsph"}
+    res = compare(gold, loop_port, stages=STAGE_ORDER, cases=LOOP_CASES)
     print(format_report(res, m))
-    assert len(res) == sum(len([s for s in ACTIVE[c] if c in LOOP_CONTACT_CASES or s not in CONTACT_STAGES])
-                           for c in LOOP_CASES)
+    assert len(res) == sum(len(ACTIVE[c]) for c in LOOP_CASES)      # every stage of every case compared
     for c in LOOP_CONTACT_CASES:      # the contact-line stages were compared, not skipped
         assert set(CONTACT_STAGES) | {"adjusting_force"} <= {r.stage for r in res if r.case == c}
     assert all(r.ok for r in res), format_report(res, m)
@@ -479,14 +471,18 @@ def test_loop_reimplementation_passes_compare(gold, loop_port, capsys):
         assert r.tol_ratio < 0.05, (r.case, r.stage, r.tol_ratio)    # a margin of at least 20 to the tolerance
     # the loops are a genuinely different summation: not bit-identical everywhere
     assert any(r.max_abs > 0 for r in res if r.stage in ("density", "colour_gradient", "curvature", "pair_forces"))
+    # the groove's contact points lie on the curve, off the flat floor y = 0, with tilted tangents
+    tp = np.load(Path(gold) / "groove-mid" / "triple_points.npz")
+    assert len(tp["side"]) == 2 and np.all(tp["p_wall"][:, 1] > 0.1 * CASE_BY_NAME["groove-mid"].scene.dx)
+    assert np.all(np.abs(tp["tangent"][:, 1]) > 0.1)
 
 
 def test_loop_port_with_the_wrong_wall_model_fails_at_the_wall(gold, tmp_path):
     """A port that still uses the Adami wall on the summation-wall case is caught: the wall stage is missing and
     the dummy volumes of the density stage (1/lattice sum instead of 1/n_w) are out of tolerance."""
     case = "sessile-mid"
-    inp, sc, contact = _loop_inputs(gold, case, load_manifest(gold)["cases"][case])
-    loops.write_port(loops.run_step(inp, dict(loops.flat_scene(sc), wall_pressure="adami"), contact), tmp_path, case)
+    inp, sc = _loop_inputs(gold, case, load_manifest(gold)["cases"][case])
+    loops.write_port(loops.run_step(inp, dict(loops.flat_scene(sc), wall_pressure="adami")), tmp_path, case)
     res = compare(gold, tmp_path, cases=[case])
     bad = {r.stage: r for r in res if not r.ok}
     assert first_failure(res).stage == "wall_summation" and "missing file" in bad["wall_summation"].message
@@ -498,20 +494,41 @@ def test_loop_port_with_the_wrong_wall_model_fails_at_the_wall(gold, tmp_path):
     ("sessile-paper", dict(theta_eq_deg=70.0), "dummy_typing", "wall_colour"),
     ("sessile-refsph", dict(theta_eq_deg=60.5), "adjusting_force", "f_adjust"),
     ("sessile-paper", dict(adjust_radius=3.1), "adjusting_force", "adjust_count"),
+    ("groove-mid", dict(theta_eq_deg=70.0), "dummy_typing", "wall_colour"),
 ])
 def test_loop_port_with_a_wrong_contact_line_fails_at_the_contact_line(gold, tmp_path, case, change, stage, array):
     """The contact-line part of the loop port is checked, not copied: the angle of the desired line off by 10 deg
     mis-types dummies (Eq. 27); off by 0.5 deg it types the same dummies, but the measured-angle force
     sigma (cos theta_eq - cos theta) moves (D20); Eq. 21's region r_v = 3.1 h instead of 3 h takes other
-    particles.  Every stage before the named one passes."""
-    inp, sc, contact = _loop_inputs(gold, case, load_manifest(gold)["cases"][case])
-    assert contact is None                      # the loops compute the contact line from the input state
+    particles; on the groove's curved floor the 10 deg mis-types dummies against the local tangent.  Every stage
+    before the named one passes."""
+    inp, sc = _loop_inputs(gold, case, load_manifest(gold)["cases"][case])
     loops.write_port(loops.run_step(inp, dict(loops.flat_scene(sc), **change)), tmp_path, case)
     res = compare(gold, tmp_path, cases=[case])
     f = first_failure(res)
     assert f is not None and (f.stage, f.worst_array) == (stage, array), format_report(res)
     before = res[:[r.stage for r in res].index(stage)]
     assert all(r.ok for r in before) and {"boundary_particles", "triple_points"} <= {r.stage for r in before}
+
+
+def test_loop_port_with_a_wrong_groove_fails_at_the_triple_points(gold, tmp_path):
+    """The curved floor of the loop port is checked, not copied: a groove amplitude off by 1/300 (b = 0.301 mm
+    instead of 0.3 mm) puts its dummy layers 1.5e-8 m off the input's dummies, which the port refuses; matching
+    them loosely instead (strict=False), compare fails first at the triple points (p' and tau_w on the wrong
+    curve), every earlier stage passing.  The wavelength off by 0.3% likewise."""
+    case = "groove-mid"
+    inp, sc = _loop_inputs(gold, case, load_manifest(gold)["cases"][case])
+    for change in (dict(groove_amplitude=0.301e-3), dict(groove_wavelength=3.64e-3)):
+        wrong = dict(loops.flat_scene(sc), **change)
+        with pytest.raises(ValueError, match="not a rebuilt curve dummy"):
+            loops.run_step(inp, wrong)
+        loops.write_port(loops.run_step(inp, wrong, strict=False), tmp_path / str(change), case)
+        res = compare(gold, tmp_path / str(change), cases=[case])
+        f = first_failure(res)
+        assert f is not None and f.stage == "triple_points" and f.worst_array in ("p_wall", "tangent", "normal"), \
+            format_report(res)
+        before = res[:[r.stage for r in res].index("triple_points")]
+        assert [r.stage for r in before] == ["wall_pairs", "boundary_particles"] and all(r.ok for r in before)
 
 
 def test_loop_paper_curvature_variant(tmp_path):
@@ -528,8 +545,8 @@ def test_loop_paper_curvature_variant(tmp_path):
     res = compare(g, tmp_path / "p")
     assert all(r.ok for r in res), format_report(res)
     # and the kit tells the schemes apart: the loops' D9 curvature against Eq. 13 golden data fails there first
-    inp, sc, contact = _loop_inputs(g, case.name, c)
-    loops.write_port(loops.run_step(inp, dict(loops.flat_scene(sc), curvature_scheme="renormalised"), contact),
+    inp, sc = _loop_inputs(g, case.name, c)
+    loops.write_port(loops.run_step(inp, dict(loops.flat_scene(sc), curvature_scheme="renormalised")),
                      tmp_path / "q", case.name)
     f = first_failure(compare(g, tmp_path / "q"))
     assert f is not None and f.stage == "curvature"
