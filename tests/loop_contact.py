@@ -1,6 +1,6 @@
 """The contact-line stages of the virtual-interface method, on the flat floor y = 0 and on the curved floor of
-Eq. 28, re-implemented in plain Python loops with the `math` module only (it does not import refsph or
-numpy); used by tests/loop_reference.py.
+Eq. 28, re-implemented in plain Python loops with the `math` module only (and `bisect` to search a sorted
+list; it does not import refsph or numpy); used by tests/loop_reference.py.
 
 Formulas (section 3.3 and Fig. 4 of the paper; a RIGHT contact point (side +1) has the liquid on its -x side,
 a LEFT one (side -1) on its +x side; tau_w = side (1, 0) points from the liquid to the gas, n_w = (0, 1)):
