@@ -128,7 +128,7 @@ class Scene:
         support = 3.0 * self.h
         for name in ("lump_x", "lump_y"):
             v = getattr(self, name)
-            if v < support:
+            if v < support * (1.0 - 1e-9):      # equal to 3h in decimal (0.9 mm at h = 0.3 mm) is allowed
                 raise SceneError(f"{name} = {v!r} m: the lump must be at least the kernel support 3h = "
                                  f"{support:.6g} m (allowed range [{support:.6g}, box])")
         half = 0.5 * self.box_x

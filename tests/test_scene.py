@@ -91,3 +91,14 @@ def test_dict_and_toml_round_trip(tmp_path):
     p.write_text('base = "sessile"\npreset = "paper"\n[method.contact.adjust]\nkind = "eq21"\nradius = 2.0\n')
     t = load_toml(p)
     assert t.method.contact.anchor == "p_wall" and t.method.contact.adjust.radius == 2.0
+
+
+def test_lump_of_exactly_the_kernel_support_is_allowed():
+    """lump_y = 3h in decimal (0.9 mm at dx = 0.2 mm, h = 1.5 dx: 3h is 9.000000000000001e-4 in floats) is a valid
+    lump; a hair below it is refused with the field named."""
+    from refsph.scene import SceneError
+    from refsph.scenes import builtin_scene
+    s = builtin_scene("fig9")
+    assert s.replace(lump_x=3.8e-3, lump_y=0.9e-3).lump_y == 0.9e-3
+    with pytest.raises(SceneError, match="lump_y"):
+        s.replace(lump_x=3.8e-3, lump_y=0.89e-3)
