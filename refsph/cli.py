@@ -4,8 +4,8 @@ refsph compare GOLDEN_DIR PORT_DIR (port conformance kit, docs/porting.md)"""
 from __future__ import annotations
 
 import argparse
-import signal
 import os
+import signal
 import sys
 from pathlib import Path
 

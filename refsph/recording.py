@@ -56,7 +56,6 @@ from __future__ import annotations
 
 import json
 import math
-import sys
 import uuid
 
 import numpy as np

@@ -213,7 +213,8 @@ def _run_locked(scene, sim, out, t_end, max_steps, record, log_every, stages, pr
                           f"{rate:.0f} steps/s  KE = {ke['liquid'] + ke['gas']:.3e} J/m", flush=True)
                     last_print = now
             got["closing"] = True
-            if status in ("completed", "interrupted") or (rec is not None and rec.failed):
+            rec_failed = rec is not None and rec.failed is not None
+            if status in ("completed", "interrupted") or rec_failed:
                 sim.check_invariants()     # the final state, whatever check_every is
         except InstabilityError as e:
             status, reason = "unstable", str(e)
@@ -225,7 +226,7 @@ def _run_locked(scene, sim, out, t_end, max_steps, record, log_every, stages, pr
         if status == "completed" and reason is None:
             reached_t = not sim.time < t_end * (1 - 1e-12)
             reason = "reached t_end" if reached_t else "reached the step count"
-        rec_failed = rec is not None and rec.failed is not None
+        rec_failed = rec is not None and rec.failed is not None      # (also when the unstable path skipped it)
         if status == "interrupted" or rec_failed or (status == "completed" and checkpoint_every
                                                      and sim.step_count % checkpoint_every):
             try:               # the final state too, so a finished run can be extended (--resume, --t-end)
