@@ -71,7 +71,10 @@ class Numerics(Model):
     viscosity_eta2: float = _f(0.01, "h^2", "eta^2 in Eq. 8 (Morris: 0.01 h^2; paper text (0.01h)^2)", lo=0.0,
                                hi=1.0, lo_open=True)
     c_l: float = _f(10.0, "m/s", "liquid artificial sound speed", lo=0.0, lo_open=True)
-    c_g: float = _f(0.0, "m/s", "gas sound speed; 0 = equal B: c_l sqrt(rho_l gamma_g/(rho_g gamma_l))", lo=0.0)
+    c_g: float = _f(0.0, "m/s", "gas sound speed; 0 = by c_g_rule", lo=0.0)
+    c_g_rule: str = _f("equal-B", "-", "the gas sound speed when c_g = 0: 'equal-B' (c_l sqrt(rho_l gamma_g/(rho_g "
+                       "gamma_l))) or 'capillary' (D37: the speed at which the Eq. 15 step equals the Eq. 16 step, "
+                       "CFL_c h / dt_s, within [c_l, equal B])", choices=("equal-B", "capillary"))
     gamma_l: float = _f(7.0, "-", "EOS exponent, liquid (Eq. 5)", lo=1.0)
     gamma_g: float = _f(1.4, "-", "EOS exponent, gas (Eq. 5)", lo=1.0)
     background_pressure: float = _f(0.1, "B_l", "P_b as a fraction of B_l = rho_l c_l^2/gamma_l (Eq. 5)", lo=0.0,
@@ -80,7 +83,7 @@ class Numerics(Model):
     def describe(self) -> str:
         return (f"numerics: h = {self.h_factor:g} dx, {self.integrator}, CFL {self.cfl_c:g}/{self.cfl_s:g}/"
                 f"{self.cfl_mu:g}, curvature {self.curvature}{' referred to the interface (D8)' if self.interface_curvature else ''}, "
-                f"c_l = {self.c_l:g} m/s, c_g = {'equal B' if self.c_g == 0 else f'{self.c_g:g} m/s'}, "
+                f"c_l = {self.c_l:g} m/s, c_g = {self.c_g_rule.replace('-', ' ') if self.c_g == 0 else f'{self.c_g:g} m/s'}, "
                 f"P_b = {self.background_pressure:g} B_l")
 
 
@@ -287,7 +290,7 @@ PRESETS: dict[str, Method] = {
     "paper": Method(numerics=Numerics(curvature="printed", interface_curvature=False),
                     wall=SummationWall(layers=3),
                     contact=VirtualInterface(anchor="p_wall", adjust=Eq21())),
-    "refsph": Method(numerics=Numerics(h_factor=1.5), wall=SummationWall(layers=5),
+    "refsph": Method(numerics=Numerics(h_factor=1.5, c_g_rule="capillary"), wall=SummationWall(layers=5),
                      contact=VirtualInterface(anchor="p", adjust=MeasuredAngleForce(sensor="arc"))),
 }
 DEFAULT_PRESET = "refsph"

@@ -481,7 +481,8 @@ def run_adjusting_force_measured(sim, ev):
     pts = sim.young_interface_points(ev)
     band = (a.band, a.band + 4.5)
     kband = a.curvature_band if a.sensor == "arc" else None         # deviation D22
-    th = contact_angles_at_curved(pts, sim.contacts, sim.walls.curve, sim.dx, band=band, curvature_band=kband)
+    th = contact_angles_at_curved(pts, sim.contacts, sim.walls.curve, sim.dx, band=band, curvature_band=kband,
+                                  curvature_gradient=sim.curvature_gradient)     # D36: the arc bends with gravity
     integral = None
     if a.integral_time > 0:                                          # deviation D21
         integral = sim.young_integral if len(sim.young_integral) == len(sim.contacts) else np.zeros(len(sim.contacts))

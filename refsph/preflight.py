@@ -130,6 +130,9 @@ def check_scene(scene) -> None:
     dx = _div(s.box_x, s.nx)
     h = n.h_factor * dx
     c_g = n.c_g if n.c_g > 0 else _mul(n.c_l, math.sqrt(_div(_mul(s.rho_l, n.gamma_g), _mul(s.rho_g, n.gamma_l))))
+    if n.c_g == 0 and n.c_g_rule == "capillary" and s.sigma > 0:          # D37: Eq. 16's speed, within [c_l, equal B]
+        cap = _mul(_div(n.cfl_c, n.cfl_s), math.sqrt(_div(2.0 * math.pi * s.sigma, _mul(min(s.rho_l, s.rho_g), h))))
+        c_g = min(c_g, max(n.c_l, cap))
     B_l = _div(_mul(s.rho_l, _sq(n.c_l)), n.gamma_l)
     B_g = _div(_mul(s.rho_g, _sq(c_g)), n.gamma_g)
     rho_min, B_max = min(s.rho_l, s.rho_g), max(B_l, B_g)

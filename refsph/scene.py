@@ -14,6 +14,7 @@ import math
 from dataclasses import dataclass, field, fields
 
 from .fields import SceneError, _f, allowed as _allowed, check_field, field_type, parse_text
+from .timestep import gas_sound_speed
 from .method import (DEFAULT_PRESET, PRESETS, Method, method_field_rows, method_from_dict, preset, with_override)
 
 __all__ = ["Scene", "SceneError", "apply_overrides", "parse_value"]
@@ -109,11 +110,12 @@ class Scene:
 
     @property
     def c_gas(self) -> float:
-        """Gas sound speed: the given c_g, or from equal B = rho c^2/gamma (method notes, section 8)."""
+        """Gas sound speed: the given c_g, or by `numerics.c_g_rule` (`gas_sound_speed`)."""
         n = self.method.numerics
         if n.c_g > 0:
             return n.c_g
-        return n.c_l * math.sqrt(self.rho_l * n.gamma_g / (self.rho_g * n.gamma_l))
+        return gas_sound_speed(n.c_g_rule, n.c_l, self.rho_l, self.rho_g, n.gamma_l, n.gamma_g, self.h, self.sigma,
+                               n.cfl_c, n.cfl_s)
 
     @property
     def p_b(self) -> float:

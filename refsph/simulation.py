@@ -124,6 +124,10 @@ class Simulation:
         self.boxsize = (s.box_x, s.box_y) if self.periodic else None
         self.gravity_vec = np.array([0.0, -s.gravity]) if s.gravity > 0 else None
         self.surface_tension_on = s.sigma > 0
+        # D36: the interface curvature's gradient under gravity, (rho_l - rho_g) g / sigma (Young-Laplace), which
+        # the arc sensor (D22) bends with
+        self.curvature_gradient = (None if self.gravity_vec is None or not s.sigma > 0
+                                   else (s.rho_l - s.rho_g) * self.gravity_vec / s.sigma)
         self.w_self = float(kernel(0.0, self.h))
         self.lattice_sum = lattice_kernel_sum(self.h, self.dx)
         liq = phase_f == LIQUID

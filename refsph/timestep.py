@@ -22,6 +22,26 @@ def capillary_time_step(h, rho_min, sigma, cfl_s=0.5):
     return cfl_s * math.sqrt(rho_min * h ** 3 / (2.0 * math.pi * sigma))
 
 
+def gas_sound_speed(rule, c_l, rho_l, rho_g, gamma_l, gamma_g, h, sigma, cfl_c=1.0, cfl_s=0.5):
+    """The gas's artificial sound speed when the scene gives none (method notes, section 8).
+
+    'equal-B': c_eq = c_l (rho_l gamma_g / (rho_g gamma_l))^(1/2), the gas's Tait stiffness B = rho c^2/gamma equal
+    to the liquid's.  'capillary' (deviation D37): the speed at which the acoustic step of Eq. 15 equals the
+    capillary step of Eq. 16, c = CFL_c h / dt_s, kept within [c_l, c_eq]: a faster gas shortens the step below
+    what Eq. 16 allows anyway, a slower one gains no step and is only more compressible.  At 1000:1 water/air
+    with h = 1.5 dx: 78 m/s at dx = 0.2 mm, 110 at 0.1 mm, 141 (= c_eq) at 0.05 mm.  Without surface tension
+    (dt_s infinite) it is c_eq."""
+    c_eq = c_l * math.sqrt(rho_l * gamma_g / (rho_g * gamma_l))
+    if rule == "equal-B":
+        return c_eq
+    if rule != "capillary":
+        raise ValueError(f"c_g_rule = {rule!r}: allowed 'equal-B', 'capillary'")
+    if not sigma > 0:
+        return c_eq
+    c_cap = cfl_c / cfl_s * math.sqrt(2.0 * math.pi * sigma / (min(rho_l, rho_g) * h))    # = CFL_c h / dt_s
+    return min(c_eq, max(c_l, c_cap))
+
+
 def viscous_time_step(h, rho_over_mu_min, cfl_mu=0.125):
     """Eq. (17): dt_mu = CFL_mu rho h^2/mu, with the smallest rho/mu of the phases (inf if inviscid)."""
     return cfl_mu * rho_over_mu_min * h * h

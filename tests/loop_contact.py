@@ -30,7 +30,13 @@ a LEFT one (side -1) on its +x side; tau_w = side (1, 0) points from the liquid 
           (pointing up) and n = t rotated by +90 deg
         angle: the side's points with 1.5 dx <= y <= 6 dx (at least 4), centred, in their principal frame
           (s, w); w(s) = c0 + c1 s + g(s), g(s) = (1 - sqrt(1 - K^2 s^2))/K the circle of K = side k dx
-          through the origin (c0, c1 by least squares); sampled at 4000 points from min(s) - 18 to max(s)
+          through the origin (c0, c1 by least squares); with gravity (D36) g is the Young-Laplace curve of
+          curvature K(s, w) = side dx (k_m + dx G.(s t + w n)), G = (rho_l - rho_g) g / sigma, k_m = k +
+          dx G.(m - c) (k holds at the centroid c of the curvature band, m the angle band's centroid): on the
+          sampling grid with s = 0 inserted, outwards from 0 in both directions, sin psi = int K ds and
+          w = int tan psi ds by the trapezoidal rule, K from w = 0 and then once from that w, nan from
+          the first |sin psi| >= 1 outwards, g and g' at s by linear interpolation; sampled at 4000 points from
+          min(s) - 18 to max(s)
           and crossed with the floor (the last sign change of y, linear in between); tangent
           t + w'(s0) n, theta = atan2(t_y, -side t_x) (the tangent turned to point away from the wall)
         F = sigma (cos theta_eq - cos theta) (0 where theta is nan), spread along tau_w over the liquid
@@ -258,8 +264,37 @@ def _circle(s, c2):
     return (1.0 - r) / K, (K * s / r if r > 0 else math.copysign(math.inf, K * s))
 
 
-def arc_angle(pts, side, dx, kappa, dmin, dmax):
-    """The angle (deg) of one side by the circle of curvature kappa with a fitted offset and slope (D22)."""
+def _cumtrapz(u, f):
+    c = [0.0]
+    for k in range(1, len(u)):
+        c.append(c[-1] + 0.5 * (f[k] + f[k - 1]) * (u[k] - u[k - 1]))
+    return c
+
+
+def young_laplace_curve(k0, kt, kn, grid):
+    """D36: the curve through the origin along t with curvature k0 + kt s + kn w (docstring): the grid with 0
+    inserted, (nodes, g, g') by the trapezoidal rule outwards from 0, two passes."""
+    i0 = bisect.bisect_left(grid, 0.0)
+    z = grid[:i0] + [0.0] + grid[i0:]
+    up, dn = z[i0:], z[i0::-1]
+    w_up, w_dn = [0.0] * len(up), [0.0] * len(dn)
+    for _ in range(2):
+        out = []
+        for u, w in ((up, w_up), (dn, w_dn)):
+            K = _cumtrapz(u, [k0 + kt * a + kn * b for a, b in zip(u, w)])
+            dw, dead = [], False
+            for Kk in K:
+                dead = dead or not abs(Kk) < 1.0
+                dw.append(math.nan if dead else Kk / math.sqrt(1.0 - Kk * Kk))
+            out.append((_cumtrapz(u, dw), dw))
+        (w_up, dw_up), (w_dn, dw_dn) = out
+    return dn[::-1] + up[1:], w_dn[::-1] + w_up[1:], dw_dn[::-1] + dw_up[1:]
+
+
+def arc_angle(pts, side, dx, kappa, dmin, dmax, at=None, G=None):
+    """The angle (deg) of one side by the circle of curvature kappa with a fitted offset and slope (D22); with G
+    (gravity, D36) kappa holds at the point `at` and the curve is the Young-Laplace one, k = side dx (kappa +
+    G . (x - at))."""
     if len(pts) < 4:
         return math.nan
     q, (ox, oy) = _centred(pts, dx)
@@ -268,8 +303,26 @@ def arc_angle(pts, side, dx, kappa, dmin, dmax):
     nx, ny = -ty, tx
     s = [a * tx + b * ty for a, b in q]
     w = [a * nx + b * ny for a, b in q]
-    c2 = 0.5 * side * kappa * dx
-    g = [_circle(v, c2)[0] for v in s]
+    start, stop = min(s) - 3.0 * dmax / dx, max(s)
+    step = (stop - start) / 3999
+    ss = [k * step + start for k in range(3999)] + [stop]
+    law = G is not None and (G[0] != 0.0 or G[1] != 0.0)
+    if law:
+        ax, ay = (at[0] - ox) / dx, (at[1] - oy) / dx
+        k_m = kappa + (G[0] * (mx - ax) + G[1] * (my - ay)) * dx
+        c2 = 0.5 * side * k_m * dx
+        kt = side * dx * dx * (G[0] * tx + G[1] * ty)
+        kn = side * dx * dx * (G[0] * nx + G[1] * ny)
+        zz, gz, dgz = young_laplace_curve(2.0 * c2, kt, kn, ss)
+
+        def curve(v):
+            return _interp(v, zz, gz), _interp(v, zz, dgz)
+    else:
+        c2 = 0.5 * side * kappa * dx
+
+        def curve(v):
+            return _circle(v, c2)
+    g = [curve(v)[0] for v in s]
     if not all(math.isfinite(v) for v in g):
         return math.nan
     v = [wi - gi for wi, gi in zip(w, g)]
@@ -278,12 +331,9 @@ def arc_angle(pts, side, dx, kappa, dmin, dmax):
     c0 = vm - c1 * sm
 
     def y_at(si):                                     # height of the fitted curve at s (nan beyond its reach)
-        gi = _circle(si, c2)[0]
+        gi = curve(si)[0]
         wi = c0 + c1 * si + gi
         return oy + dx * ((my + si * ty) + wi * ny)
-    start, stop = min(s) - 3.0 * dmax / dx, max(s)
-    step = (stop - start) / 3999
-    ss = [k * step + start for k in range(3999)] + [stop]
     samples = [(si, y_at(si)) for si in ss]
     samples = [(si, yi) for si, yi in samples if math.isfinite(yi)]
     k = -1
@@ -294,15 +344,16 @@ def arc_angle(pts, side, dx, kappa, dmin, dmax):
         return math.nan
     (sa, ya), (sb, yb) = samples[k], samples[k + 1]
     s0 = sa + ya / (ya - yb) * (sb - sa)
-    dw = c1 + _circle(s0, c2)[1]
+    dw = c1 + curve(s0)[1]
     gx, gy = tx + dw * nx, ty + dw * ny
     if gy < 0:
         gx, gy = -gx, -gy
     return math.degrees(math.atan2(gy, -side * gx))
 
 
-def measured_angles(pts, contacts, dx, dmin, dmax, kmax, margin=12.0):
-    """The D22 angle at each contact point (nan where its drop has one contact point or too few points)."""
+def measured_angles(pts, contacts, dx, dmin, dmax, kmax, margin=12.0, G=None):
+    """The D22 angle at each contact point (nan where its drop has one contact point or too few points); G the
+    curvature gradient (rho_l - rho_g) g / sigma of D36 (None without gravity)."""
     out = {}
     for cs in _by_drop(contacts):
         if len(cs) != 2:
@@ -318,10 +369,10 @@ def measured_angles(pts, contacts, dx, dmin, dmax, kmax, margin=12.0):
             if len(own) < 5 or len(band) < 5:
                 out[id(c)] = math.nan
                 continue
-            q, _ = _centred(band, dx)
+            q, centroid = _centred(band, dx)
             kappa = pratt_signed_curvature(q, side) / dx
             pts_a = [p for p in own if dmin <= p[1] <= dmax and side * (p[0] - mid) > 0]
-            out[id(c)] = arc_angle(pts_a, side, dx, kappa, dmin, dmax)
+            out[id(c)] = arc_angle(pts_a, side, dx, kappa, dmin, dmax, centroid, G)
     return [out[id(c)] for c in contacts]
 
 

@@ -103,7 +103,7 @@ def flat_scene(scene):
     sc = {k: v for k, v in scene.items() if k != "method"}
     m = scene["method"]
     num, wall, con = m["numerics"], m["wall"], m["contact"]
-    sc.update({k: num[k] for k in ("h_factor", "integrator", "cfl_c", "cfl_s", "cfl_mu", "c_l", "c_g", "gamma_l",
+    sc.update({k: num[k] for k in ("h_factor", "integrator", "cfl_c", "cfl_s", "cfl_mu", "c_l", "c_g", "c_g_rule", "gamma_l",
                                    "gamma_g", "background_pressure", "viscosity_eta2")})
     sc["curvature_scheme"] = {"printed": "paper", "renormalised": "renormalised"}[num["curvature"]]
     sc["curvature_correction"] = bool(num["interface_curvature"])
@@ -205,6 +205,9 @@ def run_step(inp, scene, strict=True):
     c_max = max(csnd)
     umax = max(math.sqrt(u[0] * u[0] + u[1] * u[1]) for u in u0)
     c_gas = sc["c_g"] if sc["c_g"] > 0 else sc["c_l"] * math.sqrt(sc["rho_l"] * sc["gamma_g"] / (sc["rho_g"] * sc["gamma_l"]))
+    if sc["c_g"] == 0 and sc["c_g_rule"] == "capillary" and sigma > 0:      # D37: Eq. 15's step = Eq. 16's
+        c_cap = sc["cfl_c"] / sc["cfl_s"] * math.sqrt(2.0 * math.pi * sigma / (min(sc["rho_l"], sc["rho_g"]) * h))
+        c_gas = min(c_gas, max(sc["c_l"], c_cap))
     assert abs(c_max - max(sc["c_l"], c_gas)) <= 1e-12 * c_max
     dt_c = sc["cfl_c"] * h / (c_max + umax)
     dt_s = sc["cfl_s"] * math.sqrt(min(sc["rho_l"], sc["rho_g"]) * h ** 3 / (2.0 * math.pi * sigma)) if sigma > 0 else math.inf
@@ -379,7 +382,9 @@ def run_step(inp, scene, strict=True):
             else:                                          # the measured-angle force (D20, D22)
                 band = sc["adjust_band"]
                 pts = lc.interface_points(x, phase, pairs, dx)
-                thetas = lc.measured_angles(pts, tp, dx, band * dx, (band + 4.5) * dx, sc["adjust_curvature_band"] * dx)
+                G = None if g is None else ((sc["rho_l"] - sc["rho_g"]) * g[0] / sigma, (sc["rho_l"] - sc["rho_g"]) * g[1] / sigma)
+                thetas = lc.measured_angles(pts, tp, dx, band * dx, (band + 4.5) * dx, sc["adjust_curvature_band"] * dx,
+                                            G=G)
                 fa, count = lc.measured_angle_force(x, phase, has, gradC, V, tp, thetas, rv, sigma,
                                                     sc["theta_eq_deg"], nf)
             fs = [[fs[i][0] + fa[i][0], fs[i][1] + fa[i][1]] for i in range(n)]

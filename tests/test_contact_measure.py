@@ -385,3 +385,79 @@ def test_interface_apex_height_on_the_axis_flat_tops_and_too_few_points():
     assert interface_apex_height(par, DX, 0.0, DX) == pytest.approx(4.9 * DX)
     far = np.array([[7.0, 4.0], [0.0, 1.0], [-8.0, 4.5]]) * DX         # off the window, in the lower half
     assert interface_apex_height(np.vstack([par, far]), 0.0, 0.0, DX) == pytest.approx(5 * DX)
+
+
+# ------------------------------------------------------------------------------------------------------------
+# D36: the arc sensor's curve bends with gravity as the Young-Laplace law says
+def _exact_young_laplace_points(theta, dx, g, spacing=0.5):
+    """Points every `spacing` dx along the exact 2D sessile drop (refsph.analytic.sessile_drop) of the Fig. 9 lump's
+    area, water, with gravity g; returns (points, half width)."""
+    from refsph.analytic import sessile_drop
+    d = sessile_drop(2.6e-3 * 1.3e-3, theta, 0.072, 1000.0, g, n=4000)
+    x, y = d["x"], d["y"]
+    s = np.r_[0.0, np.cumsum(np.hypot(np.diff(x), np.diff(y)))]
+    ss = np.arange(0.0, s[-1], spacing * dx)
+    return np.c_[np.interp(ss, s, x), np.interp(ss, s, y)], d["half_width"]
+
+
+def _arc_sensor(pts, a, side, dx, gradient):
+    k, at = interface_curvature_local(pts, side, 0.0, 0.0, dx, 1.5 * dx, 12 * dx, with_centroid=True)
+    return contact_angle_local_fit(pts, side, 0.0, side * a, dx, 1.5 * dx, 6 * dx, x_split=0.0, curvature=k,
+                                   curvature_at=at, curvature_gradient=gradient)[0]
+
+
+@pytest.mark.parametrize("theta", [30, 60, 90, 120, 150])
+def test_gravity_arc_sensor_d36_reads_the_exact_young_laplace_drop(theta):
+    """On the exact Young-Laplace drop with gravity (Bond number 0.46) the D36 sensor reads theta_eq within 0.2 deg
+    at dx = 0.1 mm and 0.03 deg at 0.05 mm on both sides, converging with dx; the constant circle of D22 (no
+    gradient) reads it 1.5-2.7 deg low at 0.1 mm, which is what put the refsph preset's drops 2 deg high."""
+    g = 9.81
+    G = np.array([0.0, -(1000.0 - 1.0) * g / 0.072])
+    err = {}
+    for dx in (2e-4, 1e-4, 5e-5):
+        pts, a = _exact_young_laplace_points(theta, dx, g)
+        err[dx] = max(abs(_arc_sensor(pts, a, side, dx, G) - theta) for side in (LEFT, RIGHT))
+    assert err[1e-4] < 0.2 and err[5e-5] < 0.03
+    assert err[5e-5] < err[1e-4] < err[2e-4]
+    pts, a = _exact_young_laplace_points(theta, 1e-4, g)
+    assert _arc_sensor(pts, a, RIGHT, 1e-4, None) - theta < -1.5
+
+
+def test_gravity_arc_sensor_d36_without_gravity_is_the_circle_exactly():
+    """G = 0 (or None) gives D22's circle bit for bit; on points of an exact circle both read the angle to 1e-4 deg."""
+    pts, a = _exact_young_laplace_points(75.0, 1e-4, 0.0)
+    for side in (LEFT, RIGHT):
+        assert _arc_sensor(pts, a, side, 1e-4, None) == _arc_sensor(pts, a, side, 1e-4, np.zeros(2))
+        assert abs(_arc_sensor(pts, a, side, 1e-4, None) - 75.0) < 1e-4
+
+
+@settings(max_examples=60, deadline=None)
+@given(k0=st.floats(-0.2, 0.2), s_max=st.floats(0.5, 4.0))
+def test_young_laplace_curve_with_constant_curvature_is_the_circle(k0, s_max):
+    """young_laplace_curve with kt = kn = 0 is the circle (1 - sqrt(1 - k^2 s^2))/k of D22 to the trapezoidal rule's
+    accuracy, and g(0) = g'(0) = 0."""
+    from refsph.contact.measure import _circle_term, young_laplace_curve, young_laplace_term
+    grid = np.linspace(-s_max, s_max, 4000)
+    curve = young_laplace_curve(k0, 0.0, 0.0, grid)
+    s = np.linspace(-s_max, s_max, 37)
+    g, dg = young_laplace_term(s, curve)
+    gc, dgc = _circle_term(s, 0.5 * k0)
+    assert np.allclose(g, gc, atol=1e-6) and np.allclose(dg, dgc, atol=1e-6)
+    assert young_laplace_term(0.0, curve)[0] == 0.0 and young_laplace_term(0.0, curve)[1] == 0.0
+
+
+@settings(max_examples=40, deadline=None)
+@given(k0=st.floats(0.01, 0.1), kt=st.floats(-0.01, 0.01), kn=st.floats(-0.01, 0.01))
+def test_young_laplace_curve_has_the_curvature_it_was_given(k0, kt, kn):
+    """The curve's own curvature w'' / (1 + w'^2)^(3/2), by finite differences, is k0 + kt s + kn w (the law): to the
+    trapezoidal rule's accuracy in k0 and kt, and the small correction kn w to within 2% (it is taken from the
+    first pass's w)."""
+    from refsph.contact.measure import young_laplace_curve
+    z, w, dw = young_laplace_curve(k0, kt, kn, np.linspace(-4.0, 4.0, 8000))
+    ok = np.isfinite(w) & np.r_[True, np.diff(z) > 0]          # the inserted s = 0 node once
+    z, w, dw = z[ok], w[ok], dw[ok]
+    ddw = np.gradient(dw, z)
+    k = ddw / (1.0 + dw * dw) ** 1.5
+    inner = slice(5, -5)
+    err = np.abs(k - (k0 + kt * z + kn * w))[inner]
+    assert err.max() <= 2e-5 + 0.02 * abs(kn) * np.abs(w).max()

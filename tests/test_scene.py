@@ -1,3 +1,4 @@
+import math
 import pytest
 
 from refsph.scene import Scene, SceneError, apply_overrides
@@ -31,7 +32,11 @@ def test_defaults_are_paper_values():
     s = Scene()
     assert (s.rho_l, s.rho_g, s.mu_l, s.mu_g, s.sigma, s.gravity, s.numerics.gamma_l, s.numerics.gamma_g) == \
         (1000.0, 1.0, 1e-3, 1e-4, 0.072, 9.81, 7.0, 1.4)
-    assert abs(s.c_gas - 10 * (1000 * 1.4 / 7) ** 0.5) < 1e-12
+    c_eq = 10 * (1000 * 1.4 / 7) ** 0.5                       # equal B (the paper preset's gas)
+    assert abs(apply_overrides(s, ["preset=paper"]).c_gas - c_eq) < 1e-12
+    # the refsph preset's gas (D37): Eq. 15's step at c_gas equals Eq. 16's, h = 1.5 dx = 0.3 mm, rho_g = 1
+    dt_s = 0.5 * math.sqrt(1.0 * 3e-4 ** 3 / (2 * math.pi * 0.072))
+    assert s.c_gas == pytest.approx(3e-4 / dt_s, rel=1e-12) and 10 < s.c_gas < c_eq
     assert abs(s.p_b - 0.1 * 1000 * 100 / 7) < 1e-9
 
 

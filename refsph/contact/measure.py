@@ -109,14 +109,15 @@ def _circle_term(s, c2):
     return (1.0 - r) / k, k * s / r
 
 
-def _quadratic_in_frame(s, w, degree, c2=None):
+def _quadratic_in_frame(s, w, degree, c2=None, law=None):
     """(c0, c1, c2) of w(s): the least-squares polynomial of `degree`, or with c2 given (D22) the line of
-    w - g(s), g the circle of curvature 2 c2 (`_circle_term`; two parameters, nothing curved left free)."""
+    w - g(s), g the circle of curvature 2 c2 (`_circle_term`; two parameters, nothing curved left free), or with
+    `law` (D36) the Young-Laplace curve of `young_laplace_term`."""
     c = np.zeros(3)
     if c2 is None:
         c[:degree + 1] = _polyfit(s, w, degree)
     else:
-        g = _circle_term(s, c2)[0]
+        g = _circle_term(s, c2)[0] if law is None else young_laplace_term(s, law)[0]
         if not np.all(np.isfinite(g)):              # points beyond the circle's reach: no fit (nan)
             return np.array([np.nan, np.nan, c2])
         c[:2] = _polyfit(s, w - g, 1)
@@ -124,15 +125,66 @@ def _quadratic_in_frame(s, w, degree, c2=None):
     return c
 
 
-def _frame_curve(c, s, circle):
-    """w(s) and w'(s) of the fitted curve: c0 + c1 s + c2 s^2, or with `circle` (D22) c0 + c1 s + g(s)."""
+def young_laplace_curve(k0, kt, kn, grid):
+    """Deviation D36: the curve through the frame's origin with its tangent along t whose signed curvature varies
+    as the Young-Laplace law with gravity says, linearly in position, k(s, w) = k0 + kt s + kn w (dx units; kt,
+    kn the curvature gradient along t and n), in place of D22's circle (k constant).  For a graph w(s),
+    sin(psi) = K(s) = int_0^s k ds' exactly (psi the tangent's angle to t), so w' = K / sqrt(1 - K^2) and
+    w = int_0^s w' ds'.  Computed on `grid` (ascending; 0 is inserted) by the trapezoidal rule outwards from
+    s = 0, with k first from w = 0 and then once from that w (the w-term kn w is a small correction: a third pass moves
+    the Fig. 9 drop's reading by at most 0.04 deg at 50x25);
+    nan from the first |K| >= 1 outwards (beyond the curve's reach).  Returns the nodes (ascending) and g, g'
+    there; `young_laplace_term` interpolates them."""
+    z = np.asarray(grid, dtype=np.float64)
+    i0 = int(np.searchsorted(z, 0.0))
+    z = np.concatenate([z[:i0], [0.0], z[i0:]])
+    up, dn = z[i0:], z[i0::-1]                         # 0 outwards, both directions
+
+    def integrate(u, f):
+        c = np.zeros_like(u)
+        c[1:] = np.cumsum(0.5 * (f[1:] + f[:-1]) * np.diff(u))
+        return c
+    w_up, w_dn = np.zeros_like(up), np.zeros_like(dn)
+    for _ in range(2):
+        out = []
+        for u, w in ((up, w_up), (dn, w_dn)):
+            K = integrate(u, k0 + kt * u + kn * w)
+            with np.errstate(invalid="ignore", divide="ignore"):
+                dw = K / np.sqrt(1.0 - K * K)
+            dw[np.maximum.accumulate(~(np.abs(K) < 1.0))] = np.nan     # from the first |K| >= 1 on: out of reach
+            out.append((integrate(u, dw), dw))
+        (w_up, dw_up), (w_dn, dw_dn) = out
+    return (np.concatenate([dn[::-1], up[1:]]), np.concatenate([w_dn[::-1], w_up[1:]]),
+            np.concatenate([dw_dn[::-1], dw_up[1:]]))
+
+
+def young_laplace_term(s, curve):
+    """g(s), g'(s) of D36's curve (`young_laplace_curve` nodes) by linear interpolation (nan where it is nan)."""
+    z, g, dg = curve
+    s = np.asarray(s, dtype=np.float64)
+    return np.interp(s, z, g), np.interp(s, z, dg)
+
+
+def _frame_curve(c, s, circle, law=None):
+    """w(s) and w'(s) of the fitted curve: c0 + c1 s + c2 s^2, or with `circle` (D22) c0 + c1 s + g(s), g the
+    circle of curvature 2 c2 or, with `law` (D36, `young_laplace_curve` nodes of k0 = 2 c2) that curve."""
     if not circle:
         return c[0] + c[1] * s + c[2] * s * s, c[1] + 2.0 * c[2] * s
-    g, dg = _circle_term(s, c[2])
+    g, dg = _circle_term(s, c[2]) if law is None else young_laplace_term(s, law)
     return c[0] + c[1] * s + g, c[1] + dg
 
 
-def _wall_crossing_rotated(p, y_wall, degree, c2=None):
+def _law_in_frame(side, dx, m, t, n, law):
+    """Deviation D36: (c2, (kt, kn)) of the Young-Laplace curve in a fit frame (centre m, axes t, n; dx units) from
+    `law` = (kappa, at, G): the curvature kappa (1/m) holds at the point `at` (same units as m) and varies as
+    kappa + G . (x - at), G = (rho_l - rho_g) g / sigma (1/m^2); k = side kappa dx in the frame's sign."""
+    kappa, at, G = law
+    G = np.asarray(G, dtype=np.float64)
+    k_m = float(kappa) + float(G @ (np.asarray(m) - np.asarray(at))) * dx
+    return 0.5 * side * k_m * dx, (side * dx * dx * float(G @ t), side * dx * dx * float(G @ n))
+
+
+def _wall_crossing_rotated(p, y_wall, degree, c2=None, law=None, side=1, dx=1.0):
     """Quadratic in the interface's own frame: principal axis t of the points (oriented upwards), normal n,
     w(s) = c0 + c1 s + c2 s^2 with s = (p - pbar) . t, w = (p - pbar) . n; the curve pbar + s t + w(s) n
     is intersected with y = y_wall (root nearest the linear extrapolation).  With c2 given (D22) the curve is
@@ -143,20 +195,24 @@ def _wall_crossing_rotated(p, y_wall, degree, c2=None):
     t = np.linalg.eigh(q.T @ q)[1][:, 1]
     t = t if t[1] >= 0 else -t
     n = np.array([-t[1], t[0]])
-    c = _quadratic_in_frame(q @ t, q @ n, degree, c2)
+    proj = q @ t
+    ss = np.linspace(proj.min() - 3.0 * (proj.max() - proj.min()) - 3.0, proj.max(), 4000)
+    kl = None
+    if law is not None:                                                         # D36: curvature with gravity
+        c2, (kt, kn) = _law_in_frame(side, dx, m, t, n, law)
+        kl = young_laplace_curve(2.0 * c2, kt, kn, ss)
+    c = _quadratic_in_frame(proj, q @ n, degree, c2, kl)
     A, B, C = c[2] * n[1], t[1] + c[1] * n[1], m[1] - y_wall + c[0] * n[1]   # y(s) = y_wall
     s0 = -C / B if B != 0 else 0.0
     if c2 is not None:                                                          # D22: the circle's crossing
-        proj = q @ t
-        ss = np.linspace(proj.min() - 3.0 * (proj.max() - proj.min()) - 3.0, proj.max(), 4000)
-        w, _ = _frame_curve(c, ss, True)
+        w, _ = _frame_curve(c, ss, True, kl)
         y = m[1] - y_wall + ss * t[1] + w * n[1]
         k = np.flatnonzero(np.isfinite(y[:-1]) & np.isfinite(y[1:]) & (np.sign(y[:-1]) != np.sign(y[1:])))
         if len(k) == 0:                                  # the circle bends away before it meets the wall
             return np.full(2, np.nan), np.full(2, np.nan)
         k = k[np.argmin(np.abs(ss[k] - s0))]
         s0 = ss[k] + y[k] / (y[k] - y[k + 1]) * (ss[k + 1] - ss[k])
-        w0, dw0 = _frame_curve(c, s0, True)
+        w0, dw0 = _frame_curve(c, s0, True, kl)
         return t + dw0 * n, m + s0 * t + w0 * n
     disc = B * B - 4.0 * A * C
     if A != 0 and disc >= 0:
@@ -167,7 +223,8 @@ def _wall_crossing_rotated(p, y_wall, degree, c2=None):
 
 
 def contact_angle_local_fit(points, side, y_wall, x_contact_guess, dx, ymin=None, ymax=None, x_split=None,
-                            window=None, degree=2, frame="rotated", curvature=None):
+                            window=None, degree=2, frame="rotated", curvature=None, curvature_at=None,
+                            curvature_gradient=None):
     """Contact angle of one side by a local quadratic fit of the interface points between ymin and ymax
     above the wall (defaults 1.5 dx and 6 dx), extrapolated to the wall (module docstring).
 
@@ -178,7 +235,9 @@ def contact_angle_local_fit(points, side, y_wall, x_contact_guess, dx, ymin=None
     `curvature` (1/m, deviation D22; frame "rotated" only): the quadratic is replaced by the circle of that
     curvature (the drop's own over a longer band, `interface_curvature_local`), of which only the offset and
     slope are fitted, so that the point noise is not extrapolated through a free curvature; nan where that
-    circle does not reach the wall.
+    circle does not reach the wall.  With `curvature_gradient` G (1/m^2, deviation D36: (rho_l - rho_g) g /
+    sigma) the curvature is that at the point `curvature_at` (m) and varies as kappa + G . (x - curvature_at)
+    (`young_laplace_term`), the Young-Laplace law with gravity, in place of the constant circle.
     Points used: heights in [ymin, ymax] and on the `side` of `x_split` if given (one drop: its middle;
     preferred), else within `window` (default 3 ymax, enough for theta >= 18 degrees) of `x_contact_guess`
     along x, which can catch the other side of a small or flat drop.  Returns (theta_deg, x_contact);
@@ -202,7 +261,10 @@ def contact_angle_local_fit(points, side, y_wall, x_contact_guess, dx, ymin=None
     if frame != "rotated":
         raise ValueError(f"unknown frame {frame!r}")
     c2 = None if curvature is None else fixed_curvature_coefficient(curvature, side, dx)
-    tangent, at_wall = _wall_crossing_rotated(q, 0.0, degree, c2)
+    law = None
+    if curvature is not None and curvature_gradient is not None and np.any(curvature_gradient):   # D36
+        law = (curvature, (np.asarray(curvature_at, dtype=np.float64) - origin) / dx, curvature_gradient)
+    tangent, at_wall = _wall_crossing_rotated(q, 0.0, degree, c2, law, side, dx)
     theta = np.degrees(np.arctan2(tangent[1], -side * tangent[0]))
     return float(theta), float(x_contact_guess + at_wall[0] * dx)
 
@@ -245,17 +307,20 @@ def _side_curvature(q, side, up):
     return float(k if side * (centre @ n) > 0 else -k)
 
 
-def interface_curvature_local(points, side, y_wall, x_split, dx, ymin, ymax, min_points=5):
+def interface_curvature_local(points, side, y_wall, x_split, dx, ymin, ymax, min_points=5, with_centroid=False):
     """Deviation D22: the interface curvature (1/m, > 0 where the liquid is convex) of one side of a drop on a
     flat floor, from the side's points between ymin and ymax above the wall: Pratt's circle fit
     (`pratt_circle_curvature`; a quadratic in the points' frame over 1.5-12 dx overestimates the curvature
     of an arc that turns by 40 deg by a quarter).  Over a band of 1.5-12 dx the curvature is far better
     conditioned than that of the 4.5 dx angle band (its error falls as the band's length squared).  nan with
-    fewer than `min_points` points."""
+    fewer than `min_points` points.  `with_centroid`: returns (kappa, the points' centroid (2,), where a curvature
+    varying linearly along the interface (D36) has this mean value)."""
     p = side_band(points, side, y_wall, x_split, ymin, ymax)
     if len(p) < min_points:
-        return float("nan")
-    return _side_curvature((p - p.mean(axis=0)) / dx, side, np.array([0.0, 1.0])) / dx
+        return (float("nan"), np.full(2, np.nan)) if with_centroid else float("nan")
+    c = p.mean(axis=0)
+    k = _side_curvature((p - c) / dx, side, np.array([0.0, 1.0])) / dx
+    return (k, c) if with_centroid else k
 
 
 def kasa_circle(points):
@@ -398,19 +463,25 @@ def profile_distance(points, profile_x, profile_y, dx, y_wall=0.0, wall_gap=1.5)
 # ------------------------------------------------------------------------------------------------------------
 # curved floors (paper section 4.3): angles against the local wall tangent
 
-def _fit_rotated(q, degree, up, c2=None):
+def _fit_rotated(q, degree, up, c2=None, law=None, side=1, dx=1.0, reach=0.0):
     """Quadratic of the points in their own frame: principal axis t (oriented along `up`), normal n,
-    w(s) = c0 + c1 s + c2 s^2 (c2 fixed if given, D22).  Returns (mean, t, n, c)."""
+    w(s) = c0 + c1 s + c2 s^2 (c2 fixed if given, D22; with `law` the Young-Laplace curve of D36 on the grid
+    from min(s) - reach to max(s), c2 then from the law).  Returns (mean, t, n, c, the curve's nodes or None)."""
     m = q.mean(axis=0)
     d = q - m
     t = np.linalg.eigh(d.T @ d)[1][:, 1]
     t = t if t @ up >= 0 else -t
     n = np.array([-t[1], t[0]])
-    return m, t, n, _quadratic_in_frame(d @ t, d @ n, degree, c2)
+    kl = None
+    if law is not None:
+        proj = d @ t
+        c2, (kt, kn) = _law_in_frame(side, dx, m, t, n, law)
+        kl = young_laplace_curve(2.0 * c2, kt, kn, np.linspace(proj.min() - reach, proj.max(), 4000))
+    return m, t, n, _quadratic_in_frame(d @ t, d @ n, degree, c2, kl), kl
 
 
 def contact_angle_local_fit_curved(points, side, curve, s_split, dx, dmin=None, dmax=None, degree=2,
-                                   curvature=None):
+                                   curvature=None, curvature_at=None, curvature_gradient=None):
     """Contact angle of one side of a drop on a curved floor (refsph.walls.CurvedSurface), measured inside the
     liquid against the LOCAL wall tangent at the contact point.
 
@@ -421,7 +492,7 @@ def contact_angle_local_fit_curved(points, side, curve, s_split, dx, dmin=None, 
     tangent there (pointing away from the wall) and (t_w, n_w) the wall's tangent (left -> right) and normal
     at the crossing, theta = atan2(t . n_w, -side t . t_w).  On a flat floor this is contact_angle_local_fit.
     `curvature` (1/m, D22): the circle of that curvature in place of the quadratic, as in
-    `contact_angle_local_fit`.
+    `contact_angle_local_fit`; with `curvature_gradient` and `curvature_at` (D36) the Young-Laplace curve.
     Returns (theta_deg, crossing point (2,)); (nan, nan-point) with fewer than degree + 2 points or no
     crossing."""
     from ..walls import project_on_curve
@@ -440,11 +511,14 @@ def contact_angle_local_fit_curved(points, side, curve, s_split, dx, dmin=None, 
     up = pr["normal"][sel].mean(axis=0)
     q = (p - origin) / dx
     c2 = None if curvature is None else fixed_curvature_coefficient(curvature, side, dx)
-    m, t, n, c = _fit_rotated(q, degree, up, c2)
+    law = None
+    if curvature is not None and curvature_gradient is not None and np.any(curvature_gradient):   # D36
+        law = (curvature, (np.asarray(curvature_at, dtype=np.float64) - origin) / dx, curvature_gradient)
+    m, t, n, c, kl = _fit_rotated(q, degree, up, c2, law, side, dx, 3.0 * dmax / dx)
     proj = (q - m) @ t
     ss = np.linspace(proj.min() - 3.0 * dmax / dx, proj.max(), 4000)
     circle = c2 is not None                         # D22: c0 + c1 s + the circle of the given curvature
-    w, _ = _frame_curve(c, ss, circle)
+    w, _ = _frame_curve(c, ss, circle, kl)
     ok = np.isfinite(w)
     ss, w = ss[ok], w[ok]
     curve_pts = origin + dx * (m[None] + ss[:, None] * t[None] + w[:, None] * n[None])
@@ -455,7 +529,7 @@ def contact_angle_local_fit_curved(points, side, curve, s_split, dx, dmin=None, 
     k = cross[-1]                                   # the crossing nearest the band
     f = sd[k] / (sd[k] - sd[k + 1])
     s0 = ss[k] + f * (ss[k + 1] - ss[k])
-    w0, dw0 = _frame_curve(c, s0, circle)
+    w0, dw0 = _frame_curve(c, s0, circle, kl)
     at = origin + dx * (m + s0 * t + w0 * n)
     tangent = t + dw0 * n
     wf = project_on_curve(at[None], curve)
@@ -466,18 +540,22 @@ def contact_angle_local_fit_curved(points, side, curve, s_split, dx, dmin=None, 
     return float(theta), wf["foot"][0]
 
 
-def interface_curvature_local_curved(points, side, curve, s_split, dx, dmin, dmax, min_points=5):
+def interface_curvature_local_curved(points, side, curve, s_split, dx, dmin, dmax, min_points=5,
+                                     with_centroid=False):
     """Deviation D22 on a curved floor: as `interface_curvature_local`, the side's points (arc position on
     the `side` of `s_split`) with signed wall distance in [dmin, dmax] (m)."""
     from ..walls import project_on_curve
     p = np.asarray(points, dtype=np.float64)
+    nan = (float("nan"), np.full(2, np.nan)) if with_centroid else float("nan")
     if len(p) < min_points:
-        return float("nan")
+        return nan
     pr = project_on_curve(p, curve)
     sel = (pr["distance"] >= dmin) & (pr["distance"] <= dmax) & (side * (pr["s"] - s_split) > 0)
     if sel.sum() < min_points:
-        return float("nan")
-    return _side_curvature((p[sel] - p[sel].mean(axis=0)) / dx, side, pr["normal"][sel].mean(axis=0)) / dx
+        return nan
+    c = p[sel].mean(axis=0)
+    k = _side_curvature((p[sel] - c) / dx, side, pr["normal"][sel].mean(axis=0)) / dx
+    return (k, c) if with_centroid else k
 
 
 def measure_contact_angles_curved(positions, phase, curve, h, dx, dmin=None, dmax=None, layer=1.5,

@@ -118,14 +118,16 @@ def young_force_eq19(sigma: float, theta_eq_deg: float, theta_deg: float) -> flo
 
 
 def contact_angles_at(points, contacts: list[ContactPoint], y_wall: float, dx: float, margin: float = 12.0,
-                      band=(1.5, 6.0), curvature_band=None):
+                      band=(1.5, 6.0), curvature_band=None, curvature_gradient=None):
     """Variant 'young' (D20): the current contact angle at each contact point of a flat floor, by the local
     interface fit of `contact.measure` (quadratic in the points' own frame, `band` = (1.5, 6) dx above the
     wall by default, extrapolated to the wall), using the interface points of that contact point's drop (x
     within `margin` dx of its wetted segment) on its side of the drop's middle.  nan where the drop has one
     contact point or too few points.  `curvature_band` (dx, deviation D22): the fit's curvature is fixed to that
     of a quadratic through the side's points between band[0] and curvature_band above the wall
-    (`contact.measure.interface_curvature_local`); only the offset and slope are fitted in `band`."""
+    (`contact.measure.interface_curvature_local`); only the offset and slope are fitted in `band`.
+    `curvature_gradient` (1/m^2, D36: (rho_l - rho_g) g / sigma): that curvature holds at the curvature band's
+    centroid and varies along the interface as the Young-Laplace law with gravity says."""
     from .measure import contact_angle_local_fit, interface_curvature_local
     pts = np.asarray(points, dtype=np.float64)
     out = {}
@@ -140,25 +142,29 @@ def contact_angles_at(points, contacts: list[ContactPoint], y_wall: float, dx: f
         for c in cs:
             kc = None
             if curvature_band is not None:                                          # deviation D22
-                kc = interface_curvature_local(own, c.side, y_wall, mid, dx, band[0] * dx, curvature_band * dx)
+                kc, at = interface_curvature_local(own, c.side, y_wall, mid, dx, band[0] * dx, curvature_band * dx,
+                                                   with_centroid=True)
                 if not np.isfinite(kc):
                     out[id(c)] = np.nan
                     continue
             out[id(c)] = contact_angle_local_fit(own, c.side, y_wall, float(c.p_wall[0]), dx, band[0] * dx,
-                                                 band[1] * dx, x_split=mid, curvature=kc)[0]
+                                                 band[1] * dx, x_split=mid, curvature=kc,
+                                                 curvature_at=None if kc is None else at,
+                                                 curvature_gradient=curvature_gradient)[0]
     return [float(out[id(c)]) for c in contacts]
 
 
 def contact_angles_at_curved(points, contacts: list[ContactPoint], curve, dx: float, margin: float = 12.0,
-                             band=(1.5, 6.0), crossings: bool = False, curvature_band=None):
+                             band=(1.5, 6.0), crossings: bool = False, curvature_band=None,
+                             curvature_gradient=None):
     """Variant 'young' (D20) on a curved floor (`refsph.walls.CurvedSurface`): the current contact angle at
     each contact point against the LOCAL wall tangent, by `contact.measure.contact_angle_local_fit_curved`
     (quadratic in the points' own frame, signed wall distance in `band` dx, followed down to its crossing
     with the wall), using the interface points of that contact point's drop (arc position within `margin`
     dx of its wetted arc) on its side of the wetted arc's middle.  On a flat floor it is `contact_angles_at`.
     nan where the drop has one contact point or too few points.  With `crossings`, returns (angles, (K, 2) the
-    fits' crossings with the wall, nan rows where there is none).  `curvature_band`: as in `contact_angles_at`
-    (D22, `contact.measure.interface_curvature_local_curved`)."""
+    fits' crossings with the wall, nan rows where there is none).  `curvature_band`, `curvature_gradient`: as
+    in `contact_angles_at` (D22, D36, `contact.measure.interface_curvature_local_curved`)."""
     from ..walls import project_on_curve
     from .measure import contact_angle_local_fit_curved, interface_curvature_local_curved
     pts = np.asarray(points, dtype=np.float64)
@@ -175,13 +181,14 @@ def contact_angles_at_curved(points, contacts: list[ContactPoint], curve, dx: fl
         for c in cs:
             kc = None
             if curvature_band is not None:                                          # deviation D22
-                kc = interface_curvature_local_curved(own, c.side, curve, mid, dx, band[0] * dx,
-                                                      curvature_band * dx)
+                kc, ka = interface_curvature_local_curved(own, c.side, curve, mid, dx, band[0] * dx,
+                                                          curvature_band * dx, with_centroid=True)
                 if not np.isfinite(kc):
                     out[id(c)], at[id(c)] = np.nan, np.full(2, np.nan)
                     continue
-            out[id(c)], at[id(c)] = contact_angle_local_fit_curved(own, c.side, curve, mid, dx, band[0] * dx,
-                                                                   band[1] * dx, curvature=kc)
+            out[id(c)], at[id(c)] = contact_angle_local_fit_curved(
+                own, c.side, curve, mid, dx, band[0] * dx, band[1] * dx, curvature=kc,
+                curvature_at=None if kc is None else ka, curvature_gradient=curvature_gradient)
     angles = [float(out[id(c)]) for c in contacts]
     if crossings:
         return angles, np.array([at[id(c)] for c in contacts], dtype=np.float64).reshape(len(contacts), 2)
