@@ -35,7 +35,7 @@ a LEFT one (side -1) on its +x side; tau_w = side (1, 0) points from the liquid 
           dx G.(m - c) (k holds at the centroid c of the curvature band, m the angle band's centroid): on the
           sampling grid with s = 0 inserted, outwards from 0 in both directions, sin psi = int K ds and
           w = int tan psi ds by the trapezoidal rule, K from w = 0 and then once from that w, nan from
-          the first |sin psi| >= 1 outwards, g and g' at s by linear interpolation; sampled at 4000 points from
+          the first |sin psi| >= 1 outwards, g and g' at s by linear interpolation; sampled at 1000 points from
           min(s) - 18 to max(s)
           and crossed with the floor (the last sign change of y, linear in between); tangent
           t + w'(s0) n, theta = atan2(t_y, -side t_x) (the tangent turned to point away from the wall)
@@ -304,8 +304,8 @@ def arc_angle(pts, side, dx, kappa, dmin, dmax, at=None, G=None):
     s = [a * tx + b * ty for a, b in q]
     w = [a * nx + b * ny for a, b in q]
     start, stop = min(s) - 3.0 * dmax / dx, max(s)
-    step = (stop - start) / 3999
-    ss = [k * step + start for k in range(3999)] + [stop]
+    step = (stop - start) / 999
+    ss = [k * step + start for k in range(999)] + [stop]
     law = G is not None and (G[0] != 0.0 or G[1] != 0.0)
     if law:
         ax, ay = (at[0] - ox) / dx, (at[1] - oy) / dx

@@ -35,12 +35,17 @@ cells there).  The local fit is noise-sensitive: 0.05 dx position noise gives up
 """
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from .. import GAS, LIQUID
 from ..neighbours import find_pairs
 
 RIGHT, LEFT = 1, -1
+# samples of a fixed-curvature curve (D22, D36) from 3 band heights below the band to its top, where its crossing
+# with the wall is searched (linear between samples)
+CURVE_SAMPLES = 1000
 
 
 def interface_points(positions, phase, pairs_i, pairs_j, h, shift=None, radius=1.5):
@@ -196,7 +201,7 @@ def _wall_crossing_rotated(p, y_wall, degree, c2=None, law=None, side=1, dx=1.0)
     t = t if t[1] >= 0 else -t
     n = np.array([-t[1], t[0]])
     proj = q @ t
-    ss = np.linspace(proj.min() - 3.0 * (proj.max() - proj.min()) - 3.0, proj.max(), 4000)
+    ss = np.linspace(proj.min() - 3.0 * (proj.max() - proj.min()) - 3.0, proj.max(), CURVE_SAMPLES)
     kl = None
     if law is not None:                                                         # D36: curvature with gravity
         c2, (kt, kn) = _law_in_frame(side, dx, m, t, n, law)
@@ -270,27 +275,48 @@ def contact_angle_local_fit(points, side, y_wall, x_contact_guess, dx, ymin=None
 
 
 def pratt_circle_curvature(q):
-    """Pratt's (1987) algebraic circle fit of points q (M, 2), centred and of order 1: the coefficients a of
-    A (x^2 + y^2) + D x + E y + F = 0 minimising sum (a . z_k)^2 under D^2 + E^2 - 4 A F = 1, the eigenvector
-    of the smallest non-negative generalised eigenvalue.  Unlike Kasa's fit it stays unbiased on short arcs
-    and reaches a straight line continuously (A -> 0).  Returns (|kappa| = 2 |A|, centre (2,) or nan)."""
-    from scipy.linalg import eig
-    z = np.column_stack([(q * q).sum(axis=1), q[:, 0], q[:, 1], np.ones(len(q))])
-    M = z.T @ z / len(q)
-    B = np.array([[0.0, 0, 0, -2.0], [0, 1.0, 0, 0], [0, 0, 1.0, 0], [-2.0, 0, 0, 0]])
-    w, v = eig(M, B)
-    w = np.real(w)
-    ok = np.isfinite(w) & (w >= -1e-12 * max(1.0, np.abs(M).max()))
-    if not ok.any():
-        return float("nan"), np.full(2, np.nan)
-    a = np.real(v[:, np.flatnonzero(ok)[np.argmin(w[ok])]])
-    norm = a[1] ** 2 + a[2] ** 2 - 4.0 * a[0] * a[3]
-    if not norm > 0:
-        return float("nan"), np.full(2, np.nan)
-    a = a / np.sqrt(norm)
-    if abs(a[0]) < 1e-12:
+    """Pratt's (1987) algebraic circle fit of points q (M, 2) of order 1: the coefficients a of
+    A (x^2 + y^2) + D x + E y + F = 0 minimising sum (a . z_k)^2 under D^2 + E^2 - 4 A F = 1, i.e. the smallest
+    non-negative root eta of det(M - eta B) = 4 eta^4 + A2 eta^2 + A1 eta + A0 (the moments of the centred points),
+    found by Newton from eta = 0 (Chernov's CircleFitByPratt; 20 iterations at most).  Unlike Kasa's fit it stays
+    unbiased on short arcs and reaches a straight line continuously (the centre goes to infinity).  Returns
+    (|kappa| = 1/R, centre (2,) in q's coordinates; 0 and nan for collinear points)."""
+    q = np.asarray(q, dtype=np.float64)
+    m = q.mean(axis=0)
+    x, y = q[:, 0] - m[0], q[:, 1] - m[1]
+    z = x * x + y * y
+    n = len(q)
+    Mxx, Myy, Mxy = float(x @ x) / n, float(y @ y) / n, float(x @ y) / n
+    Mxz, Myz, Mzz = float(x @ z) / n, float(y @ z) / n, float(z @ z) / n
+    Mz = Mxx + Myy
+    cov = Mxx * Myy - Mxy * Mxy
+    A2 = 4.0 * cov - 3.0 * Mz * Mz - Mzz
+    A1 = Mzz * Mz + 4.0 * cov * Mz - Mxz * Mxz - Myz * Myz - Mz * Mz * Mz
+    A0 = Mxz * Mxz * Myy + Myz * Myz * Mxx - Mzz * cov - 2.0 * Mxz * Myz * Mxy + Mz * Mz * cov
+    eta, val = 0.0, math.inf
+    for _ in range(20):
+        old_val, val = val, A0 + eta * (A1 + eta * (A2 + 4.0 * eta * eta))
+        if abs(val) > abs(old_val):                     # Newton went the wrong way: the root at 0
+            eta = 0.0
+            break
+        d = A1 + eta * (2.0 * A2 + 16.0 * eta * eta)
+        if d == 0.0:
+            break
+        old, eta = eta, eta - val / d
+        if eta < 0.0:
+            eta = 0.0
+            break
+        if abs(eta - old) <= 1e-15 * abs(eta):
+            break
+    det = eta * eta - eta * Mz + cov
+    if det == 0.0:                                      # collinear: a straight line
         return 0.0, np.full(2, np.nan)
-    return float(2.0 * abs(a[0])), np.array([-a[1], -a[2]]) / (2.0 * a[0])
+    cx = (Mxz * (Myy - eta) - Myz * Mxy) / (2.0 * det)
+    cy = (Myz * (Mxx - eta) - Mxz * Mxy) / (2.0 * det)
+    r2 = cx * cx + cy * cy + Mz + 2.0 * eta
+    if not (r2 > 0.0):
+        return float("nan"), np.full(2, np.nan)
+    return 1.0 / math.sqrt(r2), np.array([cx + m[0], cy + m[1]])
 
 
 def _side_curvature(q, side, up):
@@ -476,7 +502,7 @@ def _fit_rotated(q, degree, up, c2=None, law=None, side=1, dx=1.0, reach=0.0):
     if law is not None:
         proj = d @ t
         c2, (kt, kn) = _law_in_frame(side, dx, m, t, n, law)
-        kl = young_laplace_curve(2.0 * c2, kt, kn, np.linspace(proj.min() - reach, proj.max(), 4000))
+        kl = young_laplace_curve(2.0 * c2, kt, kn, np.linspace(proj.min() - reach, proj.max(), CURVE_SAMPLES))
     return m, t, n, _quadratic_in_frame(d @ t, d @ n, degree, c2, kl), kl
 
 
@@ -516,7 +542,7 @@ def contact_angle_local_fit_curved(points, side, curve, s_split, dx, dmin=None, 
         law = (curvature, (np.asarray(curvature_at, dtype=np.float64) - origin) / dx, curvature_gradient)
     m, t, n, c, kl = _fit_rotated(q, degree, up, c2, law, side, dx, 3.0 * dmax / dx)
     proj = (q - m) @ t
-    ss = np.linspace(proj.min() - 3.0 * dmax / dx, proj.max(), 4000)
+    ss = np.linspace(proj.min() - 3.0 * dmax / dx, proj.max(), CURVE_SAMPLES)
     circle = c2 is not None                         # D22: c0 + c1 s + the circle of the given curvature
     w, _ = _frame_curve(c, ss, circle, kl)
     ok = np.isfinite(w)
