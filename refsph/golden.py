@@ -63,7 +63,7 @@ def disk_particles(radius: float):
 
 # The method of the first canonical cases: Eq. 21 with the line through p (D14), h = dx, three dummy layers,
 # the renormalised curvature referred to the interface (D8, D9), KDK
-EQ21 = ("numerics.h_factor=1.0", "wall.layers=3", "contact.adjust=eq21")
+EQ21 = ("numerics.h_factor=1.0", "wall.layers=3", "contact=virtual-interface", "contact.adjust=eq21")
 
 
 def _scene(builtin, preset_name="refsph", overrides=(), **case):

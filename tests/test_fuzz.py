@@ -28,7 +28,7 @@ from refsph.simulation import InstabilityError, Simulation
 DX = 1e-4
 KE_FACTOR = 2.0
 # the method the fuzzing was set up for: h = dx, three dummy layers, Eq. 21 with the line through p
-METHOD = {"numerics.h_factor": 1.0, "wall.layers": 3, "contact.adjust": "eq21"}
+METHOD = {"numerics.h_factor": 1.0, "wall.layers": 3, "contact": "virtual-interface", "contact.adjust": "eq21"}
 
 
 @st.composite
@@ -61,7 +61,8 @@ def scenes(draw, max_cells=36):
                   lump_y=min(ny * DX, ly * DX + 2.0 * b))     # the lump top above the crests it may cover
     try:
         m = PRESETS["refsph"]
-        for k, v in (METHOD if contact else {**METHOD, "contact": "none"}).items():
+        no_contact = {**{k: v for k, v in METHOD.items() if not k.startswith("contact")}, "contact": "none"}
+        for k, v in (METHOD if contact else no_contact).items():
             m = with_override(m, k, v)
         return Scene(method=m, **kw)
     except SceneError as e:                   # the strategy only builds valid scenes: a rejection is a bug here

@@ -26,7 +26,7 @@ def groove_walls(box_x=4e-3, box_y=3e-3, b=B, wl=L, layers=3):
 
 
 # the method these tests were written for: h = dx, three dummy layers, Eq. 21 with the line through p
-EQ21 = {"numerics.h_factor": 1.0, "wall.layers": 3, "contact.adjust": "eq21"}
+EQ21 = {"numerics.h_factor": 1.0, "wall.layers": 3, "contact": "virtual-interface", "contact.adjust": "eq21"}
 
 
 def small_groove(**kw):

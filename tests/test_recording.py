@@ -26,7 +26,7 @@ def strict():
 def tiny_sessile(**kw):
     """The sessile case at 40x20 with Eq. 21 (h = dx, three dummy layers), whose force the recording sums."""
     return builtin_scene("sessile").replace(nx=40, **kw).override(
-        {"numerics.h_factor": 1.0, "wall.layers": 3, "contact.adjust": "eq21"})
+        {"numerics.h_factor": 1.0, "wall.layers": 3, "contact": "virtual-interface", "contact.adjust": "eq21"})
 
 
 def by_id(values, ids):

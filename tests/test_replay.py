@@ -21,6 +21,7 @@ from refsph.recording import Recorder  # noqa: E402
 from refsph.replay import (RecordingError, check, deviation, read_recording, viewer_command,  # noqa: E402
                            web_address)
 from refsph.run import run  # noqa: E402
+from refsph.scene import apply_overrides
 from refsph.scenes import builtin_scene  # noqa: E402
 from refsph.simulation import Simulation  # noqa: E402
 
@@ -181,7 +182,9 @@ def test_replay_viewer_command_display_decision(recorded, monkeypatch, capsys):
 def test_unstable_run_leaves_readable_recording_that_checks(tmp_path):
     """A time-step collapse (dt_floor just below the drop of dt in the first steps) stops the run; the
     recording holds every step up to there, a final fields frame and the status; the check reproduces it."""
-    sc = builtin_scene("sessile").replace(nx=40, dt_floor=0.9998)
+    # the equal-B gas: its acoustic step (Eq. 15) sits below Eq. 16's and falls slowly as the gas speeds up (with
+    # D37's matched gas the step falls from the first step on)
+    sc = apply_overrides(builtin_scene("sessile").replace(nx=40, dt_floor=0.9998), ["numerics.c_g_rule=equal-B"])
     res = run(sc, tmp_path / "u", steps=200, log_every=4, progress=False)
     assert res["status"] == "unstable" and "time step collapsed" in res["reason"]
     n = res["steps"]

@@ -27,7 +27,7 @@ def periodic_drop(**kw):
 
 
 # the method these cases were written for: Eq. 21 with the line through p, h = dx, three dummy layers
-EQ21 = {"numerics.h_factor": 1.0, "wall.layers": 3, "contact.adjust": "eq21"}
+EQ21 = {"numerics.h_factor": 1.0, "wall.layers": 3, "contact": "virtual-interface", "contact.adjust": "eq21"}
 
 
 def walled_sessile(method=EQ21, **kw):

@@ -75,7 +75,7 @@ def test_default_preset_and_old_method_by_overrides():
     assert s.h == pytest.approx(1.5 * s.dx) and s.method.wall.layers == 5
     assert s.method.contact.adjust.kind == "measured-angle" and s.method.contact.adjust.sensor == "arc"
     old = apply_overrides(builtin_scene("sessile"), ["numerics.h_factor=1.0", "wall.layers=3",
-                                                     "contact.adjust=eq21"])
+                                                     "contact=virtual-interface", "contact.adjust=eq21"])
     assert old.h == pytest.approx(old.dx) and old.method.wall.layers == 3
     assert old.method.contact.adjust.kind == "eq21" and old.method.contact.anchor == "p"
     assert builtin_scene("square-drop").method.contact is None and not builtin_scene("square-drop").contact_on
@@ -85,7 +85,7 @@ def test_default_preset_and_old_method_by_overrides():
 
 
 def test_dict_and_toml_round_trip(tmp_path):
-    s = builtin_scene("sessile").override({"numerics.h_factor": 1.0, "wall.layers": 3, "contact.adjust": "eq21",
+    s = builtin_scene("sessile").override({"numerics.h_factor": 1.0, "wall.layers": 3, "contact": "virtual-interface", "contact.adjust": "eq21",
                                           "contact.adjust.radius": 2.5, "sigma": 0.05})
     assert Scene.from_dict(s.to_dict()) == s
     p = tmp_path / "s.toml"

@@ -34,7 +34,7 @@ if "method" in refsph.scene.Scene.__dataclass_fields__:      # this API: case + 
         s = apply_overrides(s, ["numerics.h_factor=1.0", "numerics.c_l=10.0"])
     else:
         s = apply_overrides(builtin_scene("sessile").replace(nx=int(case)),
-                            ["numerics.h_factor=1.0", "wall.layers=3", "contact.adjust=eq21"])
+                            ["numerics.h_factor=1.0", "wall.layers=3", "contact=virtual-interface", "contact.adjust=eq21"])
 else:                                   # the flat scene of older revisions
     from refsph.scene import Scene
     if case == "droplet":

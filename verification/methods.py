@@ -14,7 +14,7 @@ from __future__ import annotations
 from refsph.method import Method
 from refsph.scene import Scene, SceneError, apply_overrides
 
-OLD_DEFAULT = ("numerics.h_factor=1.0", "wall.layers=3", "contact.adjust=eq21")
+OLD_DEFAULT = ("numerics.h_factor=1.0", "wall.layers=3", "contact=virtual-interface", "contact.adjust=eq21")
 
 # old flat field -> dotted method path (same value)
 RENAMED = {
@@ -46,7 +46,7 @@ ORDER = ("contact", "contact.adjust")      # model kinds before the fields of th
 def old_default(scene: Scene) -> Scene:
     """`scene` with the method of `OLD_DEFAULT` (a scene without a contact model keeps none)."""
     if scene.method.contact is None:
-        return apply_overrides(scene, [a for a in OLD_DEFAULT if not a.startswith("contact.")])
+        return apply_overrides(scene, [a for a in OLD_DEFAULT if not a.startswith("contact")])
     return apply_overrides(scene, list(OLD_DEFAULT))
 
 
