@@ -198,11 +198,12 @@ class ContinuousVirtualInterface(Model):
     detection: str = _f("first-layer", "-", "how l and g are found: the 'first-layer' rule or 'dilts'",
                         choices=("first-layer", "dilts"))
     dilts_radius: float = _f(1.5, "h", "coverage radius of the Dilts test (paper: 3h)", lo=0.5, hi=3.0)
-    adjust: Eq21 | MeasuredAngleForce | None = None
+    adjust: Eq21 | None = None
 
     def check(self):
-        if self.adjust is not None and not isinstance(self.adjust, (Eq21, MeasuredAngleForce)):
-            raise SceneError(f"contact.adjust = {self.adjust!r}: allowed models {', '.join(map(repr, MODELS['adjust']))}")
+        if self.adjust is not None and not isinstance(self.adjust, Eq21):
+            raise SceneError(f"contact.adjust = {self.adjust!r}: the continuous virtual interface takes 'eq21' or "
+                             f"'none'")
 
     def describe(self) -> str:
         return (f"contact: continuous virtual interface (anchor {self.anchor}, colour step {self.width:g} dx, "

@@ -568,10 +568,8 @@ def evaluation_stages(scene, has_walls: bool) -> tuple:
     if scene.sigma > 0 and has_walls and scene.typed_contact and isinstance(m.contact, ContinuousVirtualInterface):
         st.append(_eval_stage("fractional_surface_tension", run_fractional_surface_tension,
                               at_interface=m.numerics.interface_curvature))
-        if isinstance(m.contact.adjust, Eq21):
+        if m.contact.adjust is not None:
             st.append(_eval_stage("adjusting_force", run_adjusting_force_eq21))
-        elif isinstance(m.contact.adjust, MeasuredAngleForce):
-            st.append(_eval_stage("adjusting_force", run_adjusting_force_measured))
     elif scene.sigma > 0:
         curv = run_curvature_printed if m.numerics.curvature == "printed" else run_curvature_renormalised
         wall_normal = has_walls and scene.contact_on and isinstance(m.contact, WallNormal)
