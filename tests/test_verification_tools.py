@@ -440,3 +440,22 @@ def test_old_flat_scene_records_are_read_with_the_method_they_ran():
     assert scene_from_dict(dict(old, contact_angle=False, young_integral_time=0.5)).method.contact is None
     od = old_default(sc).method
     assert (od.numerics.h_factor, od.wall.layers, type(od.contact.adjust)) == (1.0, 3, Eq21)
+
+
+def test_contact_balance_sweep_table_reads_sweep_folders(tmp_path, capsys):
+    """verification/contact_balance/sweep_table.py: one row per sweep folder and resolution, the Young angle and
+    CPU time per theta_eq, the largest |error| over 60-150 deg and the narrow/wide spread of a model."""
+    import json
+    from verification.contact_balance.sweep_table import main
+    for lump, angles in (("narrow", {60: 61.0, 150: 152.5}), ("wide", {60: 58.0, 150: 149.0})):
+        rows = [dict(overrides=dict(theta_eq_deg=t, resolution="50x25"), status="completed", contact_angle_deg=a,
+                     error_deg=a - t, cpu_time=10.0) for t, a in angles.items()]
+        rows.append(dict(overrides=dict(theta_eq_deg=90, resolution="50x25"), status="unstable",
+                         contact_angle_deg=None, error_deg=None, cpu_time=1.0))
+        (tmp_path / f"m_{lump}").mkdir()
+        (tmp_path / f"m_{lump}" / "table.json").write_text(json.dumps(rows))
+    main([str(tmp_path / "m_narrow"), str(tmp_path / "m_wide")])
+    out = capsys.readouterr().out
+    assert "| m_narrow | - | 61.00, 10 s | - | - | 152.50, 10 s | 2.50 |" in out
+    assert "| m_wide | - | 58.00, 10 s | - | - | 149.00, 10 s | 2.00 |" in out
+    assert "m: narrow - wide differ by up to 3.50 deg (2 angles)" in out
