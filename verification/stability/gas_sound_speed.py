@@ -1,5 +1,6 @@
-"""The gas sound speed of the `refsph` preset (deviation D37) on the stability map's terms: the sessile lump
-(2.6 x 1.3 mm, theta_eq = 60 deg, gravity, water/air 1000:1) with the refsph preset, for --t-end seconds at
+"""The gas sound speed of the `refsph` preset (deviation D37) on the stability map's terms: the Fig. 9 lump
+(2.6 x 1.3 mm, theta_eq = 60 deg, gravity, 1000:1, mu_l = 0.1 Pa s: the `fig9` scene the preset is for; with
+water's viscosity h = 1.5 dx gains energy, docs/limitations.md) with the refsph preset, for --t-end seconds at
 50x25 (and `--nx 100`), at gas sound speeds from the equal-B value (141 m/s) down past the Eq. 16-matched
 value of D37 (78 m/s at 50x25, 110 at 100x50), and at the matched value with all CFL factors 1.5x.  Status,
 KE max / E_s and max |u| as in `stability_map.py`; also the largest gas Mach number max |u| / c_g and the steps.
@@ -23,7 +24,7 @@ POINTS = (("equal B", 141.42, 1.0), ("D37 rule", 0.0, 1.0), ("", 55.0, 1.0), (""
 
 
 def case_scene(c_g, cfl, nx):
-    sc = builtin_scene("sessile").replace(nx=nx, check_every=1)
+    sc = builtin_scene("fig9").replace(nx=nx, check_every=1, stop_at_rest=False)
     return apply_overrides(sc, [f"numerics.c_g={c_g!r}", f"numerics.cfl_c={cfl!r}", f"numerics.cfl_s={0.5 * cfl!r}",
                                 f"numerics.cfl_mu={0.125 * cfl!r}"])
 
