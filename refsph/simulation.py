@@ -22,11 +22,6 @@ from .walls import dummy_static_number_density
 from . import pipeline
 
 
-# D38: the measured-angle sensor's interface points are the midpoints of liquid-gas pairs closer than this many dx
-# (at rest the two phases stand about 1.6 dx apart, so that pairs closer than 1.5 dx are few)
-SENSOR_PAIR_RADIUS = 2.0
-
-
 class InstabilityError(RuntimeError):
     """A run went unstable; the message names the step, the stage, the particle(s) and the values."""
 
@@ -387,8 +382,7 @@ class Simulation:
 
     def young_interface_points(self, ev):
         """The interface points the measured-angle force (D20) reads its angles from: midpoints of this
-        evaluation's fluid liquid-gas pairs closer than SENSOR_PAIR_RADIUS = 2 dx (D38;
-        `contact.measure.interface_points`)."""
+        evaluation's fluid liquid-gas pairs closer than 1.5 dx (`contact.measure.interface_points`)."""
         from .contact.measure import interface_points
         nf, pg = self.nf, ev.pairs
         pi = pg.index
@@ -397,9 +391,8 @@ class Simulation:
             fluid = np.nonzero((pi.i < nf) & (pi.j < nf))[0]
             self._lg_pairs = fluid[ph[pi.i[fluid]] != ph[pi.j[fluid]]]
             self._lg_pairs_of = pi
-        r = SENSOR_PAIR_RADIUS
-        ff = self._lg_pairs[pg.r2[self._lg_pairs] < (r * self.dx) ** 2]
-        return interface_points(ev.x, self.fluid_props["phase"], pi.i[ff], pi.j[ff], self.dx, radius=r)
+        ff = self._lg_pairs[pg.r2[self._lg_pairs] < (1.5 * self.dx) ** 2]
+        return interface_points(ev.x, self.fluid_props["phase"], pi.i[ff], pi.j[ff], self.dx)
 
     # ------------------------------------------------------------------------------------------------
     def time_step(self):

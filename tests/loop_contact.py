@@ -19,7 +19,7 @@ a LEFT one (side -1) on its +x side; tau_w = side (1, 0) points from the liquid 
       3h + layers dx of the wetted segment [p'_left, p'_right] (one contact point: of p'); else gas
   Eq. 21: f^a_i = -delta kappa_i |gradC_i| tau_w on the liquid particles with normals within r_v of p'
   measured-angle force (Eq. 19 as the force, D20, read by the arc sensor, D22): interface points = midpoints
-      of the fluid liquid-gas pairs closer than 2 dx (D38) at x^{n+1}; per drop with two contact points,
+      of the fluid liquid-gas pairs closer than 1.5 dx at x^{n+1}; per drop with two contact points,
       mid = (p'_left,x + p'_right,x)/2 and the points with x within 12 dx of the wetted segment; per side
       (side (x - mid) > 0):
         curvature k: Pratt's circle of the side's points with 1.5 dx <= y <= 12 dx (at least 5; centred,
@@ -376,11 +376,11 @@ def measured_angles(pts, contacts, dx, dmin, dmax, kmax, margin=12.0, G=None):
     return [out[id(c)] for c in contacts]
 
 
-def interface_points(x, phase, pairs, dx, radius=2.0):
-    """Midpoints of the fluid liquid-gas pairs closer than `radius` dx (the sensor's 2 dx, D38)."""
+def interface_points(x, phase, pairs, dx):
+    """Midpoints of the fluid liquid-gas pairs closer than 1.5 dx."""
     pts = []
     for (i, j, rx, ry, r2, W, F) in pairs:
-        if phase[j] in (GAS, LIQUID) and phase[i] != phase[j] and r2 < (radius * dx) ** 2:
+        if phase[j] in (GAS, LIQUID) and phase[i] != phase[j] and r2 < (1.5 * dx) ** 2:
             pts.append((x[i][0] - 0.5 * rx, x[i][1] - 0.5 * ry))
     return pts
 

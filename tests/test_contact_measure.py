@@ -461,29 +461,3 @@ def test_young_laplace_curve_has_the_curvature_it_was_given(k0, kt, kn):
     inner = slice(5, -5)
     err = np.abs(k - (k0 + kt * z + kn * w))[inner]
     assert err.max() <= 2e-5 + 0.02 * abs(kn) * np.abs(w).max()
-
-
-@pytest.mark.parametrize("theta", [60.0, 120.0])
-def test_sensor_points_d38_survive_a_phase_gap(theta):
-    """D38: with the gas rings of a ring cap moved out by 0.6 dx (the phases 1.6 dx apart, as at rest in a run)
-    the liquid-gas pairs closer than 1.5 dx are gone, those closer than 2 dx (the sensor's, SENSOR_PAIR_RADIUS)
-    remain on the whole interface, and the arc sensor reads the cap from them within 1.5 deg (its midpoints sit
-    0.3 dx outside the cap's circle, which shifts the reading by well under a degree)."""
-    from refsph.simulation import SENSOR_PAIR_RADIUS
-    assert SENSOR_PAIR_RADIUS == 2.0
-    R = cap_radius(theta)
-    x, ph, xc = ring_cap(theta, R)
-    yc = -R * np.cos(np.radians(theta))
-    gas = ph == GAS
-    d = x[gas] - [xc, yc]
-    x[gas] = x[gas] + 0.6 * DX * d / np.linalg.norm(d, axis=1)[:, None]
-    x, ph = x[x[:, 1] > 0], ph[x[:, 1] > 0]
-    pl = find_pairs(x, 2.0 * H)
-    assert len(interface_points(x, ph, pl.i, pl.j, H, radius=1.5)) == 0
-    pts = interface_points(x, ph, pl.i, pl.j, H, radius=SENSOR_PAIR_RADIUS)
-    assert len(pts) > 2 * np.pi * R * theta / 360.0 / DX           # at least one per dx of the cap's arc
-    for side in (LEFT, RIGHT):
-        k, at = interface_curvature_local(pts, side, 0.0, xc, DX, 1.5 * DX, 12 * DX, with_centroid=True)
-        guess = xc + side * R * np.sin(np.radians(theta)) if theta <= 90 else xc + side * R
-        th = contact_angle_local_fit(pts, side, 0.0, guess, DX, 1.5 * DX, 6 * DX, x_split=xc, curvature=k)[0]
-        assert abs(th - theta) < 1.5
