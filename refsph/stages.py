@@ -111,7 +111,8 @@ INPUT = Stage(
      Array("wall_static_number_density", "dummy", "1/m^2", "summation wall only: sum_{w' != w} W_ww' over the "
            "other dummies (fixed positions, so a constant; a port may recompute it from the dummy positions)"),
      Array("wall_B", "scalar", "Pa", "summation wall only: B_w = rho_g c_g^2/gamma_g, the dummy Tait law's "
-           "stiffness (the gas's; c_g = the gas sound speed, derived from c_l when the scene's c_g = 0)"),
+           "stiffness (the gas's; c_g = the gas sound speed, by numerics.c_g_rule when numerics.c_g = 0: equal B or "
+           "D37's Eq. 16-matched speed)"),
      Array("time", "scalar", "s", "t^n"),
      Array("step", "scalar", "-", "n", dtype="int64")),
     at="x^n")
