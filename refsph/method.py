@@ -131,7 +131,7 @@ class MeasuredAngleForce(Model):
     band: float = _f(1.5, "dx", "lower edge above the wall of the 4.5 dx tall band that measures the angle", lo=0.5,
                      hi=20.0)
     sensor: str = _f("fit", "-", "'fit' (free quadratic of the band, D20) or 'arc' (the quadratic's curvature fixed "
-                     "to that of the interface up to curvature_band, D22)", choices=("fit", "arc"))
+                     "to that of the interface up to curvature_band, D22; bent with gravity, D36)", choices=("fit", "arc"))
     curvature_band: float = _f(12.0, "dx", "upper edge of the band whose quadratic gives the curvature of the "
                                "'arc' sensor (D22)", lo=6.0, hi=40.0)
     integral_time: float = _f(0.0, "s", "integral time tau_I of the integral action (D21): dI/dt = (cos theta_eq "

@@ -31,6 +31,7 @@ import sys
 from pathlib import Path
 
 from .scene import SceneError
+from .timestep import gas_sound_speed
 
 MAX_NAME = 100
 MAX_PARTICLES = 2_000_000
@@ -129,10 +130,11 @@ def check_scene(scene) -> None:
     s, n = scene, scene.method.numerics
     dx = _div(s.box_x, s.nx)
     h = n.h_factor * dx
-    c_g = n.c_g if n.c_g > 0 else _mul(n.c_l, math.sqrt(_div(_mul(s.rho_l, n.gamma_g), _mul(s.rho_g, n.gamma_l))))
-    if n.c_g == 0 and n.c_g_rule == "capillary" and s.sigma > 0:          # D37: Eq. 16's speed, within [c_l, equal B]
-        cap = _mul(_div(n.cfl_c, n.cfl_s), math.sqrt(_div(2.0 * math.pi * s.sigma, _mul(min(s.rho_l, s.rho_g), h))))
-        c_g = min(c_g, max(n.c_l, cap))
+    try:                                                   # the scene's own rule (timestep.gas_sound_speed, D37)
+        c_g = n.c_g if n.c_g > 0 else gas_sound_speed(n.c_g_rule, n.c_l, s.rho_l, s.rho_g, n.gamma_l, n.gamma_g, h,
+                                                      s.sigma, n.cfl_c, n.cfl_s)
+    except (OverflowError, ZeroDivisionError):
+        c_g = math.inf
     B_l = _div(_mul(s.rho_l, _sq(n.c_l)), n.gamma_l)
     B_g = _div(_mul(s.rho_g, _sq(c_g)), n.gamma_g)
     rho_min, B_max = min(s.rho_l, s.rho_g), max(B_l, B_g)
