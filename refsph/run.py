@@ -273,6 +273,10 @@ def _close(scene, sim, out, status, reason, got, rec, rec_name, rest, t_rest, re
         summary["recording"] = dict(file=rec_name, status="failed" if rec.failed else "ok")
         if rec.failed:
             summary["recording"]["error"] = rec.failed
+            if status == "completed":      # never a finished run over a lost recording, at the final flush too
+                status = summary["status"] = "error"
+                reason = summary["reason"] = (f"recording {out / rec_name}: {rec.failed} (the simulation reached its "
+                                              f"end: {reason}; state.npz and checkpoint.npz hold the final state)")
     if write_errors:
         summary["write_errors"] = list(write_errors)
     text = json.dumps(summary, indent=1, default=float, allow_nan=True)

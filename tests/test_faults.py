@@ -108,6 +108,29 @@ def test_full_disk_under_the_recorder_stops_the_run_and_keeps_checkpoint_summary
     assert json.loads((out / "summary.json").read_text())["steps"] == 40
 
 
+def test_recording_lost_at_the_final_flush_is_an_error_not_a_completed_run(tmp_path, monkeypatch, capsys):
+    """The writer dies at the very end (the close's flush/disconnect): the simulation reached its end, but the run
+    is not reported as completed over a lost recording: status error with the recording's cause and the end the
+    simulation reached, state and checkpoint of the final step kept, one line on stderr, exit 1."""
+    import refsph.recording as rmod
+    real = rmod.Recorder._finish
+
+    def dying(self):
+        self._fail(OSError(errno.ENOSPC, "No space left on device"))
+        real(self)
+    monkeypatch.setattr(rmod.Recorder, "_finish", dying)
+    out = tmp_path / "o"
+    assert main(["run", "sessile", *TINY, "--steps", "3", "--quiet", "--out", str(out)]) == 1
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "run.rrd" in err and "No space left on device" in err
+    s = json.loads((out / "summary.json").read_text())
+    assert s["status"] == "error" and s["recording"]["status"] == "failed"
+    assert "No space left on device" in s["reason"] and "reached the step count" in s["reason"]
+    sim, _ = load_checkpoint(out / "checkpoint.npz")
+    assert sim.step_count == s["steps"] == 3
+    assert len(np.load(out / "state.npz")["positions"]) == s["n_fluid"] + s["n_dummy"]
+
+
 def test_failing_final_state_write_leaves_no_truncated_file(tmp_path, monkeypatch, capsys):
     """ENOSPC while state.npz is written: no truncated state.npz, no temporary file; the summary and the
     command line name the file that failed (exit 1)."""

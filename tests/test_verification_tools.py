@@ -385,16 +385,17 @@ def test_bench_repeat_table_interleaves_the_repeats_of_every_case(capsys, monkey
 
     monkeypatch.setattr(bs, "bench", fake_bench)
     cases = [("floor lump A", lambda i: ("A", i)), ("floor lump B", lambda i: ("B", i)),
-             ("periodic square droplet", lambda i: ("D", i))]
+             ("default 100x50", lambda i: ("F", i)), ("periodic square droplet", lambda i: ("D", i))]
     rows = bs.repeat_table(types.SimpleNamespace(repeat=3, steps=5, warmup=1), cases)
-    order = [("A", "kdk"), ("A", "pc"), ("B", "kdk"), ("B", "pc"), ("D", "kdk"), ("D", "pc")]
+    order = [("A", "kdk"), ("A", "pc"), ("B", "kdk"), ("B", "pc"), ("F", "kdk"), ("F", "pc"), ("D", "kdk"), ("D", "pc")]
     assert calls == order * 3                     # round after round, every case once per round
     best = {(n, i): r for n, i, r in rows}
-    assert best[("floor lump A", "kdk")]["us_runs"] == [1.0, 7.0, 13.0]
-    assert best[("floor lump A", "kdk")]["us"] == 1.0 and best[("periodic square droplet", "pc")]["us"] == 6.0
+    assert best[("floor lump A", "kdk")]["us_runs"] == [1.0, 9.0, 17.0]
+    assert best[("floor lump A", "kdk")]["us"] == 1.0 and best[("periodic square droplet", "pc")]["us"] == 8.0
     out = capsys.readouterr().out
     assert "kdk: per-particle cost, largest / smallest floor lump = 3.00" in out     # B's 3 over A's 1
-    assert "pc: floor lump 100x50 / periodic square droplet = 0.67" in out         # B's 4 over D's 6
+    assert "pc: floor lump 100x50 / periodic square droplet = 0.50" in out         # B's 4 over D's 8
+    assert "pc: default 100x50 (measured-angle contact force) / periodic square droplet = 0.75" in out   # 6 / 8
 
 
 def test_laplace_table_reads_h_over_dx_from_the_record_or_its_override():

@@ -1,9 +1,11 @@
 """Step benchmark: microseconds per particle-step (fluid + dummies), pairs per particle and neighbour
 rebuilds per 100 steps, median over timed steps after a warm-up, for the floor-lump scene at about 1.5k,
 6k and 24k particles and the periodic square droplet at 80 x 80 (density ratio 1, a 0.3 x 0.3 lump in a
-1 x 1 box), with both integrators.  The method is the one of the earlier measurements (and of
-`bench_versions.py`): h = dx, and on the floor 3 dummy layers with Eq. 21 (`OLD_DEFAULT` of
-verification/methods.py), not the `refsph` preset.
+1 x 1 box), with both integrators.  The floor lumps use the method of the earlier measurements (and of
+`bench_versions.py`): h = dx, 3 dummy layers with Eq. 21 (`OLD_DEFAULT` of verification/methods.py); the
+`default` rows are the default run itself (`refsph run`: the Fig. 9 scene with the `refsph` preset and its
+measured-angle contact force) at 50x25 and 100x50, so the walled scene with the default contact model is
+compared with the droplet in the same run.
 
     python -m verification.bench_step [--steps 100] [--warmup 20] [--quick] [--repeat 1] [--log-every 50]
                                       [--no-recording | --recording-only]
@@ -45,6 +47,11 @@ def square_droplet(integrator):
 
 def floor_lump(nx, integrator):
     return apply_overrides(old_default(builtin_scene("sessile").replace(nx=nx)), [f"numerics.integrator={integrator}"])
+
+
+def default_run(resolution, integrator):
+    """The default run's scene (`refsph run`: Fig. 9, the `refsph` preset) at `resolution`."""
+    return apply_overrides(builtin_scene("fig9"), [f"resolution={resolution}", f"numerics.integrator={integrator}"])
 
 
 def bench(scene, steps, warmup):
@@ -129,7 +136,8 @@ def main(argv=None):
     cases = [("floor lump 50x25", lambda i: floor_lump(50, i)), ("floor lump 100x50", lambda i: floor_lump(100, i))]
     if not a.quick:
         cases.append(("floor lump 200x100", lambda i: floor_lump(200, i)))
-    cases.append(("periodic square droplet 80x80", square_droplet))
+    cases += [("default 50x25", lambda i: default_run("50x25", i)), ("default 100x50", lambda i: default_run("100x50", i)),
+              ("periodic square droplet 80x80", square_droplet)]
     if a.repeat < 1:
         p.error(f"--repeat must be >= 1, got {a.repeat}")
     if a.repeat > 1:
@@ -155,6 +163,10 @@ def print_ratios(rows):
         print(f"{integ}: per-particle cost, largest / smallest floor lump = {fl[-1]['us'] / fl[0]['us']:.2f}")
         sq = [r for n, i, r in rows if i == integ and n.startswith("periodic")][0]
         print(f"{integ}: floor lump 100x50 / periodic square droplet = {fl[1]['us'] / sq['us']:.2f}")
+        de = [r for n, i, r in rows if i == integ and n == "default 100x50"]
+        if de:
+            print(f"{integ}: default 100x50 (measured-angle contact force) / periodic square droplet = "
+                  f"{de[0]['us'] / sq['us']:.2f}")
 
 
 def best_of(runs):
