@@ -460,3 +460,15 @@ def test_contact_balance_sweep_table_reads_sweep_folders(tmp_path, capsys):
     assert "| m_narrow | - | 61.00, 10 s | - | - | 152.50, 10 s | 2.50 |" in out
     assert "| m_wide | - | 58.00, 10 s | - | - | 149.00, 10 s | 2.00 |" in out
     assert "m: narrow - wide differ by up to 3.50 deg (2 angles)" in out
+
+
+def test_pareto_front_marks_the_points_no_other_beats_on_both_axes():
+    from verification.pareto.front import lever, pareto_front
+    cost = [10.0, 20.0, 15.0, 40.0, None, 20.0]
+    err = [3.0, 1.0, 3.5, 0.5, 0.1, 1.0]
+    # 15 s / 3.5 deg is beaten by 10 s / 3 deg; the two equal points do not beat each other; no cost: never
+    assert pareto_front(cost, err) == [True, True, False, True, False, True]
+    assert lever({"resolution": "50x25", "numerics.cfl_c": 0.5, "numerics.cfl_s": 0.25,
+                  "numerics.cfl_mu": 0.0625}) == "50x25, CFL x0.5"
+    assert lever({"box_x": 6e-3, "box_y": 3e-3, "nx": 60}) == "box 6 x 3 mm, nx 60"
+    assert lever({"resolution": "50x25", "numerics.c_l": 5.0}) == "50x25, c_l 5.0"
