@@ -472,3 +472,20 @@ def test_pareto_front_marks_the_points_no_other_beats_on_both_axes():
                   "numerics.cfl_mu": 0.0625}) == "50x25, CFL x0.5"
     assert lever({"box_x": 6e-3, "box_y": 3e-3, "nx": 60}) == "box 6 x 3 mm, nx 60"
     assert lever({"resolution": "50x25", "numerics.c_l": 5.0}) == "50x25, c_l 5.0"
+
+
+def test_hold_report_measures_the_drift_after_the_rest_time(tmp_path):
+    from verification.sessile.hold import report
+    p = tmp_path / "hold.csv"
+    t = np.arange(0, 0.2001, 0.001)
+    theta = np.where(t < 0.02, 70.0 - 500 * t, 60.0 + 1.0 * (t - 0.02))     # settles, then creeps 1 deg/s
+    with open(p, "w") as f:
+        f.write("t_s,step,young_angle_deg,kinetic_energy_J_per_m,t_rest_s\n")
+        for k, (tk, th) in enumerate(zip(t, theta)):
+            f.write(f"{tk:.6e},{k},{th:.6f},{1e-9 if tk >= 0.02 else 1e-6:.3e},{'0.02' if tk >= 0.025 else ''}\n")
+    r = report(p)
+    assert r["t_rest"] == 0.02 and abs(r["holds"] - 10.0) < 1e-9
+    assert abs(r["range_deg"] - 0.18) < 1e-6                       # 1 deg/s over 0.18 s
+    # the window's 181 samples: means of the first and last 18, 0.163 s apart at 1 deg/s
+    assert abs(r["change_deg"] - 0.163) < 0.002 and r["ke_max_after_rest"] == 1e-9
+    assert report(p, t_rest=0.1)["range_deg"] < 0.11                # a later t_rest: a shorter window
