@@ -489,3 +489,22 @@ def test_hold_report_measures_the_drift_after_the_rest_time(tmp_path):
     # the window's 181 samples: means of the first and last 18, 0.163 s apart at 1 deg/s
     assert abs(r["change_deg"] - 0.163) < 0.002 and r["ke_max_after_rest"] == 1e-9
     assert report(p, t_rest=0.1)["range_deg"] < 0.11                # a later t_rest: a shorter window
+
+
+def test_convergence_order_and_verdict_of_the_finest_error(tmp_path):
+    import json as _json
+    from verification.contact_balance.convergence import observed_order, read, table
+    assert abs(observed_order(4.0, 1.0, 2.0) - 2.0) < 1e-12 and abs(observed_order(-4.0, 2.0, 4.0) - 0.5) < 1e-12
+    assert observed_order(None, 1.0) is None and observed_order(1.0, 0.0) is None
+    rows = []
+    for nx, ang, st in ((50, 62.0, "completed"), (100, 61.0, "completed"), (200, 61.5, "completed"),
+                        (200, 60.0, "interrupted")):
+        d = tmp_path / f"r{nx}{st}"
+        d.mkdir()
+        (d / "summary.json").write_text(_json.dumps(dict(scene=dict(theta_eq_deg=60.0, nx=nx, box_x=0.01),
+                                                        status=st, contact_angle_deg=ang, steps=1)))
+        rows.append(read(d))
+    out = table(rows[:3])
+    assert "| 60 | 100x50 | completed | 61.00 | +1.00 | 1.00 |" in out        # 2 -> 1 deg as dx halves
+    assert "finest |error| 1.50 > 1.00 (missed)" in out
+    assert "(met)" in table(rows[:2]) and "interrupted | 60.00 | - |" in table(rows[:2] + rows[3:])
