@@ -453,12 +453,17 @@ def test_contact_balance_sweep_table_reads_sweep_folders(tmp_path, capsys):
                      error_deg=a - t, cpu_time=10.0) for t, a in angles.items()]
         rows.append(dict(overrides=dict(theta_eq_deg=90, resolution="50x25"), status="unstable",
                          contact_angle_deg=None, error_deg=None, cpu_time=1.0))
+        if lump == "wide":           # a finished run that wrote no angle; a task without its CPU time
+            rows.append(dict(overrides=dict(theta_eq_deg=30, resolution="50x25"), status="completed",
+                             contact_angle_deg=None, error_deg=None, cpu_time=7.0))
+            rows.append(dict(overrides=dict(theta_eq_deg=120, resolution="50x25"), status="completed",
+                             contact_angle_deg=110.0, error_deg=-10.0, cpu_time=None, wall_time=12.0))
         (tmp_path / f"m_{lump}").mkdir()
         (tmp_path / f"m_{lump}" / "table.json").write_text(json.dumps(rows))
     main([str(tmp_path / "m_narrow"), str(tmp_path / "m_wide")])
     out = capsys.readouterr().out
     assert "| m_narrow | - | 61.00, 10 s | - | - | 152.50, 10 s | 2.50 |" in out
-    assert "| m_wide | - | 58.00, 10 s | - | - | 149.00, 10 s | 2.00 |" in out
+    assert "| m_wide | null, 7 s | 58.00, 10 s | - | 110.00, 12 s wall | 149.00, 10 s | 10.00 |" in out
     assert "m: narrow - wide differ by up to 3.50 deg (2 angles)" in out
 
 

@@ -4,7 +4,8 @@ resolution, read from the sweep folders' table.json (`refsph sweep`, verificatio
     python -m verification.contact_balance.sweep_table logs/sweeps/default_narrow logs/sweeps/default_wide ...
 
 Each folder is one model and lump (the rows are labelled by the folder name); cells: Young angle (deg), CPU
-seconds; '-' where the sweep has no finished row.  Also the largest |error| over 60-150 deg and the largest
+seconds (wall seconds where a task has no CPU time recorded); 'null' where a finished run wrote no angle (its
+reason in the sweep's table); '-' where the sweep has no finished row.  Also the largest |error| over 60-150 deg and the largest
 difference between the two lumps of a model (folders named *_narrow / *_wide).
 """
 from __future__ import annotations
@@ -21,6 +22,17 @@ def rows_of(folder):
     return json.loads(p.read_text()) if p.exists() else []
 
 
+def cell(r) -> str:
+    """'angle, CPU s' of a completed row ('wall s' where the task has no CPU time recorded); 'null' where the
+    run wrote no angle (its reason in the table's contact_angle_reason); '-' without a row."""
+    if r is None:
+        return "-"
+    cost = f"{r['cpu_time']:.0f} s" if r.get("cpu_time") is not None else (
+        f"{r['wall_time']:.0f} s wall" if r.get("wall_time") is not None else "-")
+    angle = "null" if r["contact_angle_deg"] is None else f"{r['contact_angle_deg']:.2f}"
+    return f"{angle}, {cost}"
+
+
 def main(argv=None):
     p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     p.add_argument("folders", nargs="+")
@@ -29,7 +41,7 @@ def main(argv=None):
     for f in a.folders:
         for r in rows_of(f):
             ov = r["overrides"]
-            if r["status"] != "completed" or r["contact_angle_deg"] is None:
+            if r["status"] != "completed":
                 continue
             cells[(Path(f).name, ov.get("resolution", "50x25"), int(ov["theta_eq_deg"]))] = r
     res = sorted({k[1] for k in cells}, key=lambda s: int(s.split("x")[0]))
@@ -42,8 +54,8 @@ def main(argv=None):
             out, errs = [], []
             for t in THETAS:
                 r = cells.get((name, rs, t))
-                out.append("-" if r is None else f"{r['contact_angle_deg']:.2f}, {r['cpu_time']:.0f} s")
-                if r is not None and t >= 60:
+                out.append(cell(r))
+                if r is not None and r["contact_angle_deg"] is not None and t >= 60:
                     errs.append(abs(r["error_deg"]))
             print(f"| {name} | " + " | ".join(out) + f" | {max(errs):.2f} |" if errs else f"| {name} | " + " | ".join(out) + " | - |")
         pairs = {}
@@ -54,8 +66,9 @@ def main(argv=None):
                     pairs.setdefault(name[: -len(lump)], {})[lump] = name
         for model, d in pairs.items():
             if len(d) == 2:
-                diffs = [abs(cells[(d["_narrow"], rs, t)]["contact_angle_deg"] - cells[(d["_wide"], rs, t)]["contact_angle_deg"])
-                         for t in THETAS if (d["_narrow"], rs, t) in cells and (d["_wide"], rs, t) in cells]
+                both = [(cells.get((d["_narrow"], rs, t)) or {}, cells.get((d["_wide"], rs, t)) or {}) for t in THETAS]
+                diffs = [abs(n["contact_angle_deg"] - w["contact_angle_deg"]) for n, w in both
+                         if n.get("contact_angle_deg") is not None and w.get("contact_angle_deg") is not None]
                 if diffs:
                     print(f"\n{model}: narrow - wide differ by up to {max(diffs):.2f} deg ({len(diffs)} angles)")
 
