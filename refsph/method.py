@@ -74,7 +74,7 @@ class Numerics(Model):
     c_g: float = _f(0.0, "m/s", "gas sound speed; 0 = by c_g_rule", lo=0.0)
     c_g_rule: str = _f("equal-B", "-", "the gas sound speed when c_g = 0: 'equal-B' (c_l sqrt(rho_l gamma_g/(rho_g "
                        "gamma_l))) or 'capillary' (D37: the speed at which the Eq. 15 step equals the Eq. 16 step, "
-                       "CFL_c h / dt_s, within [c_l, equal B])", choices=("equal-B", "capillary"))
+                       "CFL_c h / dt_s, within [max(c_l, sqrt(0.3) equal B), equal B])", choices=("equal-B", "capillary"))
     gamma_l: float = _f(7.0, "-", "EOS exponent, liquid (Eq. 5)", lo=1.0)
     gamma_g: float = _f(1.4, "-", "EOS exponent, gas (Eq. 5)", lo=1.0)
     background_pressure: float = _f(0.1, "B_l", "P_b as a fraction of B_l = rho_l c_l^2/gamma_l (Eq. 5)", lo=0.0,

@@ -207,7 +207,7 @@ def run_step(inp, scene, strict=True):
     c_gas = sc["c_g"] if sc["c_g"] > 0 else sc["c_l"] * math.sqrt(sc["rho_l"] * sc["gamma_g"] / (sc["rho_g"] * sc["gamma_l"]))
     if sc["c_g"] == 0 and sc["c_g_rule"] == "capillary" and sigma > 0:      # D37: Eq. 15's step = Eq. 16's
         c_cap = sc["cfl_c"] / sc["cfl_s"] * math.sqrt(2.0 * math.pi * sigma / (min(sc["rho_l"], sc["rho_g"]) * h))
-        c_gas = min(c_gas, max(sc["c_l"], c_cap))
+        c_gas = min(c_gas, max(sc["c_l"], c_cap, math.sqrt(0.3) * c_gas))     # the gas's B at least 0.3 B_l
     assert abs(c_max - max(sc["c_l"], c_gas)) <= 1e-12 * c_max
     dt_c = sc["cfl_c"] * h / (c_max + umax)
     dt_s = sc["cfl_s"] * math.sqrt(min(sc["rho_l"], sc["rho_g"]) * h ** 3 / (2.0 * math.pi * sigma)) if sigma > 0 else math.inf
