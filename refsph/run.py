@@ -266,7 +266,12 @@ def _close(scene, sim, out, status, reason, got, rec, rec_name, rest, t_rest, re
         summary["resumed_from"] = dict(checkpoint=str(resume), step=step0)
     if ckpt_path.exists():
         summary["checkpoint"] = str(ckpt_path)     # the last one written (or the one resumed from)
-    _contact_angles(sim, summary)
+    if status == "unstable":         # an exploded state has no contact angle: null with the reason, never a number
+        why = "the run went unstable (see reason): its final state is not a drop at rest"
+        summary.update(contact_angle_deg=None, contact_angle_reason=why, contact_angle_null_reasons=dict(
+            contact_angle_deg=why))
+    else:
+        _contact_angles(sim, summary)
     _write_atomic(out / "state.npz", lambda f: np.savez(f, **sim.state_arrays()), write_errors)
     if rec is not None:
         rec.close(f"{status}: {reason}")

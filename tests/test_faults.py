@@ -348,6 +348,8 @@ def test_final_state_is_checked_with_check_every_0(tmp_path):
     s = json.loads((out / "summary.json").read_text())
     assert s["status"] == "unstable"
     assert read_checkpoint(out / "checkpoint.npz")[1]["step"] == 4      # the last good one
+    # an exploded state has no contact angle: null with the reason, never a number
+    assert s["contact_angle_deg"] is None and "unstable" in s["contact_angle_reason"]
 
 
 def test_periodic_checkpoint_of_a_broken_state_is_refused(tmp_path):

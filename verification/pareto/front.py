@@ -63,10 +63,13 @@ def read_row(folder: Path, overrides: dict | None = None) -> dict | None:
         overrides = json.loads(t.read_text()).get("overrides", {}) if t.exists() else {}
     th = s["scene"]["theta_eq_deg"]
     ang = s.get("contact_angle_deg")
+    rms = s.get("young_fit_rms_dx")
+    if s["status"] != "completed":           # no point on the front: an unstable run has no angle to weigh
+        ang = rms = None
     return dict(name=lever(overrides) if overrides else folder.name, status=s["status"],
                 particles=s["n_fluid"] + s["n_dummy"], steps=s["steps"], t_rest=s.get("t_rest"),
                 cpu=r.get("cpu_time"), wall=s.get("wall_time"), angle=ang,
-                error=None if ang is None else abs(ang - th), rms=s.get("young_fit_rms_dx"))
+                error=None if ang is None else abs(ang - th), rms=rms)
 
 
 def rows_of(sweep: Path | None, extra=()) -> list[dict]:
@@ -91,11 +94,11 @@ def table(rows) -> str:
     cpu = [r["cpu"] if r["cpu"] is not None else r["wall"] for r in rows]
     err = [r["error"] for r in rows]
     on_cpu, on_wall = pareto_front(cpu, err), pareto_front([r["wall"] for r in rows], err)
-    out = ["| run | particles | steps | t_rest (s) | CPU (s) | wall (s) | Young angle (deg) | \\|error\\| (deg) | "
-           "fit RMS (dx) | front (CPU, wall) |", "|---|---|---|---|---|---|---|---|---|---|"]
+    out = ["| run | status | particles | steps | t_rest (s) | CPU (s) | wall (s) | Young angle (deg) | \\|error\\| (deg) | "
+           "fit RMS (dx) | front (CPU, wall) |", "|---|---|---|---|---|---|---|---|---|---|---|"]
     for r, c, a, b in zip(rows, cpu, on_cpu, on_wall):
         mark = ", ".join(k for k, v in (("CPU", a), ("wall", b)) if v) or "-"
-        out.append(f"| {r['name']} | {r['particles']} | {r['steps']} | {f(r['t_rest'], '{:.4f}')} | "
+        out.append(f"| {r['name']} | {r['status']} | {r['particles']} | {r['steps']} | {f(r['t_rest'], '{:.4f}')} | "
                    f"{f(c, '{:.0f}')}{'*' if r.get('cpu_from_wall') else ''} | {f(r['wall'], '{:.0f}')} | "
                    f"{f(r['angle'], '{:.2f}')} | {f(r['error'], '{:.2f}')} | {f(r['rms'], '{:.2f}')} | {mark} |")
     if any(r.get("cpu_from_wall") for r in rows):
