@@ -35,11 +35,11 @@ def gas_sound_speed(rule, c_l, rho_l, rho_g, gamma_l, gamma_g, h, sigma, cfl_c=1
     compressible.  At 1000:1 water/air with h = 1.5 dx: 78 m/s at dx = 0.2 mm, 110 at 0.1 mm, 141 (= c_eq) at
     0.05 mm.  Without surface tension (dt_s infinite) it is c_eq.  It is never below
     sqrt(GAS_STIFFNESS_FLOOR) c_eq (the gas's Tait stiffness rho_g c^2/gamma_g at least 0.3 of the liquid's), so
-    that the step stays below about 1.83 h/c_eq: the light gas next to the liquid is pushed by the liquid's
-    stiffness, and a step beyond about 2 h/c_eq blows up at the start whatever the gas's own speed (measured on the
-    Fig. 9 drop at 50x25: c_eq dt/h = 2.18 unstable within 15-33 steps at c_l = 12 and 20 m/s, 2.0 stable with a
-    kinetic-energy peak 6 times the default's, 1.7-1.9 quiet; the default, 1.82 at c_l = 10, is above the floor
-    and unchanged)."""
+    that at CFL_c = 1 the step stays below about 1.83 h/c_eq (larger CFL factors scale it; x1.25 is unstable):
+    the light gas next to the liquid is pushed by the liquid's stiffness, and a step beyond about 2 h/c_eq blows
+    up at the start whatever the gas's own speed (measured on the Fig. 9 drop at 50x25: c_eq dt/h = 2.18
+    unstable within 15-33 steps at c_l = 12 and 20 m/s, 2.0 stable with a kinetic-energy peak 6 times the
+    default's, 1.7-1.9 quiet; the default, 1.82 at c_l = 10, is above the floor and unchanged)."""
     c_eq = c_l * math.sqrt(rho_l * gamma_g / (rho_g * gamma_l))
     if rule == "equal-B":
         return c_eq

@@ -17,7 +17,7 @@ import argparse
 import json
 from pathlib import Path
 
-BASE = {"resolution": "50x25"}
+BASE_CFL_C = 1.0          # the refsph preset's CFL_c: a lever's 'CFL xF' is its cfl_c over this
 
 
 def pareto_front(cost, error) -> list[bool]:
@@ -44,7 +44,7 @@ def lever(overrides: dict) -> str:
     cfl = [k for k in ov if k.startswith("numerics.cfl_")]
     name = res or "50x25"
     if cfl:
-        name += f", CFL x{ov['numerics.cfl_c'] / 1.0:g}"
+        name += f", CFL x{ov['numerics.cfl_c'] / BASE_CFL_C:g}"
         for k in cfl:
             ov.pop(k)
     for k, v in ov.items():
