@@ -108,3 +108,24 @@ def test_stock_models_reproduce_the_study_figures(subset):
     assert ref["study_flat"]
     for k, v in ref["study_flat"].items():
         assert abs(subset["flat"][k] - v) < ref["tolerance"]["F_Y"], k
+
+
+def test_a_model_of_ones_own_by_overrides(tmp_path):
+    """--model NAME=OVERRIDES measures a variant without editing models.py: with the overrides of the stock
+    wall-normal model it reads exactly what that model reads; a malformed spec is a usage error."""
+    from verification.contact_balance import balance
+    from verification.contact_balance.models import MODELS
+    out = tmp_path / "table.json"
+    args = ["--res", "50", "--h", "1.5", "--floors", "flat", "--thetas", "90", "--dthetas=-6,0,6", "--shifts", "1",
+            "--models", "wall_normal", "--model", "mine=" + ",".join(MODELS["wall_normal"]),
+            "--sigma-cache", str(tmp_path / "sigma.json"), "--records", str(tmp_path / "rec.csv"), "--out", str(out)]
+    try:
+        balance.main(args)
+    finally:
+        MODELS.pop("mine", None)
+    rows = {r["model"]: r for r in json.loads(out.read_text())["table"]}
+    assert set(rows) == {"wall_normal", "mine"}
+    assert {k: v for k, v in rows["mine"].items() if k != "model"} == \
+        {k: v for k, v in rows["wall_normal"].items() if k != "model"}
+    with pytest.raises(SystemExit):
+        balance.main(["--model", "mine"])

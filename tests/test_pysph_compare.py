@@ -5,7 +5,11 @@ import numpy as np
 
 from refsph import LIQUID
 from refsph.scenes import build
-from verification.pysph.compare import DX, EXPECTED, HDX, R, laplace_error, refsph_scene
+import pytest
+
+from refsph.simulation import Simulation
+from verification.pysph.compare import (DX, EXPECTED, HDX, R, accuracy_refsph, laplace_error, refsph_scene,
+                                        window_summary)
 
 
 def test_scene_is_pysphs_square_droplet():
@@ -33,3 +37,27 @@ def test_laplace_error_of_a_step_pressure_field():
     assert math.isclose(res["laplace_error"], 0.1, rel_tol=1e-9)
     h = HDX * DX
     assert res["n_inner"] == (r < R - 3 * h).sum() and res["n_outer"] == (r > R + 3 * h).sum()
+
+
+def test_window_summary_takes_the_samples_inside_the_window_only():
+    t = np.array([0.30, 0.39, 0.40, 0.45, 0.50])
+    e = np.array([9.0, 9.0, -0.02, 0.04, 0.01])
+    w = window_summary(t, e, 0.5, 0.1)
+    assert w["window_samples"] == 3 and math.isclose(w["window_mean_error"], 0.01, rel_tol=1e-12)
+    assert w["window_min_error"] == -0.02 and w["window_max_error"] == 0.04
+    with pytest.raises(RuntimeError, match="no sample"):
+        window_summary(t[:2], e[:2], 0.5, 0.1)
+
+
+def test_refsph_accuracy_pass_reads_the_final_state_like_the_end_of_a_run():
+    """The window's last sample is the Laplace error of the state at t_end, with the liquid taken from that
+    state (the particles are re-sorted at pair-list rebuilds: a phase mask kept from the start would be wrong)."""
+    r = accuracy_refsph(0.012, 0.006, 0.002)
+    sim = Simulation(refsph_scene())
+    while sim.time < 0.012 - 1e-12:
+        sim.step()
+    assert sim.verlet.builds > 1                                   # the run re-sorted its particles
+    nf = sim.nf
+    ref = laplace_error(sim.x[:nf], sim.last_eval.pressure[:nf], sim.fluid_props["phase"] == LIQUID, HDX * DX)
+    assert r["sample_times"][-1] == sim.time and r["sample_errors"][-1] == ref["laplace_error"]
+    assert 3 <= r["window_samples"] <= 5 and r["sample_times"][0] >= 0.006 - 1e-12

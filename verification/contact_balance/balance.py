@@ -175,6 +175,9 @@ def main(argv=None):
     p.add_argument("--shifts-200", type=int, default=4, help="shifts at nx = 200 (cost)")
     p.add_argument("--dthetas-200", default="-6,0,6", help="dtheta values at nx = 200 (cost)")
     p.add_argument("--models", default=",".join(DEFAULT_MODELS))
+    p.add_argument("--model", action="append", default=[], metavar="NAME=FIELD=VALUE[,FIELD=VALUE...]",
+                   help="a model of your own, measured with --models' (repeatable): its name and scene overrides, "
+                        "e.g. wn_10_20=contact=wall-normal,contact.inner=1.0,contact.outer=2.0")
     p.add_argument("--jobs", type=int, default=1)
     p.add_argument("--cache", default=str(CACHE), help="folder of the relaxed caps (npz, made when missing)")
     p.add_argument("--sigma-cache", default=None, help="sigma_eff JSON cache (default logs/contact_balance/"
@@ -187,6 +190,13 @@ def main(argv=None):
     if a.from_records:
         return refit(a.from_records.split(","), a.out, a.models.split(",") if a.models else None)
     models = [m for m in a.models.split(",") if m]
+    for spec in a.model:
+        name, sep, overrides = spec.partition("=")
+        if not name or not sep or "=" not in overrides:
+            p.error(f"--model {spec!r}: expected NAME=FIELD=VALUE[,FIELD=VALUE...]")
+        MODELS[name] = [o for o in overrides.split(",") if o]
+        if name not in models:
+            models.append(name)
     missing = [m for m in models if m not in MODELS]
     if missing:
         print(f"models not available (skipped): {missing}", file=sys.stderr)

@@ -20,7 +20,9 @@ an untimed warm-up run (two steps) comes first.  --repeat N keeps the fastest of
 Laplace error: the pressure jump (mean pressure of the liquid particles closer than R - 3h to the drop centre
 minus that of the other fluid farther than R + 3h, minimum image, at the end time) against sigma/R, R =
 sqrt(area/pi) of the initial square (0.3 x 0.3), as (jump - sigma/R)/(sigma/R); both drops still oscillate at
-t = 0.5, so the error at one time is a snapshot.  Writes one JSON line per run to --out.
+t = 0.5, so the error at one time is a snapshot.  With --window W (default 0.1 s) an untimed accuracy pass of
+each code also samples the jump every --sample-dt over [t_end - W, t_end] and reports the mean error over that
+window (the oscillation's centre) and its range.  Writes one JSON line per run to --out.
 """
 from __future__ import annotations
 
@@ -117,6 +119,71 @@ np.savez(sys.argv[2], x=a.x, y=a.y, p=a.p, color=a.color, t=d["solver_data"]["t"
 """
 
 
+LOAD_PYSPH_SERIES = """
+import sys
+import numpy as np
+from pysph.solver.utils import get_files, load
+t0 = float(sys.argv[3])
+rows = []
+for f in get_files(sys.argv[1]):
+    d = load(f)
+    t = d["solver_data"]["t"]
+    if t >= t0 - 1e-12:
+        a = d["arrays"]["fluid"]
+        rows.append((t, a.x.copy(), a.y.copy(), a.p.copy(), a.color.copy()))
+np.savez(sys.argv[2], t=np.array([r[0] for r in rows]), x=np.array([r[1] for r in rows]),
+         y=np.array([r[2] for r in rows]), p=np.array([r[3] for r in rows]), color=np.array([r[4] for r in rows]))
+"""
+
+PYSPH_DT = 0.9 * min(0.25 * HDX * DX / (1.1 * C0), 0.125 * (HDX * DX) ** 2 / NU)   # square_droplet.py's fixed dt
+
+
+def window_summary(times, errors, t_end: float, window: float) -> dict:
+    """Mean, min and max of the Laplace errors sampled at `times` within [t_end - window, t_end]."""
+    t, e = np.asarray(times, dtype=np.float64), np.asarray(errors, dtype=np.float64)
+    sel = t >= t_end - window - 1e-12
+    if not sel.any():
+        raise RuntimeError(f"no sample in the window [{t_end - window:g}, {t_end:g}] s")
+    return dict(window=window, window_samples=int(sel.sum()), window_mean_error=float(e[sel].mean()),
+                window_min_error=float(e[sel].min()), window_max_error=float(e[sel].max()))
+
+
+def accuracy_refsph(t_end: float, window: float, sample_dt: float) -> dict:
+    """Untimed: refsph in this process, the Laplace error sampled every `sample_dt` over the window."""
+    from refsph.simulation import Simulation
+    sim = Simulation(refsph_scene())
+    nf = sim.nf
+    times, errors, t_next = [], [], t_end - window
+    while sim.time < t_end - 1e-12:
+        sim.step()
+        if sim.time >= t_next - 1e-12 or sim.time >= t_end - 1e-12:          # the final state always
+            times.append(sim.time)
+            liquid = sim.fluid_props["phase"] == 1          # per sample: a rebuild re-sorts the particles
+            errors.append(laplace_error(sim.x[:nf], sim.last_eval.pressure[:nf], liquid, HDX * DX)["laplace_error"])
+            t_next = sim.time + sample_dt
+    return dict(code="refsph", t_end=t_end, **window_summary(times, errors, t_end, window),
+                sample_times=times, sample_errors=errors)
+
+
+def accuracy_pysph(python: str, t_end: float, window: float, sample_dt: float, out: Path) -> dict:
+    """Untimed: PySPH writing its particles every ~`sample_dt` (--pfreq), the Laplace error of each output in the
+    window."""
+    out.mkdir(parents=True, exist_ok=True)
+    pfreq = max(1, int(round(sample_dt / PYSPH_DT)))
+    run = out / "series"
+    shutil.rmtree(run, ignore_errors=True)
+    cmd = [python, "-m", PYSPH_MODULE, "--scheme", "adami", "--pfreq", str(pfreq), "--tf", repr(t_end), "-d", str(run)]
+    timed(cmd, thread_env(1), out / "series.log")
+    subprocess.run([python, "-c", LOAD_PYSPH_SERIES, str(run), str(out / "series.npz"), repr(t_end - window)],
+                   env=thread_env(1), check=True)
+    shutil.rmtree(run, ignore_errors=True)
+    f = np.load(out / "series.npz")
+    errors = [laplace_error(np.stack([x, y], 1), p, c > 0.5, HDX * DX)["laplace_error"]
+              for x, y, p, c in zip(f["x"], f["y"], f["p"], f["color"])]
+    return dict(code="pysph", t_end=t_end, **window_summary(f["t"], errors, t_end, window),
+                sample_times=[float(t) for t in f["t"]], sample_errors=[float(e) for e in errors])
+
+
 def pysph_available(python: str) -> str | None:
     """None if `python` imports PySPH, else the reason."""
     r = subprocess.run([python, "-c", "import pysph, pysph.solver.application; print(pysph.__version__)"],
@@ -155,11 +222,18 @@ def main(argv=None):
     ap.add_argument("--no-pysph", action="store_true", help="run the refsph side only")
     ap.add_argument("--work", default="logs/verification/pysph", help="run folders (default: %(default)s)")
     ap.add_argument("--out", default=None, help="JSON lines of the results (default: WORK/compare.jsonl)")
+    ap.add_argument("--window", type=float, default=0.1,
+                    help="untimed accuracy pass: mean Laplace error over [t_end - W, t_end] (default 0.1 s; 0: none)")
+    ap.add_argument("--sample-dt", type=float, default=0.002, help="sampling interval of that pass (default 0.002 s)")
     a = ap.parse_args(argv)
     t_ends = a.t_end or [0.1, 0.5]
     for t in t_ends:
         if not 0 < t < math.inf:
             ap.error(f"--t-end {t}: must be > 0 s")
+    if not 0 <= a.window < min(t_ends):
+        ap.error(f"--window {a.window}: must be >= 0 s and below the smallest --t-end ({min(t_ends):g} s)")
+    if a.window > 0 and not 0 < a.sample_dt <= a.window:
+        ap.error(f"--sample-dt {a.sample_dt}: must be > 0 s and at most --window ({a.window:g} s)")
     if any(n < 1 for n in a.threads) or a.repeat < 1:
         ap.error("--threads and --repeat: must be >= 1")
     work = Path(a.work)
@@ -198,6 +272,28 @@ def main(argv=None):
                     print(f"  t = {t:g}, {n} thread(s): refsph / PySPH wall time = {ratio:.3f} ({1 / ratio:.1f}x); "
                           f"Laplace error refsph {100 * pair['refsph']['laplace_error']:+.2f}% vs PySPH "
                           f"{100 * pair['pysph']['laplace_error']:+.2f}%", flush=True)
+        if a.window > 0:
+            for t in t_ends:
+                acc = {}
+                for code in ("refsph", "pysph"):
+                    if code == "pysph" and reason:
+                        continue
+                    try:
+                        r = (accuracy_refsph(t, a.window, a.sample_dt) if code == "refsph" else
+                             accuracy_pysph(a.pysph_python, t, a.window, a.sample_dt, work / f"pysph_t{t:g}_window"))
+                    except (RuntimeError, subprocess.CalledProcessError, OSError) as e:
+                        print(f"{code} t = {t:g} accuracy pass: failed: {e}", flush=True)
+                        continue
+                    acc[code] = r
+                    log.write(json.dumps(r) + "\n")
+                    log.flush()
+                    print(f"{code:<7} t = {t - a.window:g}..{t:g} s ({r['window_samples']} samples): mean Laplace error "
+                          f"{100 * r['window_mean_error']:+.2f}% (range {100 * r['window_min_error']:+.2f}% to "
+                          f"{100 * r['window_max_error']:+.2f}%)", flush=True)
+                if len(acc) == 2:
+                    print(f"  t = {t - a.window:g}..{t:g} s: mean Laplace error refsph "
+                          f"{100 * acc['refsph']['window_mean_error']:+.2f}% vs PySPH "
+                          f"{100 * acc['pysph']['window_mean_error']:+.2f}%", flush=True)
     print(f"wrote {out}")
     return 0
 
