@@ -2,8 +2,11 @@
 while a run goes (scene field `stop_at_rest`).
 
 At rest from t_k: the kinetic energy stays below `ke_fraction` of its peak from t_k on, and over
-[t_k, t_k + window] every tracked quantity (the contact points p' of the contact-angle stage, or in the reports
-the cap angle of a sessile drop) varies by less than its tolerance.
+[t_k, t_k + window] every tracked quantity (the contact points p' of the contact-angle stage and, on a flat
+floor, the Young angle of the drop; in the reports the cap angle of a sessile drop) varies by less than its
+tolerance.  The contact points alone let a pinned line that creeps or slips later pass (measured: the Fig. 9
+drop at 100x50 stopped at 60.75 deg, held on it slipped to 58.9 deg and settled there): the Young angle is the
+answer itself, so its drift is what must have stopped.
 """
 from __future__ import annotations
 
@@ -43,18 +46,49 @@ class RestMonitor:
     energy and the contact points p' (every window/50 of physical time) and returns the start of the window
     once the last `window` of the run is at rest (kinetic energy at most `ke_fraction` of the peak so far at
     every sample, each p' moved less than `contact_tolerance`, the set of contact points unchanged), else None.
+
+    With `angle` (a function of the simulation giving the Young angle in degrees, or None where there is none)
+    and `angle_tolerance` (deg), the Young angle is tracked too: it is sampled every window/5 while the
+    cheaper conditions hold over the last window (a fit costs hundreds of steps' worth), the samples are dropped
+    whenever they fail, and the run is at rest from the first angle sample of a window of samples spanning at
+    least `window` whose range is below `angle_tolerance` (a None sample disqualifies its window).
     """
 
-    def __init__(self, window: float, ke_fraction: float, contact_tolerance: float):
+    def __init__(self, window: float, ke_fraction: float, contact_tolerance: float, angle=None,
+                 angle_tolerance: float = float("inf")):
         self.window, self.ke_fraction, self.tol = window, ke_fraction, contact_tolerance
+        self.angle, self.angle_tol = angle, angle_tolerance
         self.samples = []            # (t, ke, {(drop, side): p'})
+        self.angles = []             # (t, Young angle or None), sampled while the other conditions hold
         self.peak = 0.0
         self.next_t = 0.0
+        self.next_angle_t = 0.0
 
     def update(self, sim) -> float | None:
         if sim.time < self.next_t:
             return None
         self.next_t = sim.time + self.window / 50.0
+        t_still = self._still(sim)
+        if t_still is None:
+            self.angles = []
+            return None
+        if self.angle is None:
+            return t_still
+        if sim.time >= self.next_angle_t or not self.angles:
+            self.next_angle_t = sim.time + self.window / 5.0
+            self.angles.append((sim.time, self.angle(sim)))
+        t0 = sim.time - self.window
+        while len(self.angles) > 1 and self.angles[1][0] <= t0:
+            self.angles.pop(0)
+        if self.angles[0][0] > t0 + 1e-12 * self.window:
+            return None                  # the angle samples span less than one window so far
+        th = [a for _, a in self.angles]
+        if any(a is None for a in th) or max(th) - min(th) >= self.angle_tol:
+            return None
+        return float(self.angles[0][0])
+
+    def _still(self, sim) -> float | None:
+        """The kinetic-energy and contact-point conditions over the last window: its start, or None."""
         ke = sim.kinetic_energy()
         e = ke["liquid"] + ke["gas"]
         self.peak = max(self.peak, e)

@@ -167,7 +167,8 @@ def _run_locked(scene, sim, out, t_end, max_steps, record, log_every, stages, pr
     rest = t_rest = None
     if scene.stop_at_rest:
         from .rest import RestMonitor
-        rest = RestMonitor(scene.rest_window, scene.rest_ke_fraction, scene.rest_contact_dx * scene.dx)
+        rest = RestMonitor(scene.rest_window, scene.rest_ke_fraction, scene.rest_contact_dx * scene.dx,
+                           _young_angle_track(sim), scene.rest_angle_deg)
     try:
         try:
             while True:
@@ -201,8 +202,9 @@ def _run_locked(scene, sim, out, t_end, max_steps, record, log_every, stages, pr
                 if rest is not None:
                     t_rest = rest.update(sim)
                     if t_rest is not None:
+                        angle = f", Young angle within {scene.rest_angle_deg:g} deg" if rest.angle else ""
                         reason = (f"at rest from t = {t_rest:.5f} s (kinetic energy below {scene.rest_ke_fraction:g} "
-                                  f"of its peak, contact points within {scene.rest_contact_dx:g} dx over "
+                                  f"of its peak, contact points within {scene.rest_contact_dx:g} dx{angle} over "
                                   f"{scene.rest_window:g} s)")
                         break
                 now = time.perf_counter()
@@ -299,6 +301,24 @@ def _close(scene, sim, out, status, reason, got, rec, rec_name, rest, t_rest, re
               f"wrote {out}/" + ", ".join(wrote), flush=True)
     summary["simulation"] = sim
     return summary
+
+
+def _young_angle_track(sim):
+    """The at-rest rule's Young-angle track (`refsph.rest.RestMonitor`): a function of the simulation giving the
+    drop's Young angle (deg; None where it has none), each fit started from the previous reading; None where
+    the floor is not flat or there is no liquid (then the rule tracks the contact points only)."""
+    phase = sim.fluid_props["phase"]
+    if sim.walls is None or not sim.walls.curve.straight or not (phase == 1).any():
+        return None
+    from .contact.measure import young_angle
+    s, last = sim.scene, [None]
+
+    def track(sim):
+        ya = young_angle(sim.x, sim.fluid_props["phase"], sim.walls.fluid_region[2], sim.dx, s.sigma, s.rho_l,
+                         s.gravity, guess=last[0])
+        last[0] = ya["theta_deg"]
+        return ya["theta_deg"]
+    return track
 
 
 def _contact_angles(sim, summary):

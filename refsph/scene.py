@@ -53,13 +53,15 @@ class Scene:
     dt_floor: float = _f(1e-3, "dt_0", "stop if dt falls below this fraction of the first dt", lo=0.0, hi=1.0)
     check_every: int = _f(1, "-", "invariant checks every N steps (0: off)", lo=0)
     stop_at_rest: bool = _f(False, "-", "stop before t_end once the run is at rest (refsph.rest: kinetic energy "
-                            "below rest_ke_fraction of its peak and contact points still over rest_window)")
+                            "below rest_ke_fraction of its peak, contact points and Young angle still over rest_window)")
     rest_window: float = _f(5e-3, "s", "stop_at_rest: time over which the run must stay at rest", lo=0.0,
                             lo_open=True)
     rest_ke_fraction: float = _f(1e-3, "-", "stop_at_rest: kinetic energy limit, a fraction of its peak", lo=0.0,
                                  hi=1.0, lo_open=True)
     rest_contact_dx: float = _f(0.5, "dx", "stop_at_rest: largest motion of a contact point p' over the window",
                                 lo=0.0, lo_open=True)
+    rest_angle_deg: float = _f(0.1, "deg", "stop_at_rest: largest change of the drop's Young angle over the window "
+                               "(flat floor)", lo=0.0, lo_open=True)
 
     # --- method -------------------------------------------------------------------------------------
     method: Method = field(default_factory=lambda: PRESETS[DEFAULT_PRESET])

@@ -92,3 +92,47 @@ def test_a_lattice_whose_energy_grows_from_round_off_is_not_at_rest(tmp_path):
                                               t_end=2e-4)
     s = run(sc, tmp_path, record=False, progress=False)
     assert s["reason"] == "reached t_end" and s["t_rest"] is None
+
+
+class AngleSim(FakeSim):
+    """A FakeSim whose drop has a Young angle theta(t); counts the fits."""
+
+    def __init__(self, theta):
+        super().__init__()
+        self.theta, self.fits = theta, 0
+
+    def young(self, sim):
+        self.fits += 1
+        return self.theta(sim.time)
+
+
+def drive_angle(theta, dt=1e-5, window=1e-3, tol=0.3, n=1000, ke=None):
+    s = AngleSim(theta)
+    m = RestMonitor(window, 1e-3, 0.5e-4, s.young, tol)
+    for k in range(n):
+        s.set(k * dt, (1e-5 if k == 0 else 1e-12) if ke is None else ke[k], (1e-3, 2e-3))   # peak at t = 0
+        r = m.update(s)
+        if r is not None:
+            return r, k * dt, s.fits
+    return None, None, s.fits
+
+
+def test_the_young_angle_must_have_stopped_too():
+    """Still contact points and no kinetic energy are not rest while the drop's angle drifts (a pinned line
+    that creeps); a steady angle is, one window after the other conditions first held."""
+    start, now, _ = drive_angle(lambda t: 60.0 + 1e3 * t)         # 1 deg per ms: drifting
+    assert start is None
+    start, now, fits = drive_angle(lambda t: 60.0 + 0.1 * np.sin(t / 1e-4))   # jitter within 0.2 deg
+    assert start == pytest.approx(1e-3, abs=5e-5) and now == pytest.approx(start + 1e-3, abs=3e-5)
+    assert 5 <= fits <= 7                                           # sampled every window/5
+    start, *_ = drive_angle(lambda t: 60.0 if t < 1.5e-3 else 61.0)   # a slip restarts the window
+    assert start == pytest.approx(1.5e-3, abs=1.5e-4)
+
+
+def test_no_angle_is_no_rest_and_no_fit_while_the_drop_moves():
+    start, _, _ = drive_angle(lambda t: None)                      # no drop to read: never at rest by the angle
+    assert start is None
+    t = np.arange(1000) * 1e-5
+    ke = 1e-5 * (1 + np.sin(t / 1e-4) ** 2)                         # energy never decays
+    start, _, fits = drive_angle(lambda t: 60.0, ke=ke)
+    assert start is None and fits == 0                             # the costly fit is never called

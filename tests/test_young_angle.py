@@ -91,3 +91,13 @@ def test_a_flat_floor_is_the_straight_curve():
     pg = project_on_curve(q, g.curve)
     assert np.allclose(pg["foot"], pr["foot"], atol=1e-15) and np.allclose(pg["distance"], pr["distance"], atol=1e-15)
     assert flat_floor(1e-3)(np.zeros(3)).tolist() == [1e-3] * 3
+
+
+@pytest.mark.parametrize("guess", [91.0, 70.0, 150.0])
+def test_a_guess_finds_the_same_minimum(guess):
+    """Started from a guess (the at-rest rule's previous reading) the fit finds the minimum of the full search,
+    also when the guess is far off (its bracket's edge sends it back to the full range)."""
+    pos, ph = lattice_drop(90.0, 2e-4)
+    full = young_angle(pos, ph, 0.0, 2e-4, SIGMA, RHO, G)["theta_deg"]
+    got = young_angle(pos, ph, 0.0, 2e-4, SIGMA, RHO, G, guess=guess)["theta_deg"]
+    assert abs(got - full) < 0.01

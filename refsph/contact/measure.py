@@ -637,15 +637,17 @@ def liquid_bodies(positions, phase, dx, link=1.5):
 
 
 def young_angle(positions, phase, y_wall: float, dx: float, sigma: float, rho: float, g: float,
-                bounds=(1.0, 179.0), area: float | None = None):
+                bounds=(1.0, 179.0), area: float | None = None, guess: float | None = None, bracket: float = 3.0):
     """The Young angle of a sessile drop on the flat floor y = y_wall: the theta_eq of the Young-Laplace drop
     (`refsph.analytic.sessile_drop`) with the same liquid area (`area`, default N_liquid dx^2) and gravity, centred at the
     liquid's mean x, whose profile lies closest (RMS distance, `profile_distance`, points more than 1.5 dx
     above the floor) to the interface points (midpoints of liquid-gas pairs closer than 1.5 dx).
 
     Never a number for a state it does not describe: theta_deg is None, with `reason`, when the liquid is not
-    one connected body touching the floor, or the best fit lies on a bound of (0, 180).  Returns dict(theta_deg,
-    rms_dx (the shape's RMS distance to that drop, in dx), n_points, reason)."""
+    one connected body touching the floor, or the best fit lies on a bound of (0, 180).  With `guess` (deg, e.g.
+    the previous reading of the same drop) the search is first confined to guess +- `bracket` deg, and widened to
+    `bounds` when its minimum lies on that bracket's edge (the same minimum, in fewer profile solves).  Returns
+    dict(theta_deg, rms_dx (the shape's RMS distance to that drop, in dx), n_points, reason)."""
     from scipy.optimize import minimize_scalar
     from ..analytic import sessile_drop
     x = np.asarray(positions, dtype=np.float64)
@@ -669,7 +671,15 @@ def young_angle(positions, phase, y_wall: float, dx: float, sigma: float, rho: f
     def rms(theta):
         d = sessile_drop(area, float(theta), sigma, rho, g, n=200)
         return profile_distance(pts, d["x"] + xc, d["y"] + y_wall, dx, y_wall)["rms_dx"]
-    res = minimize_scalar(rms, bounds=bounds, method="bounded", options=dict(xatol=1e-3))
+    res = None
+    if guess is not None and np.isfinite(guess):
+        lo, hi = max(bounds[0], guess - bracket), min(bounds[1], guess + bracket)
+        if lo < hi:
+            res = minimize_scalar(rms, bounds=(lo, hi), method="bounded", options=dict(xatol=1e-3))
+            if (lo > bounds[0] and res.x < lo + 0.01) or (hi < bounds[1] and res.x > hi - 0.01):
+                res = None                             # on the bracket's edge: the minimum may lie outside
+    if res is None:
+        res = minimize_scalar(rms, bounds=bounds, method="bounded", options=dict(xatol=1e-3))
     th = float(res.x)
     out.update(n_points=int(len(pts)), rms_dx=float(res.fun))
     if not (bounds[0] + 0.01 < th < bounds[1] - 0.01):
