@@ -93,7 +93,7 @@ def main(argv=None):
     p.add_argument("--set", action="append", default=[], metavar="FIELD=VALUE", help="scene / method fields")
     p.add_argument("--holds", type=float, default=10.0, help="t_end = HOLDS x t_rest")
     p.add_argument("--t-rest", type=float, default=None, help="the default run's time to rest (s); default: "
-                   "0.0208 s at 100x50, 0.0170 s at 50x25 (summary.json t_rest of `refsph run`)")
+                   "0.0401 s at 100x50, 0.0270 s at 50x25 (summary.json t_rest of `refsph run`)")
     p.add_argument("--every", type=float, default=1e-3, help="sampling interval of the Young angle (s)")
     p.add_argument("--out", default="logs/verification/hold")
     p.add_argument("--resume", default=None, help="DIR/checkpoint.npz of an interrupted hold")
@@ -106,7 +106,7 @@ def main(argv=None):
     from refsph.scene import apply_overrides
     from refsph.scenes import builtin_scene
     scene = apply_overrides(builtin_scene("fig9"), list(a.set) + ["stop_at_rest=false"])
-    t_rest = a.t_rest or {100: 0.0208, 50: 0.0170}.get(scene.nx)
+    t_rest = a.t_rest or {100: 0.0401, 50: 0.0270}.get(scene.nx)
     if t_rest is None:
         p.error(f"--t-rest is needed for nx = {scene.nx} (the default run's t_rest from its summary.json)")
     if not (a.holds > 0 and a.every > 0):
