@@ -53,7 +53,8 @@ class Scene:
     dt_floor: float = _f(1e-3, "dt_0", "stop if dt falls below this fraction of the first dt", lo=0.0, hi=1.0)
     check_every: int = _f(1, "-", "invariant checks every N steps (0: off)", lo=0)
     stop_at_rest: bool = _f(False, "-", "stop before t_end once the run is at rest (refsph.rest: kinetic energy "
-                            "below rest_ke_fraction of its peak, contact points and Young angle still over rest_window)")
+                            "below rest_ke_fraction of its peak, contact points and Young angle still over "
+                            "rest_window)")
     rest_window: float = _f(5e-3, "s", "stop_at_rest: time over which the run must stay at rest", lo=0.0,
                             lo_open=True)
     rest_ke_fraction: float = _f(1e-3, "-", "stop_at_rest: kinetic energy limit, a fraction of its peak", lo=0.0,

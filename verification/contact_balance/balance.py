@@ -176,7 +176,7 @@ def main(argv=None):
     p.add_argument("--dthetas-200", default="-6,0,6", help="dtheta values at nx = 200 (cost)")
     p.add_argument("--models", default=",".join(DEFAULT_MODELS))
     p.add_argument("--model", action="append", default=[], metavar="NAME=FIELD=VALUE[,FIELD=VALUE...]",
-                   help="a model of your own, measured with --models' (repeatable): its name and scene overrides, "
+                   help="a model of your own, measured besides --models (repeatable): its name and scene overrides, "
                         "e.g. wn_10_20=contact=wall-normal,contact.inner=1.0,contact.outer=2.0")
     p.add_argument("--jobs", type=int, default=1)
     p.add_argument("--cache", default=str(CACHE), help="folder of the relaxed caps (npz, made when missing)")

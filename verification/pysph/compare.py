@@ -287,8 +287,8 @@ def main(argv=None):
                     acc[code] = r
                     log.write(json.dumps(r) + "\n")
                     log.flush()
-                    print(f"{code:<7} t = {t - a.window:g}..{t:g} s ({r['window_samples']} samples): mean Laplace error "
-                          f"{100 * r['window_mean_error']:+.2f}% (range {100 * r['window_min_error']:+.2f}% to "
+                    print(f"{code:<7} t = {t - a.window:g}..{t:g} s ({r['window_samples']} samples): mean Laplace "
+                          f"error {100 * r['window_mean_error']:+.2f}% (range {100 * r['window_min_error']:+.2f}% to "
                           f"{100 * r['window_max_error']:+.2f}%)", flush=True)
                 if len(acc) == 2:
                     print(f"  t = {t - a.window:g}..{t:g} s: mean Laplace error refsph "
