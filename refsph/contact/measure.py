@@ -143,24 +143,27 @@ def young_laplace_curve(k0, kt, kn, grid):
     z = np.asarray(grid, dtype=np.float64)
     i0 = int(np.searchsorted(z, 0.0))
     z = np.concatenate([z[:i0], [0.0], z[i0:]])
-    up, dn = z[i0:], z[i0::-1]                         # 0 outwards, both directions
+    # both directions from s = 0 in one (2, L) array (row 0 outwards up, row 1 outwards down), the shorter row
+    # padded with its last node: the padding's steps are 0, so it adds nothing to the cumulative sums before it
+    nu, nd = len(z) - i0, i0 + 1
+    u = np.empty((2, max(nu, nd)))
+    u[0, :nu], u[0, nu:] = z[i0:], z[-1]
+    u[1, :nd], u[1, nd:] = z[i0::-1], z[0]
+    du = np.diff(u, axis=1)
 
-    def integrate(u, f):
-        c = np.zeros_like(u)
-        c[1:] = np.cumsum(0.5 * (f[1:] + f[:-1]) * np.diff(u))
+    def integrate(f):                                  # trapezoidal rule from s = 0, per row
+        c = np.zeros_like(f)
+        np.cumsum(0.5 * (f[:, 1:] + f[:, :-1]) * du, axis=1, out=c[:, 1:])
         return c
-    w_up, w_dn = np.zeros_like(up), np.zeros_like(dn)
-    for _ in range(2):
-        out = []
-        for u, w in ((up, w_up), (dn, w_dn)):
-            K = integrate(u, k0 + kt * u + kn * w)
-            with np.errstate(invalid="ignore", divide="ignore"):
-                dw = K / np.sqrt(1.0 - K * K)
-            dw[np.maximum.accumulate(~(np.abs(K) < 1.0))] = np.nan     # from the first |K| >= 1 on: out of reach
-            out.append((integrate(u, dw), dw))
-        (w_up, dw_up), (w_dn, dw_dn) = out
-    return (np.concatenate([dn[::-1], up[1:]]), np.concatenate([w_dn[::-1], w_up[1:]]),
-            np.concatenate([dw_dn[::-1], dw_up[1:]]))
+    w = np.zeros_like(u)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        for _ in range(2):
+            K = integrate(k0 + kt * u + kn * w)
+            dw = K / np.sqrt(1.0 - K * K)
+            dw[np.maximum.accumulate(~(np.abs(K) < 1.0), axis=1)] = np.nan     # from the first |K| >= 1 on: out of reach
+            w = integrate(dw)
+    return (np.concatenate([u[1, nd - 1::-1], u[0, 1:nu]]), np.concatenate([w[1, nd - 1::-1], w[0, 1:nu]]),
+            np.concatenate([dw[1, nd - 1::-1], dw[0, 1:nu]]))
 
 
 def young_laplace_term(s, curve):
