@@ -129,3 +129,30 @@ def test_a_model_of_ones_own_by_overrides(tmp_path):
         {k: v for k, v in rows["wall_normal"].items() if k != "model"}
     with pytest.raises(SystemExit):
         balance.main(["--model", "mine"])
+
+
+def test_at_rest_reads_the_final_states_line_force_as_eq19_of_the_sensor_angle(tmp_path):
+    """verification/contact_balance/at_rest.py on a short default run (the Fig. 9 lump, 200 steps): per contact
+    point, left then right, F / sigma = cos theta_eq - cos theta_sensor (Eq. 19, the force the stage applied),
+    the pinning angle theta_sensor - theta_eq and the sensor bias theta_sensor - Young angle; the symmetric lump's
+    two lines read the same."""
+    from refsph.run import run
+    from refsph.scene import apply_overrides
+    from refsph.scenes import builtin_scene
+    from verification.contact_balance.at_rest import at_rest, main
+    res = run(apply_overrides(builtin_scene("fig9"), []), tmp_path, steps=200, record=False, progress=False,
+              checkpoint_every=200)
+    assert res["status"] == "completed"
+    r = at_rest(tmp_path)
+    assert [c["side"] for c in r["contacts"]] == ["left", "right"]
+    te = math.radians(r["theta_eq_deg"])
+    for c in r["contacts"]:
+        ts = math.radians(c["sensor_deg"])
+        assert math.isfinite(ts)
+        assert c["force_per_sigma"] == pytest.approx(math.cos(te) - math.cos(ts), abs=1e-12)
+        assert c["pinning_deg"] == pytest.approx(c["sensor_deg"] - r["theta_eq_deg"], abs=1e-12)
+        assert c["sensor_bias_deg"] == pytest.approx(c["sensor_deg"] - r["young_deg"], abs=1e-12)
+    left, right = r["contacts"]
+    assert abs(left["sensor_deg"] - right["sensor_deg"]) < 1e-6
+    assert main([str(tmp_path), "--json", str(tmp_path / "rows.json")]) == 0
+    assert json.loads((tmp_path / "rows.json").read_text())[0]["contacts"][0]["side"] == "left"
