@@ -62,21 +62,25 @@ def main(argv=None):
     p.add_argument("--json", default=None, help="also write the rows to this JSON file")
     a = p.parse_args(argv)
     rows = []
-    print("| run folder's parent, resolution | theta_eq | Young angle | side | sensor | F / sigma | pinning (deg) | sensor bias (deg) |")
-    print("|---|---|---|---|---|---|---|---|")
+    print("| runs, resolution | theta_eq | Young angle | sensor left / right | F / sigma left / right | "
+          "pinning (deg) | sensor bias (deg) |")
+    print("|---|---|---|---|---|---|---|")
     for f in a.folders:
-        if not (Path(f) / "checkpoint.npz").exists():
-            print(f"| {f} | no checkpoint.npz: skipped |")
+        if not ((Path(f) / "checkpoint.npz").exists() and (Path(f) / "summary.json").exists()):
+            print(f"| {f} | not finished (no checkpoint.npz and summary.json): skipped |")
             continue
         r = at_rest(f)
         rows.append(r)
         name = f"{Path(f).parent.name}, {r['resolution']}"
-        if not r["contacts"]:
+        cs = r["contacts"]
+        if not cs:
             print(f"| {name} | {r['theta_eq_deg']:g} | {fmt(r['young_deg'], '.2f')} | {r.get('note', 'no contact point')} |")
-        for c in r["contacts"]:
-            print(f"| {name} | {r['theta_eq_deg']:g} | {fmt(r['young_deg'], '.2f')} | {c['side']} | "
-                  f"{fmt(c['sensor_deg'], '.2f')} | {fmt(c['force_per_sigma'], '+.4f')} | {fmt(c['pinning_deg'])} | "
-                  f"{fmt(c['sensor_bias_deg'])} |")
+            continue
+
+        def both(key, spec):
+            return " / ".join(fmt(c[key], spec) for c in cs)
+        print(f"| {name} | {r['theta_eq_deg']:g} | {fmt(r['young_deg'], '.2f')} | {both('sensor_deg', '.2f')} | "
+              f"{both('force_per_sigma', '+.3f')} | {both('pinning_deg', '+.2f')} | {both('sensor_bias_deg', '+.2f')} |")
     if a.json:
         Path(a.json).write_text(json.dumps(rows, indent=1))
     return 0
