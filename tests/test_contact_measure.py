@@ -446,6 +446,24 @@ def test_young_laplace_curve_with_constant_curvature_is_the_circle(k0, s_max):
     assert young_laplace_term(0.0, curve)[0] == 0.0 and young_laplace_term(0.0, curve)[1] == 0.0
 
 
+@settings(max_examples=60, deadline=None)
+@given(k0=st.floats(-0.5, 0.5), kt=st.floats(-0.05, 0.05), kn=st.floats(-0.05, 0.05), a=st.floats(-30.0, 10.0),
+       b=st.floats(-30.0, 10.0), n=st.integers(1, 400))
+def test_young_laplace_curve_is_the_loop_ports_two_directions(k0, kt, kn, a, b, n):
+    """The vectorised curve (both directions from s = 0 in one padded array) equals the loop port's two separate
+    sweeps (tests/loop_contact.py) node for node, nan from the same node on, for grids on either side of 0 or
+    across it."""
+    from refsph.contact.measure import young_laplace_curve
+    from tests import loop_contact as lc
+    grid = np.linspace(min(a, b), max(a, b), n)
+    got = young_laplace_curve(k0, kt, kn, grid)
+    want = lc.young_laplace_curve(k0, kt, kn, grid.tolist())
+    for g, w in zip(got, want):
+        w = np.array(w)
+        assert g.shape == w.shape and np.array_equal(np.isnan(g), np.isnan(w))
+        assert np.allclose(g[~np.isnan(g)], w[~np.isnan(w)], rtol=1e-12, atol=1e-12)
+
+
 @settings(max_examples=40, deadline=None)
 @given(k0=st.floats(0.01, 0.1), kt=st.floats(-0.01, 0.01), kn=st.floats(-0.01, 0.01))
 def test_young_laplace_curve_has_the_curvature_it_was_given(k0, kt, kn):

@@ -144,7 +144,7 @@ def young_laplace_curve(k0, kt, kn, grid):
     i0 = int(np.searchsorted(z, 0.0))
     z = np.concatenate([z[:i0], [0.0], z[i0:]])
     # both directions from s = 0 in one (2, L) array (row 0 outwards up, row 1 outwards down), the shorter row
-    # padded with its last node: the padding's steps are 0, so it adds nothing to the cumulative sums before it
+    # padded with its last node after its own nodes: the sums run outwards, so the padding changes nothing before it
     nu, nd = len(z) - i0, i0 + 1
     u = np.empty((2, max(nu, nd)))
     u[0, :nu], u[0, nu:] = z[i0:], z[-1]
