@@ -5,13 +5,14 @@ angle of the drop sampled along the way, and its drift over [t_rest, t_end].
     python -m verification.sessile.hold --report DIR/hold.csv          # the table of a finished (or partial) run
 
 The run is `refsph run` with `stop_at_rest = false` and t_end = holds x t_rest, t_rest the default run's own time
-to rest (`--t-rest`, or measured from the run: the rest rule of `refsph run`, kinetic energy below 1e-3 of its
-peak and contact points within 0.5 dx over 5 ms).  Every `--every` seconds of simulated time the Young angle
-(`contact.measure.young_angle`, the headline `contact_angle_deg` of summary.json) and the kinetic energy are
-appended to DIR/hold.csv.  A resumed run (`--resume DIR/checkpoint.npz`) appends.  The report: t_rest, t_end /
-t_rest, and over [t_rest, t_end] the Young angle's range (max - min), the change between the first and the last
-10% of the window (means), and the largest kinetic energy.  Target (issue): at 100x50 over 10 t_rest, drift at
-most 0.3 deg.
+to rest under the current at-rest rule of `refsph run` (D17: kinetic energy, contact points and Young angle;
+`--t-rest`, default the measured 0.0401 s at 100x50 and 0.0270 s at 50x25).  Every `--every` seconds of simulated
+time the Young angle (`contact.measure.young_angle`, the headline `contact_angle_deg` of summary.json) and the
+kinetic energy are appended to DIR/hold.csv, with the time at which the energy and contact-point conditions alone
+first held (column t_rest_s, for reference).  A resumed run (`--resume DIR/checkpoint.npz`) appends.  The report,
+over [t_rest, t_end]: t_end / t_rest, the Young angle's range (max - min), the change between the first and the
+last 10% of the window (means), and the largest kinetic energy.  Target (issue): at 100x50 over 10 t_rest, drift
+at most 0.3 deg.
 """
 from __future__ import annotations
 
@@ -97,7 +98,8 @@ def main(argv=None):
     p.add_argument("--every", type=float, default=1e-3, help="sampling interval of the Young angle (s)")
     p.add_argument("--out", default="logs/verification/hold")
     p.add_argument("--resume", default=None, help="DIR/checkpoint.npz of an interrupted hold")
-    p.add_argument("--report", default=None, help="only print the report of this hold.csv")
+    p.add_argument("--report", default=None, help="only print the report of this hold.csv (over [--t-rest, end]; "
+                   "without --t-rest from the csv's t_rest_s column)")
     a = p.parse_args(argv)
     if a.report:
         print_report(report(Path(a.report), a.t_rest))
@@ -117,7 +119,7 @@ def main(argv=None):
     res = run(None if a.resume else scene, out, t_end=a.holds * t_rest, record=False, progress=True,
               observers=(sampler,), resume=a.resume)
     sampler.f.close()
-    print_report(report(out / "hold.csv"))
+    print_report(report(out / "hold.csv", t_rest))
     return 0 if res["status"] == "completed" else 1
 
 
