@@ -13,7 +13,7 @@ balances F: its pinning force.  Two numbers split a run's error (Young angle - t
     sensor bias (deg) = theta_s - Young angle, what the sensor reads other than the drop as a whole
 
 A nan sensor reading (too few interface points in its band) means F = 0: the line sits where the virtual interface
-alone puts it.  Runs of a model without the measured-angle force are skipped with a note.
+alone puts it.  A run of a model without the measured-angle force gets a row with a note and no contact points.
 """
 from __future__ import annotations
 
