@@ -17,6 +17,8 @@ Limits (documented here, checked by `check_scene`):
   hydrostatic pressure rho_l g box_y and the lump's capillary pressure sigma/(min(lump_x, lump_y)/2) must
   not exceed the liquid stiffness B_l (beyond it the weakly compressible liquid is compressed by more than
   10% and the run is not the intended one);
+* room to rest: a sessile lump with a contact model must leave REST_GAP_H = 2h of gas beside and above its
+  Young-Laplace drop at theta_eq (`check_rest_drop_fits`);
 * input files (scene TOML): a regular file of at most MAX_SCENE_FILE_BYTES = 1 MB, nested at most as deep as
   the TOML reader can parse; checkpoints: a regular file of at most MAX_CHECKPOINT_BYTES = 4 GB.
 """
@@ -185,6 +187,42 @@ def check_scene(scene) -> None:
     if not (math.isfinite(dt) and dt >= sys.float_info.min and math.isfinite(_mul(dt, max(n.c_l, c_g)))):
         raise PreflightError(f"numerics.c_l, numerics.c_g, sigma, mu_l, mu_g, box_x, nx: the first time step dt = {dt:.3g} s is not a "
                              f"finite positive float64 (out-of-range scale)")
+
+    check_rest_drop_fits(s)
+
+
+REST_GAP_H = 2.0        # gas the rest drop must leave beside it and above it, in h (check_rest_drop_fits)
+
+
+def check_rest_drop_fits(s) -> None:
+    """A sessile lump with a contact model must have room to come to rest: the Young-Laplace drop of its area at
+    theta_eq (with gravity; `analytic.sessile_drop`), centred on the lump, must stay REST_GAP_H h from the side
+    walls and the ceiling, else the walls' dummies hold it and the run answers another question.  (By the lump's
+    nominal area the default 6 x 3 mm box leaves 3h at 50x25 and 6h at 100x50 beside the 60 deg drop; a 45 deg
+    drop needs 6.25 mm at 50x25, a 30 deg one 7.6 mm.)"""
+    if s.kind != "sessile" or s.boundary != "box" or not s.contact_on or not s.sigma > 0:
+        return
+    if s.lump_x >= s.box_x or s.lump_y >= s.box_y:
+        return                                            # a lump that fills the box: the builder says so
+    from .analytic import sessile_drop
+    try:
+        d = sessile_drop(s.lump_x * s.lump_y, s.theta_eq_deg, s.sigma, s.rho_l - s.rho_g, s.gravity, n=200)
+        width, height = float(d["x"].max() - d["x"].min()), float(d["y"].max())
+    except (ValueError, ArithmeticError, RuntimeError):
+        return                                            # no rest shape to compare with: nothing to refuse
+    if not (math.isfinite(width) and math.isfinite(height)):
+        return
+    gap = REST_GAP_H * s.method.numerics.h_factor * s.box_x / s.nx
+    side = 0.5 * s.box_x - abs(s.lump_offset_x) - 0.5 * width
+    if side < gap:
+        need = width + 2.0 * (gap + abs(s.lump_offset_x))
+        raise PreflightError(f"box_x = {s.box_x!r} m: the drop at rest (theta_eq = {s.theta_eq_deg:g} deg, lump "
+                             f"{s.lump_x:g} x {s.lump_y:g} m) is {width * 1e3:.3g} mm wide and would come within "
+                             f"{REST_GAP_H:g}h of a side wall (allowed: box_x >= {need:.4g} m, with nx for the same dx)")
+    if s.box_y - height < gap:
+        raise PreflightError(f"box_y = {s.box_y!r} m: the drop at rest (theta_eq = {s.theta_eq_deg:g} deg) is "
+                             f"{height * 1e3:.3g} mm high and would come within {REST_GAP_H:g}h of the ceiling "
+                             f"(allowed: box_y >= {height + gap:.4g} m)")
 
 
 # --- input files ---------------------------------------------------------------------------------------

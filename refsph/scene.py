@@ -17,7 +17,43 @@ from .fields import SceneError, _f, allowed as _allowed, check_field, field_type
 from .timestep import gas_sound_speed
 from .method import (DEFAULT_PRESET, PRESETS, Method, method_field_rows, method_from_dict, preset, with_override)
 
-__all__ = ["Scene", "SceneError", "apply_overrides", "parse_value"]
+__all__ = ["Scene", "SceneError", "apply_overrides", "parse_value", "nx_for_resolution", "resolution_name"]
+
+# The paper names its flat-floor resolutions by particles across the box (Fig. 9: "Particle spacing: 100x50") but
+# does not give the box; refsph assumes 10 x 5 mm (so 100x50 is dx = 0.1 mm, the groove cases' stated spacing).
+# `resolution = NXxNY` names that spacing in any box: dx = PAPER_BOX[0] / NX (nx = box_x / dx).
+PAPER_BOX = (10e-3, 5e-3)
+
+
+def nx_for_resolution(text, box_x: float, box_y: float) -> int:
+    """nx of a box for the paper's resolution name `text` = "NXxNY": the spacing dx = 10 mm / NX = 5 mm / NY of
+    NX x NY particles across the paper's 10 x 5 mm box (PAPER_BOX), nx = box_x / dx, which must be a whole number,
+    as box_y / dx.  SceneError (one line, the allowed values) otherwise."""
+    if not isinstance(text, str):
+        raise SceneError(f"resolution = {text!r}: must be a string \"NXxNY\", e.g. \"100x50\"")
+    try:
+        nx_p, ny_p = (int(s) for s in text.lower().split("x"))
+    except ValueError:
+        raise SceneError(f"resolution = {text!r}: expected NXxNY, e.g. 100x50") from None
+    if nx_p < 1 or ny_p < 1:
+        raise SceneError(f"resolution = {text!r}: NX and NY must be >= 1 (allowed: NXxNY with NY = NX/2, e.g. 100x50)")
+    if nx_p != 2 * ny_p:
+        raise SceneError(f"resolution = {text!r}: NXxNY names the spacing of NX x NY particles across the paper's "
+                         f"10 x 5 mm box, so NY = NX/2 (allowed: e.g. {nx_p}x{nx_p / 2:g}, 100x50, 200x100)")
+    dx = PAPER_BOX[0] / nx_p
+    nx, ny = box_x / dx, box_y / dx
+    if abs(nx - round(nx)) > 1e-6 or abs(ny - round(ny)) > 1e-6:
+        raise SceneError(f"resolution = {text!r}: its spacing dx = {dx:.6g} m does not divide the box {box_x:g} x "
+                         f"{box_y:g} m ({nx:.6g} x {ny:.6g} particles); set nx instead")
+    return int(round(nx))
+
+
+def resolution_name(dx: float) -> str:
+    """The paper's name "NXxNY" of the spacing dx (`nx_for_resolution`), or "dx = ... m" where it has none."""
+    nx_p = PAPER_BOX[0] / dx
+    if abs(nx_p - round(nx_p)) < 1e-6 and round(nx_p) % 2 == 0:
+        return f"{round(nx_p)}x{round(nx_p) // 2}"
+    return f"dx = {dx:.6g} m"
 
 
 @dataclass(frozen=True)
@@ -29,7 +65,8 @@ class Scene:
                        choices=("periodic", "box"))
     box_x: float = _f(10e-3, "m", "domain width L_x (fluid region)", lo=0.0, lo_open=True)
     box_y: float = _f(5e-3, "m", "domain height L_y (fluid region)", lo=0.0, lo_open=True)
-    nx: int = _f(50, "-", "particles across box_x (dx = box_x/nx); '50x25', '100x50', '200x100'", lo=8, hi=4000)
+    nx: int = _f(50, "-", "particles across box_x (dx = box_x/nx); or --set resolution=NXxNY, the paper's names of dx "
+                 "(10 mm / NX: 50x25, 100x50, 200x100)", lo=8, hi=4000)
     lump_x: float = _f(2.6e-3, "m", "liquid lump width l_x", lo=0.0, lo_open=True)
     lump_y: float = _f(1.3e-3, "m", "liquid lump height l_y", lo=0.0, lo_open=True)
     lump_offset_x: float = _f(0.0, "m", "lump centre offset from the box centre along x")
@@ -249,7 +286,8 @@ def parse_value(name: str, text: str):
 
 def apply_overrides(scene: Scene, assignments: list[str]) -> Scene:
     """Apply `FIELD=VALUE` strings: case fields, `preset=NAME`, dotted method fields (`numerics.h_factor=1.5`,
-    `wall=adami`, `contact.adjust=eq21`); `resolution=NXxNY` is shorthand for nx (and checks NY)."""
+    `wall=adami`, `contact.adjust=eq21`); `resolution=NXxNY` is shorthand for nx: the spacing the paper calls NXxNY
+    (`nx_for_resolution`, dx = 10 mm / NX) in this scene's box; give box_x / box_y before it."""
     changes = []                       # applied in the order given (a model kind resets that model's fields)
     for a in assignments:
         if "=" not in a:
@@ -257,18 +295,7 @@ def apply_overrides(scene: Scene, assignments: list[str]) -> Scene:
         k, v = a.split("=", 1)
         k = k.strip()
         if k == "resolution":
-            try:
-                nx, ny = (int(s) for s in v.lower().split("x"))
-            except ValueError:
-                raise SceneError(f"resolution = {v!r}: expected NXxNY, e.g. 100x50") from None
-            if nx < 1 or ny < 1:
-                nx_md = next(f.metadata for f in fields(Scene) if f.name == "nx")
-                raise SceneError(f"resolution = {v!r}: NX and NY must be >= 1{_allowed(nx_md).replace('allowed', 'nx allowed')}")
-            box_y = dict(changes).get("box_y", scene.box_y)
-            box_x = dict(changes).get("box_x", scene.box_x)
-            if abs(box_y / (box_x / nx) - ny) > 1e-6:
-                raise SceneError(f"resolution = {v!r}: box {box_x:g} x {box_y:g} m gives "
-                                 f"{nx}x{box_y / (box_x / nx):g}, not {nx}x{ny}")
+            nx = nx_for_resolution(v, dict(changes).get("box_x", scene.box_x), dict(changes).get("box_y", scene.box_y))
             changes.append(("nx", nx))
         elif k == "preset":
             changes.append(("preset", v))

@@ -4,7 +4,8 @@
   sessile     : the paper's 2.6 x 1.3 mm lump resting on the floor of a 10 x 5 mm box (section 4), with the
                 contact angle theta_eq = 60 deg (Fig. 9), resolution 50x25 for 0.05 s (the paper's 100x50:
                 --set resolution=100x50, or 200x100)
-  fig9        : the sessile case with mu_l = 0.1 Pa s, run until at rest (the default of `refsph run`)
+  fig9        : the sessile case with mu_l = 0.1 Pa s in a 6 x 3 mm box at the same spacing (nx = 30), run until at
+                rest (the default of `refsph run`; --set resolution=100x50 is nx = 60)
   groove      : paper section 4.3 (Fig. 19): a 5.2 mm wide lump resting in the groove of the sinusoidal floor
                 y = b (1 - cos(2 pi (x - box_x/2)/L)) (Eq. 28), b = 1 mm, L = 8 mm, theta_eq = 80 deg, in a
                 20 x 5 mm box at dx = 1e-4 m (nx = 200); liquid = lattice points above the floor (clearance
@@ -37,7 +38,11 @@ BUILTIN = {
                    lump_x=5.2e-3, lump_y=2.6e-3, t_end=0.01, theta_eq_deg=80.0,
                    groove_amplitude=1e-3, groove_wavelength=8e-3),
 }
-BUILTIN["fig9"] = dict(BUILTIN["sessile"], name="fig9", t_end=0.1, mu_l=0.1, stop_at_rest=True)
+# its box is 6 x 3 mm (nx = 30: the spacing of the paper's 50x25): the smallest measured box whose Young angle is that
+# of the largest (14 x 7 mm) within 0.11 deg at dx = 0.2 and 0.1 mm (verification/box/); a drop that would rest
+# nearer than 2h to its walls (theta_eq below about 55 deg, or a wider lump) is refused by preflight.check_scene
+BUILTIN["fig9"] = dict(BUILTIN["sessile"], name="fig9", t_end=0.1, mu_l=0.1, stop_at_rest=True, box_x=6e-3,
+                       box_y=3e-3, nx=30)
 
 
 def builtin_scene(name: str, preset_name: str | None = None) -> Scene:

@@ -160,16 +160,8 @@ def task_scene(source: str, preset_name: str | None, overrides: dict):
             v = float(v)
         changes[k] = v
     if res is not None:
-        if not isinstance(res, str):
-            raise SceneError(f"resolution = {res!r}: must be a string \"NXxNY\", e.g. \"100x50\"")
-        try:
-            nx, ny = (int(s) for s in res.lower().split("x"))
-        except ValueError:
-            raise SceneError(f"resolution = {res!r}: expected NXxNY, e.g. \"100x50\"") from None
-        box_x, box_y = changes.get("box_x", scene.box_x), changes.get("box_y", scene.box_y)
-        if nx < 1 or ny < 1 or abs(box_y / (box_x / nx) - ny) > 1e-6:
-            raise SceneError(f"resolution = {res!r}: box {box_x:g} x {box_y:g} m at nx = {nx} gives "
-                             f"{nx}x{box_y / (box_x / max(nx, 1)):g}, not {res}")
+        from .scene import nx_for_resolution
+        nx = nx_for_resolution(res, changes.get("box_x", scene.box_x), changes.get("box_y", scene.box_y))
         changes["nx"] = nx
     return scene.override(changes)
 

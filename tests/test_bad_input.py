@@ -79,7 +79,11 @@ CASES = [
      ["contact.anchor", "no contact model"]),
     ("--set without =", SET + ["sigma"], ["--set 'sigma'", "FIELD=VALUE"]),
     ("resolution malformed", SET + ["resolution=100by50"], ["resolution = '100by50'", "NXxNY"]),
-    ("resolution not the box", SET + ["resolution=100x40"], ["resolution = '100x40'", "100x50"]),
+    ("resolution not the paper's NX x NX/2", SET + ["resolution=100x40"], ["resolution = '100x40'", "100x50"]),
+    ("resolution spacing not dividing the box", SET + ["box_x=7.35e-3", "--set", "resolution=100x50"],
+     ["resolution = '100x50'", "does not divide the box", "set nx"]),
+    ("rest drop against the side walls", ["run", "fig9", "--set", "theta_eq_deg=30"],
+     ["box_x = 0.006", "6.42 mm wide", "box_x >= 0.007615"]),
     ("resolution zero", SET + ["resolution=0x0"], ["resolution = '0x0'", ">= 1"]),
     # impossible geometry
     ("lump wider than the box", SET + ["lump_x=0.02"], ["lump_x = 0.02", "outside the box [0, 0.01]"]),

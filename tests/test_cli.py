@@ -100,14 +100,14 @@ def test_closed_box_square_drop_runs():
 
 
 def test_default_run_is_the_fig9_case_run_to_rest(tmp_path):
-    """`refsph run` with no scene: the paper's Fig. 9 case (60 deg, 2.6 x 1.3 mm lump, 10 x 5 mm box, 50x25)
-    with the at-rest stop (D17); t_end is only a cap."""
+    """`refsph run` with no scene: the paper's Fig. 9 case (60 deg, 2.6 x 1.3 mm lump, the spacing of 50x25) in
+    the 6 x 3 mm box (D41) with the at-rest stop (D17); t_end is only a cap."""
     from refsph.scenes import builtin_scene
     f, s = builtin_scene("fig9"), builtin_scene("sessile")
     assert f.stop_at_rest and f.mu_l == 0.1 and f.t_end >= 0.05
-    for k in ("kind", "box_x", "box_y", "nx", "lump_x", "lump_y", "theta_eq_deg", "gravity", "sigma", "rho_l",
-              "rho_g", "mu_g"):
+    for k in ("kind", "lump_x", "lump_y", "theta_eq_deg", "gravity", "sigma", "rho_l", "rho_g", "mu_g", "dx"):
         assert getattr(f, k) == getattr(s, k), k
+    assert (f.box_x, f.box_y, f.nx) == (6e-3, 3e-3, 30)
     assert f.method == s.method and f.contact_on            # the same method (numerics, wall, contact model)
     out = tmp_path / "d"
     assert main(["run", "--steps", "2", "--out", str(out), "--no-record", "--quiet"]) == 0

@@ -1,7 +1,7 @@
 import math
 import pytest
 
-from refsph.scene import Scene, SceneError, apply_overrides
+from refsph.scene import Scene, SceneError, apply_overrides, nx_for_resolution, resolution_name
 from refsph.scenes import builtin_scene, dump_toml, load_toml
 
 
@@ -46,6 +46,14 @@ def test_overrides_and_resolution():
     assert s.numerics.integrator == "pc"
     with pytest.raises(SceneError, match="resolution"):
         apply_overrides(builtin_scene("sessile"), ["resolution=100x40"])
+    # the paper's names are spacings (dx = 10 mm / NX) in any box: the default run's 6 x 3 mm box at 100x50 is 60 x 30
+    f = apply_overrides(builtin_scene("fig9"), ["resolution=100x50"])
+    assert (f.nx, f.ny) == (60, 30) and f.dx == pytest.approx(s.dx)
+    assert resolution_name(f.dx) == "100x50" and resolution_name(1.5e-4) == "dx = 0.00015 m"
+    for box, nx in ((10e-3, 100), (6e-3, 60), (20e-3, 200), (4.4e-3, 44)):
+        assert nx_for_resolution("100x50", box, 3e-3) == nx
+    with pytest.raises(SceneError, match="does not divide"):
+        nx_for_resolution("100x50", 7.35e-3, 3e-3)
     with pytest.raises(SceneError, match="unknown scene field 'sigmaa'"):
         apply_overrides(builtin_scene("sessile"), ["sigmaa=1"])
     with pytest.raises(SceneError, match="sigma"):
@@ -107,3 +115,23 @@ def test_lump_of_exactly_the_kernel_support_is_allowed():
     assert s.replace(lump_x=3.8e-3, lump_y=0.9e-3).lump_y == 0.9e-3
     with pytest.raises(SceneError, match="lump_y"):
         s.replace(lump_x=3.8e-3, lump_y=0.89e-3)
+
+
+def test_a_drop_without_room_to_rest_is_refused_and_the_box_it_names_is_enough():
+    """preflight.check_rest_drop_fits: the Young-Laplace drop of the lump at theta_eq must leave 2h of gas beside it;
+    the default box passes at 60 deg, a 30 deg drop (6.4 mm wide) is refused with the box_x it needs, and that box
+    passes (at the same dx, nx scaled)."""
+    from refsph.preflight import PreflightError, check_scene
+    f = builtin_scene("fig9")
+    check_scene(f)
+    for theta in (30.0, 45.0):
+        s = f.replace(theta_eq_deg=theta)
+        with pytest.raises(PreflightError, match="box_x") as e:
+            check_scene(s)
+        need = float(str(e.value).split("box_x >= ")[1].split(" m")[0])
+        nx = math.ceil(need / s.dx - 1e-9)
+        check_scene(s.replace(box_x=nx * s.dx, nx=nx))          # the box it names (rounded up to whole dx) passes
+        with pytest.raises(PreflightError, match="box_x"):
+            check_scene(s.replace(box_x=(nx - 2) * s.dx, nx=nx - 2))
+    with pytest.raises(PreflightError, match="box_y"):
+        check_scene(f.replace(theta_eq_deg=150.0, box_y=2e-3, lump_y=1.3e-3))

@@ -12,14 +12,15 @@ from refsph.cli import main
 from refsph.run import run
 from refsph.sweep import load_sweep
 
-# a 20x10 sessile drop in a 4 x 2 mm box: about 0.1 s a step
+# a sessile drop in a 4.4 x 2 mm box at the spacing of the paper's 50x25 (dx = 0.2 mm, 22 x 10 particles; room
+# for the 60 deg drop to rest, preflight.check_rest_drop_fits): about 0.1 s a step
 TINY = """
 scene = "sessile"
 steps = {steps}
 [fixed]
-box_x = 4e-3
+box_x = 4.4e-3
 box_y = 2e-3
-resolution = "20x10"
+resolution = "50x25"
 lump_x = 1.6e-3
 lump_y = 1e-3
 """
@@ -66,14 +67,14 @@ def test_grid_on_two_local_workers_then_skipped(tmp_path, capsys):
         folder = out / r["folder"]
         task = json.loads((folder / "task.json").read_text())
         assert task["overrides"]["theta_eq_deg"] == float(r["theta_eq_deg"])
-        assert task["overrides"]["preset"] == r["preset"] and task["overrides"]["resolution"] == "20x10"
+        assert task["overrides"]["preset"] == r["preset"] and task["overrides"]["resolution"] == "50x25"
         s = json.loads((folder / "summary.json").read_text())
         assert s["status"] == r["status"] == "completed" and s["steps"] == 20 == int(r["steps"])
-        assert s["scene"]["theta_eq_deg"] == float(r["theta_eq_deg"]) and s["scene"]["nx"] == 20
+        assert s["scene"]["theta_eq_deg"] == float(r["theta_eq_deg"]) and s["scene"]["nx"] == 22
         assert s["scene"]["method"]["numerics"]["h_factor"] == (1.0 if r["preset"] == "paper" else 1.5)
         assert float(r["contact_angle_deg"]) == pytest.approx(s["contact_angle_deg"])
         assert float(r["error_deg"]) == pytest.approx(s["contact_angle_deg"] - s["scene"]["theta_eq_deg"])
-        assert float(r["cpu_time"]) > 0 and float(r["wall_time"]) > 0 and int(r["n_fluid"]) == 200
+        assert float(r["cpu_time"]) > 0 and float(r["wall_time"]) > 0 and int(r["n_fluid"]) == 220
         assert not (folder / "run.rrd").exists()                # record = false by default
         pids.add(json.loads((folder / "result.json").read_text())["pid"])
     assert len(pids) == 2                                       # both workers ran tasks
@@ -124,7 +125,7 @@ def test_failing_tasks_are_reported_and_the_others_finish(tmp_path, scheduler, c
         "numerics.cfl_c" = 2.0
         "numerics.cfl_s" = 2.0
         [[cases]]
-        lump_x = 4e-3
+        lump_x = 4.4e-3
         lump_y = 2e-3
         """, steps=40)
     out = tmp_path / "out"
