@@ -17,7 +17,7 @@ def _scene_help(scene: Scene | None = None, title: str = "the default scene"):
     scene = scene or _default_scene()
     rows = [f"  {n:<32} {d!r:<14} [{u}] {doc}" for n, d, u, doc in Scene.field_table(scene)]
     return (f"fields of {title} with its values (--set FIELD=VALUE; method fields by dotted path; model slots "
-            f"'wall', 'contact', 'contact.adjust' take a model name; also 'resolution=NXxNY', 'preset=NAME'):\n"
+            f"'wall', 'contact', 'contact.adjust' take a model name; also 'resolution=NXxNY' (the paper's spacing dx = 10 mm / NX, nx = box_x/dx), 'preset=NAME'):\n"
             + "\n".join(rows))
 
 

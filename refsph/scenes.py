@@ -40,7 +40,7 @@ BUILTIN = {
 }
 # its box is 6 x 3 mm (nx = 30: the spacing of the paper's 50x25): the smallest measured box whose Young angle is that
 # of the largest (14 x 7 mm) within 0.11 deg at dx = 0.2 and 0.1 mm (verification/box/); a drop that would rest
-# nearer than 2h to its walls (theta_eq below about 55 deg, or a wider lump) is refused by preflight.check_scene
+# nearer than 2h to its walls (theta_eq below 49 deg at 50x25, 41 at 100x50) is refused by preflight.check_scene
 BUILTIN["fig9"] = dict(BUILTIN["sessile"], name="fig9", t_end=0.1, mu_l=0.1, stop_at_rest=True, box_x=6e-3,
                        box_y=3e-3, nx=30)
 

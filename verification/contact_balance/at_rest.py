@@ -24,6 +24,8 @@ from pathlib import Path
 
 import numpy as np
 
+from refsph.scene import resolution_name
+
 
 def at_rest(folder) -> dict:
     """The final state's contact lines of the run in `folder`: theta_eq, the Young angle of its summary, and per
@@ -34,7 +36,7 @@ def at_rest(folder) -> dict:
     sim, _ = load_checkpoint(folder / "checkpoint.npz")
     s = sim.scene
     row = dict(run=str(folder), theta_eq_deg=float(s.theta_eq_deg), young_deg=summary.get("contact_angle_deg"),
-               resolution=f"{s.nx}x{s.ny}", time_s=float(sim.time), status=summary.get("status"), contacts=[])
+               resolution=resolution_name(s.dx), time_s=float(sim.time), status=summary.get("status"), contacts=[])
     ev = sim.current_evaluation()
     out = ev.out.get("adjusting_force", {})
     if "theta_measured" not in out:

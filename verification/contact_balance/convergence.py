@@ -13,6 +13,8 @@ import json
 import math
 from pathlib import Path
 
+from refsph.scene import resolution_name
+
 
 def read(folder: Path) -> dict | None:
     p = folder / "summary.json"
@@ -43,7 +45,7 @@ def table(rows) -> str:
             e = None if r["angle"] is None or r["status"] != "completed" else r["angle"] - th
             p = None if prev is None else observed_order(prev[0], e, prev[1] / r["dx"])
             f = (lambda v, fmt: "-" if v is None else fmt.format(v))
-            out.append(f"| {th:g} | {r['nx']}x{r['nx'] // 2} | {r['status']} | {f(r['angle'], '{:.2f}')} | "
+            out.append(f"| {th:g} | {resolution_name(r['dx'])} | {r['status']} | {f(r['angle'], '{:.2f}')} | "
                        f"{f(e, '{:+.2f}')} | {f(p, '{:.2f}')} | {f(r['t_rest'], '{:.4f}')} | {r['steps']} | "
                        f"{f(r['wall'], '{:.0f}')} |")
             prev = (e, r["dx"])
