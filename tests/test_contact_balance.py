@@ -156,3 +156,15 @@ def test_at_rest_reads_the_final_states_line_force_as_eq19_of_the_sensor_angle(t
     assert abs(left["sensor_deg"] - right["sensor_deg"]) < 1e-6
     assert main([str(tmp_path), "--json", str(tmp_path / "rows.json")]) == 0
     assert json.loads((tmp_path / "rows.json").read_text())[0]["contacts"][0]["side"] == "left"
+
+
+def test_at_rest_json_is_strict_a_nan_reading_is_null():
+    """at_rest.py --json: a nan sensor reading (too few interface points) is written as null, never as NaN, which
+    strict JSON readers reject."""
+    import json
+    from verification.contact_balance.at_rest import _strict
+    rows = [dict(young_deg=116.6, contacts=[dict(theta_s=float("nan"), force=0.0), dict(theta_s=117.8, force=-0.03)])]
+    text = json.dumps(_strict(rows), allow_nan=False)
+    back = json.loads(text)
+    assert back[0]["contacts"][0]["theta_s"] is None and back[0]["contacts"][1]["theta_s"] == 117.8
+    assert back[0]["young_deg"] == 116.6 and "NaN" not in text

@@ -22,12 +22,12 @@ from refsph.run import run
 from refsph.scenes import builtin_scene
 
 ROOT = Path(__file__).resolve().parents[1]
-TINY = ["--set", "nx=24", "--set", "box_x=4.8e-3", "--set", "box_y=2.4e-3", "--set", "lump_x=2.4e-3", "--set",
+TINY = ["--set", "nx=28", "--set", "box_x=5.6e-3", "--set", "box_y=2.4e-3", "--set", "lump_x=2.4e-3", "--set",
         "lump_y=1.2e-3"]
 
 
 def tiny(**kw):
-    return builtin_scene("sessile").replace(nx=24, box_x=4.8e-3, box_y=2.4e-3, lump_x=2.4e-3, lump_y=1.2e-3, **kw)
+    return builtin_scene("sessile").replace(nx=28, box_x=5.6e-3, box_y=2.4e-3, lump_x=2.4e-3, lump_y=1.2e-3, **kw)
 
 
 def cli(*args, **kw):

@@ -27,6 +27,15 @@ import numpy as np
 from refsph.scene import resolution_name
 
 
+def _strict(v):
+    """`v` with every non-finite float as None, so the JSON is strict (no NaN)."""
+    if isinstance(v, dict):
+        return {k: _strict(x) for k, x in v.items()}
+    if isinstance(v, (list, tuple)):
+        return [_strict(x) for x in v]
+    return None if isinstance(v, float) and not math.isfinite(v) else v
+
+
 def at_rest(folder) -> dict:
     """The final state's contact lines of the run in `folder`: theta_eq, the Young angle of its summary, and per
     contact point (left first) the side, the sensor angle, F / sigma and the pinning and sensor bias in degrees."""
@@ -84,7 +93,7 @@ def main(argv=None):
         print(f"| {name} | {r['theta_eq_deg']:g} | {fmt(r['young_deg'], '.2f')} | {both('sensor_deg', '.2f')} | "
               f"{both('force_per_sigma', '+.3f')} | {both('pinning_deg', '+.2f')} | {both('sensor_bias_deg', '+.2f')} |")
     if a.json:
-        Path(a.json).write_text(json.dumps(rows, indent=1))
+        Path(a.json).write_text(json.dumps(_strict(rows), indent=1, allow_nan=False))   # a nan reading as null
     return 0
 
 
