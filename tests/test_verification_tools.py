@@ -465,6 +465,16 @@ def test_contact_balance_sweep_table_reads_sweep_folders(tmp_path, capsys):
     assert "| m_narrow | - | 61.00, 10 s | - | - | 152.50, 10 s | 2.50 |" in out
     assert "| m_wide | null, 7 s | 58.00, 10 s | - | 110.00, 12 s wall | 149.00, 10 s | 10.00 |" in out
     assert "m: narrow - wide differ by up to 3.50 deg (2 angles)" in out
+    # both lumps in one folder (lump_x / lump_y overrides): one row per lump, narrow first, and their spread
+    rows = [dict(overrides=dict(theta_eq_deg=60, resolution="100x50", lump_x=lx, lump_y=ly), status="completed",
+                 contact_angle_deg=a, error_deg=a - 60, cpu_time=5.0)
+            for lx, ly, a in ((3.8e-3, 0.9e-3, 58.35), (1.3e-3, 2.6e-3, 60.99))]
+    (tmp_path / "g0").mkdir()
+    (tmp_path / "g0" / "table.json").write_text(json.dumps(rows))
+    main([str(tmp_path / "g0")])
+    out = capsys.readouterr().out
+    assert out.index("| g0 (narrow) | - | 60.99, 5 s |") < out.index("| g0 (wide) | - | 58.35, 5 s |")
+    assert "g0: narrow - wide differ by up to 2.64 deg (1 angles)" in out
 
 
 def test_pareto_front_marks_the_points_no_other_beats_on_both_axes():
