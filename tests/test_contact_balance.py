@@ -168,3 +168,27 @@ def test_at_rest_json_is_strict_a_nan_reading_is_null():
     back = json.loads(text)
     assert back[0]["contacts"][0]["theta_s"] is None and back[0]["contacts"][1]["theta_s"] == 117.8
     assert back[0]["young_deg"] == 116.6 and "NaN" not in text
+
+
+def test_foot_reads_a_circle_as_no_foot_and_a_near_wall_bulge_as_one():
+    """verification/contact_balance/foot.py: on an exact circular cap the bulk circle's angle is the cap's and every
+    band's deviation is 0; pushing the points below 6 dx outwards by 0.3 dx shows +0.3 there and leaves the bulk
+    circle (fitted above 9 dx) and its angle unchanged."""
+    import math
+    import numpy as np
+    from verification.contact_balance.foot import foot
+    dx, R, theta = 1e-4, 20e-4, math.radians(110.0)
+    yc = -R * math.cos(theta)                          # centre height: cos(theta) = -yc / R
+    phi = np.linspace(-math.pi / 2 + 1e-3, 3 * math.pi / 2 - 1e-3, 4000)
+    pts = np.stack([R * np.cos(phi), yc + R * np.sin(phi)], 1)
+    pts = pts[pts[:, 1] > 0.0]
+    r = foot(pts, dx)
+    assert r["angle_deg"] == pytest.approx(110.0, abs=1e-6) and r["radius_dx"] == pytest.approx(20.0, rel=1e-9)
+    assert np.allclose(r["deviation_dx"], 0.0, atol=1e-9)
+    bulged = pts.copy()
+    low = bulged[:, 1] < 6 * dx
+    radial = (bulged[low] - [0.0, yc]) / R
+    bulged[low] += 0.3 * dx * radial
+    b = foot(bulged, dx)
+    assert b["angle_deg"] == pytest.approx(110.0, abs=1e-6)
+    assert b["deviation_dx"][:3] == pytest.approx([0.3, 0.3, 0.3], abs=0.02) and abs(b["deviation_dx"][3]) < 1e-9
