@@ -60,7 +60,7 @@ def main(argv=None):
         young = summary.get("contact_angle_deg")
         print(f"| {f.parent.name}/{f.name[:40]} | {sim.scene.theta_eq_deg:g} | "
               f"{'-' if young is None else f'{young:.2f}'} | {r['angle_deg']:.2f} | "
-              + " | ".join(f"{v:+.2f}" for v in r["deviation_dx"]) + " |")
+              + " | ".join("-" if math.isnan(v) else f"{v:+.2f}" for v in r["deviation_dx"]) + " |")
     return 0
 
 
