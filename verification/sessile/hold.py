@@ -1,13 +1,14 @@
 """The hold of a drop at rest: the default run (Fig. 9, `refsph` preset) past its time to rest, with the Young
 angle of the drop sampled along the way, and its drift over [t_rest, t_end].
 
-    python -m verification.sessile.hold --set box_x=10e-3 --set box_y=5e-3 [--set resolution=100x50] [--holds 10]
+    python -m verification.sessile.hold [--set box_x=10e-3 --set box_y=5e-3] [--set resolution=100x50] [--holds 10]
                                         [--every 1e-3] [--out DIR]
     python -m verification.sessile.hold --report DIR/hold.csv          # the table of a finished (or partial) run
 
 The run is `refsph run` with `stop_at_rest = false` and t_end = holds x t_rest, t_rest the default run's own time
 to rest under the current at-rest rule of `refsph run` (D17: kinetic energy, contact points and Young angle;
-`--t-rest`, default the measured 0.0401 s at 100x50 and 0.0270 s at 50x25 in the 10 x 5 mm box, `T_REST`).  Every `--every` seconds of simulated
+`--t-rest`, default the measured t_rest of the default run, `T_REST`: 0.0401 s at 100x50 and 0.0270 s at 50x25 in
+the 10 x 5 mm box, 0.0401 and 0.0219 s in the 6 x 3 mm default box).  Every `--every` seconds of simulated
 time the Young angle (`contact.measure.young_angle`, the headline `contact_angle_deg` of summary.json) and the
 kinetic energy are appended to DIR/hold.csv, with the time at which the energy and contact-point conditions alone
 first held (column t_rest_s, for reference).  A resumed run (`--resume DIR/checkpoint.npz`) appends.  The report,
@@ -60,8 +61,8 @@ class YoungSampler:
         self.f.flush()
 
 
-# the default run's t_rest (summary.json) by (box_x in mm, nx): the 10 x 5 mm box the hold figures were measured in
-T_REST = {(10.0, 100): 0.0401, (10.0, 50): 0.0270}
+# the default run's t_rest (summary.json) by (box_x in mm, nx): the 10 x 5 mm box and the 6 x 3 mm default box (D41)
+T_REST = {(10.0, 100): 0.0401, (10.0, 50): 0.0270, (6.0, 60): 0.0401, (6.0, 30): 0.0219}
 
 
 def report(path: Path, t_rest: float | None = None) -> dict:
