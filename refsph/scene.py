@@ -287,16 +287,16 @@ def parse_value(name: str, text: str):
 def apply_overrides(scene: Scene, assignments: list[str]) -> Scene:
     """Apply `FIELD=VALUE` strings: case fields, `preset=NAME`, dotted method fields (`numerics.h_factor=1.5`,
     `wall=adami`, `contact.adjust=eq21`); `resolution=NXxNY` is shorthand for nx: the spacing the paper calls NXxNY
-    (`nx_for_resolution`, dx = 10 mm / NX) in this scene's box; give box_x / box_y before it."""
+    (`nx_for_resolution`, dx = 10 mm / NX) in the box the other assignments give, whatever their order."""
     changes = []                       # applied in the order given (a model kind resets that model's fields)
+    resolution = None
     for a in assignments:
         if "=" not in a:
             raise SceneError(f"--set {a!r}: expected FIELD=VALUE")
         k, v = a.split("=", 1)
         k = k.strip()
         if k == "resolution":
-            nx = nx_for_resolution(v, dict(changes).get("box_x", scene.box_x), dict(changes).get("box_y", scene.box_y))
-            changes.append(("nx", nx))
+            resolution = v                 # resolved below, in the final box
         elif k == "preset":
             changes.append(("preset", v))
         elif "." in k or k in ("wall", "contact"):
@@ -311,4 +311,6 @@ def apply_overrides(scene: Scene, assignments: list[str]) -> Scene:
             m = with_override(m, k, v)
         else:
             case[k] = v
+    if resolution is not None:
+        case["nx"] = nx_for_resolution(resolution, case.get("box_x", scene.box_x), case.get("box_y", scene.box_y))
     return scene.replace(method=m, **case)

@@ -50,6 +50,8 @@ def test_overrides_and_resolution():
     f = apply_overrides(builtin_scene("fig9"), ["resolution=100x50"])
     assert (f.nx, f.ny) == (60, 30) and f.dx == pytest.approx(s.dx)
     assert resolution_name(f.dx) == "100x50" and resolution_name(1.5e-4) == "dx = 0.00015 m"
+    for order in (["resolution=100x50", "box_x=10e-3", "box_y=5e-3"], ["box_x=10e-3", "box_y=5e-3", "resolution=100x50"]):
+        assert apply_overrides(builtin_scene("fig9"), order).nx == 100      # in the final box, whatever the order
     for box, nx in ((10e-3, 100), (6e-3, 60), (20e-3, 200), (4.4e-3, 44)):
         assert nx_for_resolution("100x50", box, 3e-3) == nx
     with pytest.raises(SceneError, match="does not divide"):
