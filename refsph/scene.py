@@ -13,7 +13,7 @@ import dataclasses
 import math
 from dataclasses import dataclass, field, fields
 
-from .fields import SceneError, _f, allowed as _allowed, check_field, field_type, parse_text
+from .fields import SceneError, _f, check_field, field_type, parse_text
 from .timestep import gas_sound_speed
 from .method import (DEFAULT_PRESET, PRESETS, Method, method_field_rows, method_from_dict, preset, with_override)
 
