@@ -12,13 +12,14 @@ which is the spatial-sort order, not the id order of state.npz):
                       constants mass, rho0, gamma, c, mu, phase are rebuilt from the scene and permuted by it)
   phase (Nf,)         int8 phase of each row and wall_x (Nw, 2) the dummy positions: checked on load against the
                       scene's builder (a Simulation built from other particles cannot be restored from its scene)
-  wall_colour (Nw,)   int8 dummy colour types (re-typed each step by the contact-line stage)
+  wall_colour (Nw,)   int8 dummy colour types (re-typed by the contact-line stages at each line update)
   time, dt0, last_dt  () float64: physical time, first dt (reference of the dt floor), last dt (NaN if none)
   x_build (N, 2)      all positions at the last neighbour build (Verlet reference); the pair list is rebuilt
                       from them, which gives the identical pair order, image shifts and band lists
   x_eval, u_eval      (Nf, 2) fluid positions and velocities of the last force evaluation; re-evaluated on load
                       so that its stage outputs (interface flags, density, pressure, ...) are the same arrays
   contact_*           the contact points of the last contact-line update (side, drop, l, g, p, p', tau, n)
+  sensor_theta (K,)   the measured-angle sensor's last reading (deg), held until the next update (D42)
 
 meta also holds the step count, whether a spatial re-sort is pending, the force-evaluation and neighbour-
 build counters, the last limiting dt criterion and criteria, and the run loop's own state (`run`: t_end,
@@ -93,6 +94,8 @@ def simulation_state(sim) -> tuple[dict, dict]:
     _put_contacts(arrays, "contact_", sim.contacts)
     if len(sim.young_integral):
         arrays["young_integral"] = np.array(sim.young_integral, np.float64)
+    if sim.sensor_theta is not None:
+        arrays["sensor_theta"] = np.array(sim.sensor_theta, np.float64)
     meta = dict(format=FORMAT, version=VERSION, refsph=__version__, scene=sim.scene.to_dict(),
                 nf=sim.nf, nw=sim.nw, step=sim.step_count, resort_pending=bool(sim.resort_pending),
                 evaluations=sim.evaluations, neighbour_builds=sim.verlet.builds,
@@ -270,6 +273,10 @@ def _check_arrays(arrays: dict, meta: dict, where: str):
         a = arrays["young_integral"]
         if a.ndim != 1 or a.dtype.kind != "f" or not np.isfinite(a).all():
             bad("young_integral", f"has shape {a.shape}, expected a 1-D finite float array")
+    if "sensor_theta" in arrays:
+        a = arrays["sensor_theta"]
+        if a.ndim != 1 or a.dtype.kind != "f":
+            bad("sensor_theta", f"has shape {a.shape}, expected a 1-D float array (nan where no reading)")
 
 
 def restore_simulation(arrays: dict, meta: dict, where: str = "checkpoint"):
@@ -302,6 +309,8 @@ def restore_simulation(arrays: dict, meta: dict, where: str = "checkpoint"):
     sim.contacts = _get_contacts(arrays, "contact_")
     if "young_integral" in arrays:
         sim.young_integral = arrays["young_integral"].copy()
+    if "sensor_theta" in arrays:
+        sim.sensor_theta = [float(v) for v in arrays["sensor_theta"]]
     if "x_build" in arrays:
         # the same positions give the same cKDTree pairs, order and image shifts; the band lists depend
         # only on the fluid phases (and, with the contact angle, on every fluid-dummy pair), not on the
@@ -309,7 +318,10 @@ def restore_simulation(arrays: dict, meta: dict, where: str = "checkpoint"):
         sim.build_pairs(arrays["x_build"].copy())
     if "x_eval" in arrays:
         # observers and the next step read the last evaluation's outputs (interface flags, density, pressure)
+        # with the sensor's saved reading held (D42): it is the reading that evaluation used, made at it or before
+        sim.contact_update = "sensor_theta" not in arrays
         sim.evaluate(arrays["x_eval"].copy(), arrays["u_eval"].copy() if "u_eval" in arrays else sim.u)
+        sim.contact_update = True
     sim.resort_pending = bool(meta["resort_pending"])
     sim.evaluations = int(meta["evaluations"])
     sim.verlet.builds = int(meta["neighbour_builds"])

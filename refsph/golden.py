@@ -180,6 +180,9 @@ def capture_step(sim) -> tuple[dict, dict]:
                           f"for 'kdk' only")
     if sim.a is None:
         raise GoldenError("capture_step: advance the simulation by at least one step first (a^n is needed)")
+    if sim.step_count % sim.contact_every:
+        raise GoldenError(f"capture_step at step {sim.step_count}: the captured step must update the contact line "
+                          f"(a step count that is a multiple of contact.update_every = {sim.contact_every}, D42)")
     if sim.resort_pending:
         sim.sort_and_rebuild()              # the step's own first action, done here to fix the input order
     nf, nw, n = sim.nf, sim.nw, sim.n

@@ -164,6 +164,8 @@ class VirtualInterface(Model):
     detection: str = _f("first-layer", "-", "how l and g are found: the 'first-layer' rule or 'dilts' (arc "
                         "coverage, section 3.3)", choices=("first-layer", "dilts"))
     dilts_radius: float = _f(1.5, "h", "coverage radius of the Dilts test (paper: 3h)", lo=0.5, hi=3.0)
+    update_every: int = _f(1, "steps", "steps between contact-line updates (triple points, dummy typing, the "
+                           "measured-angle sensor's reading), held in between (paper: 1; D42)", lo=1, hi=100)
     adjust: Eq21 | MeasuredAngleForce | None = field(default_factory=Eq21)
 
     def check(self):
@@ -171,8 +173,9 @@ class VirtualInterface(Model):
             raise SceneError(f"contact.adjust = {self.adjust!r}: allowed models {', '.join(map(repr, MODELS['adjust']))}")
 
     def describe(self) -> str:
+        every = "every step" if self.update_every == 1 else f"every {self.update_every} steps"
         return (f"contact: virtual interface (anchor {self.anchor}, {self.detection} detection, delta_theta "
-                f"{self.delta_theta_deg:g} deg), adjusting force: "
+                f"{self.delta_theta_deg:g} deg, line updated {every}), adjusting force: "
                 + ("none" if self.adjust is None else self.adjust.describe()))
 
 
@@ -291,7 +294,8 @@ PRESETS: dict[str, Method] = {
                     wall=SummationWall(layers=3),
                     contact=VirtualInterface(anchor="p_wall", adjust=Eq21())),
     "refsph": Method(numerics=Numerics(h_factor=1.5, c_g_rule="capillary"), wall=SummationWall(layers=5),
-                     contact=VirtualInterface(anchor="p", adjust=MeasuredAngleForce(sensor="arc"))),
+                     contact=VirtualInterface(anchor="p", update_every=10,         # D42
+                                              adjust=MeasuredAngleForce(sensor="arc"))),
 }
 DEFAULT_PRESET = "refsph"
 

@@ -472,17 +472,21 @@ def run_adjusting_force_eq21(sim, ev):
 
 def run_adjusting_force_measured(sim, ev):
     """Eq. 19 at the measured angle as the force (D20): F = sigma (cos theta_eq - cos theta) (+ sigma I, D21)
-    spread over Omega_tri by |grad C|; the angle from the fit band (D20) or the fixed-curvature sensor (D22)."""
+    spread over Omega_tri by |grad C|; the angle from the fit band (D20) or the fixed-curvature sensor (D22), read
+    in the evaluations of the steps that update the contact line and held in between (D42)."""
     from .contact.virtual_interface import contact_angles_at_curved, young_adjusting_force
     if not sim.contacts:
         return
     a, s = sim.scene.method.contact.adjust, sim.scene
     xall, liq = _adjust_inputs(sim, ev)
-    pts = sim.young_interface_points(ev)
-    band = (a.band, a.band + 4.5)
-    kband = a.curvature_band if a.sensor == "arc" else None         # deviation D22
-    th = contact_angles_at_curved(pts, sim.contacts, sim.walls.curve, sim.dx, band=band, curvature_band=kband,
-                                  curvature_gradient=sim.curvature_gradient)     # D36: the arc bends with gravity
+    th = sim.sensor_theta
+    if sim.contact_update or th is None or len(th) != len(sim.contacts):    # D42: held between line updates
+        pts = sim.young_interface_points(ev)
+        band = (a.band, a.band + 4.5)
+        kband = a.curvature_band if a.sensor == "arc" else None         # deviation D22
+        th = contact_angles_at_curved(pts, sim.contacts, sim.walls.curve, sim.dx, band=band, curvature_band=kband,
+                                      curvature_gradient=sim.curvature_gradient)     # D36: the arc bends with gravity
+        sim.sensor_theta = th
     integral = None
     if a.integral_time > 0:                                          # deviation D21
         integral = sim.young_integral if len(sim.young_integral) == len(sim.contacts) else np.zeros(len(sim.contacts))
@@ -614,6 +618,16 @@ def build_step(scene, has_walls: bool) -> tuple:
         st += [_stage("pc_begin", run_pc_begin), *ev, _stage("pc_predict", run_pc_predict), *ev,
                _stage("pc_correct", run_pc_correct)]
     return tuple(st)
+
+
+# the stages that update the contact line: run on the steps that update it (every contact.update_every steps,
+# D42), skipped in between, when the contact points, the dummy typing and the sensor's angle are held
+CONTACT_LINE_STAGES = ("boundary_particles", "triple_points", "integral_carry", "dummy_typing", "dummy_fraction")
+
+
+def held_step(stages: tuple) -> tuple:
+    """The step between two contact-line updates (D42): `stages` without the contact-line stages."""
+    return tuple(st for st in stages if st.name not in CONTACT_LINE_STAGES)
 
 
 def is_evaluation_stage(stage) -> bool:

@@ -189,6 +189,12 @@ class Simulation:
         self.evaluations = 0
         self.stages = pipeline.build_step(s, walls is not None)
         self.evaluation_stages = pipeline.evaluation_stages(s, walls is not None)
+        # D42: the contact line (triple points, typing, the sensor's angle) is updated every `contact_every` steps
+        # and held in between (`held_stages`); an evaluation outside a step (frozen-state studies) updates it
+        self.contact_every = int(getattr(s.method.contact, "update_every", 1)) if self.contact_on else 1
+        self.held_stages = pipeline.held_step(self.stages)
+        self.contact_update = True
+        self.sensor_theta = None                   # the measured-angle sensor's last reading (D20, D42)
         self.active_stages = pipeline.describe(self.stages)
 
     def _initial_dummy_number_density(self, pos_f):
@@ -436,7 +442,8 @@ class Simulation:
 
 
     def step(self):
-        """Advance one time step: the stages of `self.stages` in order; then the invariant checks."""
+        """Advance one time step: the stages of `self.stages` in order (between two contact-line updates those
+        of `self.held_stages`, D42); then the invariant checks."""
         if not self.resort_pending and self._rebuild_due_this_step():
             self.resort_pending = True
         if self.resort_pending:
@@ -444,8 +451,12 @@ class Simulation:
         if self.a is None and not self.contact_on and self.scene.method.numerics.integrator == "kdk":
             self.evaluate(self.x, self.u)               # a^n of the first step (the contact stages evaluate at x^n)
         ctx = StepContext()
-        for st in self.stages:
-            st.run(self, ctx)
+        self.contact_update = self.step_count % self.contact_every == 0          # D42
+        try:
+            for st in (self.stages if self.contact_update else self.held_stages):
+                st.run(self, ctx)
+        finally:
+            self.contact_update = True
         self.last_step = ctx
         self.time += ctx.dt
         self.step_count += 1

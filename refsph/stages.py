@@ -124,7 +124,8 @@ STEP: tuple[Stage, ...] = (
           (Array("is_interface", "fluid", "-", "fluid particles taken as interface particles", dtype="bool"),), at="x^n",
           notes="contact_detection = 'first-layer' (default): fluid particles with an other-colour neighbour "
                 "(W > 0; dummies coloured by input.wall_colour), i.e. has_normal of an evaluation at x^n; "
-                "'dilts': the arc-coverage test"),
+                "'dilts': the arc-coverage test; like triple_points and dummy_typing it runs only on the steps that "
+                "update the contact line (step count a multiple of contact.update_every, D42)"),
     Stage("triple_points", "triple contact points", "section 3.3 steps 2-3",
           ("contact.curved.contact_points_curved",),
           ("input.positions", "input.phase", "boundary_particles.is_interface"),
@@ -137,12 +138,14 @@ STEP: tuple[Stage, ...] = (
            Array("p", "contact", "m", "p = (x_l + x_g)/2", cols=2),
            Array("p_wall", "contact", "m", "p' = projection of p on the wall", cols=2),
            Array("tangent", "contact", "-", "wall tangent tau_w at p', from the liquid to the gas", cols=2),
-           Array("normal", "contact", "-", "wall normal at p', into the fluid", cols=2)), at="x^n"),
+           Array("normal", "contact", "-", "wall normal at p', into the fluid", cols=2)), at="x^n",
+          notes="only on the steps that update the contact line (D42); the other steps keep the last contact points"),
     Stage("dummy_typing", "virtual-interface typing of the dummies", "Eq. 27, Fig. 4",
           ("contact.curved.type_dummies_curved", "contact.curved.anchor_through_p_curved",
            "contact.virtual_interface.desired_line_direction"),
           ("input.positions", "triple_points.*", "scene.theta_eq_deg", "contact.delta_theta_deg"),
-          (Array("wall_colour", "dummy", "-", "dummy colour types used by this step's evaluation", dtype="int8"),), at="x^n"),
+          (Array("wall_colour", "dummy", "-", "dummy colour types used by this step's evaluation", dtype="int8"),), at="x^n",
+          notes="only on the steps that update the contact line (D42); the other steps keep the last typing"),
     Stage("time_step", "time-step criteria", "Eqs. 15-17",
           ("timestep.time_step_criteria", "timestep.select_time_step"),
           ("input.velocities", "numerics.cfl_c", "numerics.cfl_s", "numerics.cfl_mu"),
@@ -256,7 +259,9 @@ STEP: tuple[Stage, ...] = (
           (Array("f_adjust", "particle", "N/m^3", "f^a_i = -delta kappa_i |gradC_i| tau_w on liquid particles with "
                  "normals within r_v of p' (one term per contact point)", cols=2),
            Array("adjust_count", "particle", "-", "number of contact points acting on the particle", dtype="int64"),
-           Array("f_surface", "particle", "N/m^3", "f^S + f^a: the interfacial force of the accelerations", cols=2))),
+           Array("f_surface", "particle", "N/m^3", "f^S + f^a: the interfacial force of the accelerations", cols=2)),
+          notes="the measured-angle force (D20) reads its sensor in the evaluations of the steps that update the "
+                "contact line and holds that angle in between (D42); a golden step is always such a step"),
     Stage("pair_forces", "pressure and viscous pair forces", "Eqs. 7-8 (D1, D6)",
           ("fluid.pressure_pair_coefficient", "fluid.viscous_pair_coefficient", "fluid.pair_velocity_difference",
            "fluid.harmonic_mean_viscosity", "fluid.scatter_pair_forces"),

@@ -566,7 +566,8 @@ def test_contact_stage_reads_interface_flags_in_the_current_order():
     interface flags of the new order (it used to read the previous evaluation's, in the old order).  The step
     re-sorts when a rebuild is pending or predicted for this step (`_rebuild_due_this_step`)."""
     sc = builtin_scene("sessile").replace(nx=40, box_x=5e-3, box_y=2.5e-3).override(
-        {"numerics.h_factor": 1.0, "wall.layers": 3, "contact": "virtual-interface", "contact.adjust": "eq21", "numerics.skin": 0.05})
+        {"numerics.h_factor": 1.0, "wall.layers": 3, "contact": "virtual-interface", "contact.adjust": "eq21", "numerics.skin": 0.05,
+         "contact.update_every": 1})
     sim = Simulation(sc)
     checked = 0
     for _ in range(80):

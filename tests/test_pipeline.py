@@ -92,3 +92,54 @@ def test_stage_table_lists_the_step(markdown):
     for st in build_step(s, True):
         assert st.name in t
     assert ("| # | stage |" in t) == markdown
+
+
+LINE = {"boundary_particles", "triple_points", "dummy_typing"}
+REF_SMALL = dict(box_x=4e-3, box_y=2e-3, nx=40, lump_x=1.6e-3, lump_y=0.8e-3)       # h = 1.5 dx fits
+
+
+def test_the_contact_line_is_updated_every_k_steps_and_held_in_between():
+    """D42: with contact.update_every = K the contact-line stages run on the steps whose count is a multiple of K
+    and on no other; in between the contact points, the dummy typing and the sensor's angle are the last update's,
+    and the measured-angle force of a held step is Eq. 19 at that held angle."""
+    k = 4
+    sim = Simulation(apply_overrides(builtin_scene("sessile", "refsph").replace(**REF_SMALL), [f"contact.update_every={k}"]))
+    assert sim.contact_every == k and names(sim.held_stages) == [n for n in names(sim.stages) if n not in LINE]
+    updates = 0
+    for _ in range(3 * k + 2):
+        n0, contacts, colour, theta = sim.step_count, sim.contacts, sim.wall_colour.copy(), sim.sensor_theta
+        sim.step()
+        out = sim.outputs()
+        if n0 % k == 0:
+            assert LINE <= set(out)
+            updates += 1
+        else:
+            assert not LINE & set(out)
+            assert sim.contacts is contacts and np.array_equal(sim.wall_colour, colour) and sim.sensor_theta is theta
+        th = out["adjusting_force"]["theta_measured"]
+        assert np.array_equal(th, sim.sensor_theta) and len(th) == len(sim.contacts) == 2
+        s = sim.scene
+        young = s.sigma * (np.cos(np.radians(s.theta_eq_deg)) - np.cos(np.radians(th)))
+        assert np.allclose(out["adjusting_force"]["young_force"], young, rtol=1e-12, atol=1e-12 * s.sigma)
+    assert updates == 4
+
+
+def test_update_every_one_is_the_step_as_printed_and_an_evaluation_outside_a_step_reads_the_line_anew():
+    """K = 1 runs every stage in every step (the paper's step, and the `paper` preset's); with K > 1 the first
+    step updates (the line exists from step 0 on), and `Simulation.evaluate` between steps (frozen-state studies)
+    reads the sensor at the state it is given, not the held angle."""
+    assert builtin_scene("sessile", "paper").method.contact.update_every == 1
+    base = builtin_scene("sessile", "refsph").replace(**REF_SMALL)
+    one, held = (Simulation(apply_overrides(base, [f"contact.update_every={k}"])) for k in (1, 5))
+    for sim in (one, held):
+        sim.step()
+    assert np.array_equal(one.x, held.x) and np.array_equal(one.u, held.u)     # step 0 updates in both
+    for _ in range(3):
+        one.step()
+        assert LINE <= set(one.outputs())
+        held.step()
+    assert not np.array_equal(one.x, held.x)          # the held line and angle are not the updated ones
+    kept = list(held.sensor_theta)
+    ev = held.evaluate(held.x, held.u)
+    th = ev.out["adjusting_force"]["theta_measured"]
+    assert np.array_equal(th, held.sensor_theta) and not np.array_equal(th, kept)

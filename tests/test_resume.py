@@ -204,3 +204,24 @@ def test_sigint_to_a_cli_process_writes_a_resumable_checkpoint(tmp_path):
     assert read_checkpoint(ck)[1]["step"] == s["steps"]
     sim, saved = load_checkpoint(ck)
     assert sim.step_count == s["steps"] and saved["max_steps"] == 100000
+
+
+def test_resume_between_contact_line_updates_is_bit_identical(tmp_path):
+    """D42: a checkpoint taken at each step of the cycle of contact.update_every = 3 (right after an update and
+    on the held steps) resumes to the uninterrupted run's state: the held contact points, typing and sensor
+    reading are part of the state."""
+    sc = builtin_scene("sessile", "refsph").replace(nx=40, box_x=4e-3, box_y=2e-3, lump_x=1.6e-3,
+                                                    lump_y=0.8e-3).override({"contact.update_every": 3})
+    ref, saved, n_end = Simulation(sc), [], 40
+    while ref.step_count < n_end:
+        ref.step()
+        if 21 <= ref.step_count <= 23:
+            af = ref.last_eval.out["adjusting_force"]
+            saved.append((save_checkpoint(tmp_path / f"{ref.step_count}.npz", ref), af["f_adjust"].copy()))
+    for path, f_adjust in saved:
+        sim, _ = load_checkpoint(path)
+        assert np.array_equal(sim.last_eval.out["adjusting_force"]["f_adjust"], f_adjust)
+        while sim.step_count < n_end:
+            sim.step()
+        assert_same_state(ref, sim)
+        assert sim.sensor_theta == ref.sensor_theta
