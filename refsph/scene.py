@@ -247,11 +247,14 @@ class Scene:
 
     @classmethod
     def from_dict(cls, d: dict) -> "Scene":
-        """The inverse of `to_dict` (the scene of a checkpoint, summary or recording)."""
+        """The inverse of `to_dict` (the scene of a checkpoint, summary or recording).  A method field that the
+        stored form lacks (written before the field existed) takes its model's own default, which is the behaviour
+        of the code that wrote it (e.g. contact.update_every = 1 before D42), not the preset's."""
         if not isinstance(d, dict):
             raise SceneError(f"scene = {d!r}: must be a table of scene fields")
         d = dict(d)
-        m = method_from_dict(d.pop("method", None))
+        md = d.pop("method", None)
+        m = method_from_dict(md, None if md is None else Method())
         unknown = [k for k in d if k not in FIELD_TYPES]
         if unknown:
             raise SceneError(f"unknown scene field(s) {', '.join(map(repr, unknown))}")

@@ -281,6 +281,45 @@ def task_state(folder: Path, retry_failed: bool = False) -> str:
     return "resume" if (folder / "checkpoint.npz").exists() else "new"
 
 
+def _first_difference(a, b, path=""):
+    """The first dotted key at which two scene dicts differ (None if equal)."""
+    if isinstance(a, dict) and isinstance(b, dict):
+        for k in sorted(set(a) | set(b)):
+            d = _first_difference(a.get(k), b.get(k), f"{path}.{k}" if path else k)
+            if d is not None:
+                return d
+        return None
+    return None if a == b else f"{path} = {a!r} there, {b!r} in the task"
+
+
+def check_task_folder(t) -> None:
+    """SweepError when the folder of task `t` holds a run (summary.json or checkpoint.npz) of another scene than
+    the task's as this refsph resolves it: the folder name hashes the task's overrides, not the defaults they
+    apply to, so after a change of a preset or a default the old run would be taken as the task's (skipped or
+    resumed as its own).  Old files that lack a newer field are read with that field's default."""
+    from .checkpoint import CheckpointError, read_checkpoint
+    from .scene import Scene, SceneError
+    want = t.scene.to_dict()
+    found = []
+    s = _read_json(t.folder / "summary.json")
+    if s is not None and "scene" in s:
+        found.append(("summary.json", s["scene"]))
+    elif (t.folder / "checkpoint.npz").exists():
+        try:
+            found.append(("checkpoint.npz", read_checkpoint(t.folder / "checkpoint.npz")[1]["scene"]))
+        except CheckpointError:
+            return                                   # resuming reports an unreadable checkpoint itself
+    for name, d in found:
+        try:
+            have = Scene.from_dict(d).to_dict()
+        except (SceneError, TypeError, KeyError) as e:
+            have = {"unreadable": str(e)}
+        diff = _first_difference(have, want)
+        if diff is not None:
+            raise SweepError(f"{t.folder / name}: a run of another scene than the task's ({diff}; the refsph defaults "
+                             f"changed since it ran): move the folder away, or pin the old value in the sweep file")
+
+
 def run_task(spec: dict) -> dict:
     """Run (or resume) one task in spec['folder'] and return its table row.  Never raises for a failing run: an
     exception is the row's status 'failed' with the error as its reason."""
@@ -529,6 +568,8 @@ def run_sweep(sw: Sweep, scheduler: str | None = None, workers: int | None = Non
     sw.out.mkdir(parents=True, exist_ok=True)
     rows: dict[str, dict] = {}
     todo, n_resume = [], 0
+    for t in sw.tasks:
+        check_task_folder(t)
     for t in sw.tasks:
         st = task_state(t.folder, retry_failed)
         if st == "done":

@@ -214,3 +214,30 @@ def test_refsph_runs_without_dask():
     code = ("import sys, refsph.cli, refsph.sweep, refsph.run; "
             "assert not any(m.split('.')[0] in ('dask', 'distributed') for m in sys.modules), 'dask imported'")
     subprocess.run([sys.executable, "-c", code], check=True, cwd=Path(__file__).resolve().parent.parent)
+
+
+def test_a_task_folder_holding_a_run_of_another_scene_is_refused(tmp_path):
+    """A folder is named by the task's overrides, not by the defaults they apply to: after a default changed, the
+    old run must not pass for the task's.  A summary.json written before contact.update_every existed (key absent:
+    the line updated every step) is accepted by a task that pins update_every = 1 and refused by one on the
+    refsph preset's 10, the message naming the field; a checkpoint is checked in the same way."""
+    from refsph.checkpoint import save_checkpoint
+    from refsph.simulation import Simulation
+    from refsph.sweep import SweepError, check_task_folder
+    pinned = load_sweep(sweep_file(tmp_path, '"contact.update_every" = 1\n[grid]\ntheta_eq_deg = [60]\n',
+                                   name="pinned.toml"), out=str(tmp_path / "a")).tasks[0]
+    current = load_sweep(sweep_file(tmp_path, "[grid]\ntheta_eq_deg = [60]\n", name="current.toml"),
+                         out=str(tmp_path / "b")).tasks[0]
+    assert current.scene.method.contact.update_every == 10
+    old = pinned.scene.to_dict()
+    del old["method"]["contact"]["update_every"]                      # as written before the field existed
+    for t in (pinned, current):
+        t.folder.mkdir(parents=True)
+        (t.folder / "summary.json").write_text(json.dumps(dict(status="completed", scene=old)))
+    check_task_folder(pinned)
+    with pytest.raises(SweepError, match=r"update_every = 1 there, 10 in the task"):
+        check_task_folder(current)
+    (current.folder / "summary.json").unlink()
+    save_checkpoint(current.folder / "checkpoint.npz", Simulation(pinned.scene))
+    with pytest.raises(SweepError, match=r"checkpoint.npz: a run of another scene"):
+        check_task_folder(current)
