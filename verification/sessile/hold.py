@@ -7,8 +7,9 @@ angle of the drop sampled along the way, and its drift over [t_rest, t_end].
 
 The run is `refsph run` with `stop_at_rest = false` and t_end = holds x t_rest, t_rest the default run's own time
 to rest under the current at-rest rule of `refsph run` (D17: kinetic energy, contact points and Young angle;
-`--t-rest`, default the measured t_rest of the default run, `T_REST`: 0.0401 s at 100x50 and 0.0270 s at 50x25 in
-the 10 x 5 mm box, 0.0401 and 0.0219 s in the 6 x 3 mm default box).  Every `--every` seconds of simulated
+`--t-rest`, default the measured t_rest of the default run, `T_REST`: 0.0387 s at 100x50 and 0.0222 s at 50x25 in
+the 6 x 3 mm default box; with the line updated every step (`--set contact.update_every=1`, before D42) 0.0401 and
+0.0270 s in the 10 x 5 mm box, 0.0401 and 0.0219 s in the 6 x 3 mm box).  Every `--every` seconds of simulated
 time the Young angle (`contact.measure.young_angle`, the headline `contact_angle_deg` of summary.json) and the
 kinetic energy are appended to DIR/hold.csv, with the time at which the energy and contact-point conditions alone
 first held (column t_rest_s, for reference).  A resumed run (`--resume DIR/checkpoint.npz`) appends.  The report,
@@ -61,8 +62,10 @@ class YoungSampler:
         self.f.flush()
 
 
-# the default run's t_rest (summary.json) by (box_x in mm, nx): the 10 x 5 mm box and the 6 x 3 mm default box (D41)
-T_REST = {(10.0, 100): 0.0401, (10.0, 50): 0.0270, (6.0, 60): 0.0401, (6.0, 30): 0.0219}
+# the default run's t_rest (summary.json) by (box_x in mm, nx, contact.update_every): the 10 x 5 mm box and the 6 x 3 mm
+# default box (D41), the contact line updated every step (before D42) and every 10 steps (the refsph preset, D42)
+T_REST = {(10.0, 100, 1): 0.0401, (10.0, 50, 1): 0.0270, (6.0, 60, 1): 0.0401, (6.0, 30, 1): 0.0219,
+          (6.0, 60, 10): 0.0387, (6.0, 30, 10): 0.0222}
 
 
 def report(path: Path, t_rest: float | None = None) -> dict:
@@ -100,7 +103,7 @@ def main(argv=None):
     p.add_argument("--set", action="append", default=[], metavar="FIELD=VALUE", help="scene / method fields")
     p.add_argument("--holds", type=float, default=10.0, help="t_end = HOLDS x t_rest")
     p.add_argument("--t-rest", type=float, default=None, help="the default run's time to rest (s); default: "
-                   "0.0401 s at 100x50, 0.0270 s at 50x25 (summary.json t_rest of `refsph run`)")
+                   "0.0387 s at 100x50, 0.0222 s at 50x25 (summary.json t_rest of `refsph run`; T_REST)")
     p.add_argument("--every", type=float, default=1e-3, help="sampling interval of the Young angle (s)")
     p.add_argument("--out", default="logs/verification/hold")
     p.add_argument("--resume", default=None, help="DIR/checkpoint.npz of an interrupted hold")
@@ -114,10 +117,11 @@ def main(argv=None):
     from refsph.scene import apply_overrides
     from refsph.scenes import builtin_scene
     scene = apply_overrides(builtin_scene("fig9"), list(a.set) + ["stop_at_rest=false"])
-    t_rest = a.t_rest or T_REST.get((round(scene.box_x * 1e3, 6), scene.nx))
+    every = scene.method.contact.update_every
+    t_rest = a.t_rest or T_REST.get((round(scene.box_x * 1e3, 6), scene.nx, every))
     if t_rest is None:
-        p.error(f"--t-rest is needed for box_x = {scene.box_x:g} m, nx = {scene.nx} (the default run's t_rest from "
-                f"its summary.json)")
+        p.error(f"--t-rest is needed for box_x = {scene.box_x:g} m, nx = {scene.nx}, contact.update_every = {every} "
+                f"(the default run's t_rest from its summary.json)")
     if not (a.holds > 0 and a.every > 0):
         p.error("--holds and --every must be > 0")
     out = Path(a.out)
