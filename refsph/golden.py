@@ -62,8 +62,9 @@ def disk_particles(radius: float):
 
 
 # The method of the first canonical cases: Eq. 21 with the line through p (D14), h = dx, three dummy layers,
-# the renormalised curvature referred to the interface (D8, D9), KDK
-EQ21 = ("numerics.h_factor=1.0", "wall.layers=3", "contact=virtual-interface", "contact.adjust=eq21")
+# the renormalised curvature referred to the interface (D8, D9), KDK, the line updated every step (as printed)
+EQ21 = ("numerics.h_factor=1.0", "wall.layers=3", "contact=virtual-interface", "contact.adjust=eq21",
+        "contact.update_every=1")
 
 
 def _scene(builtin, preset_name="refsph", overrides=(), **case):
@@ -111,7 +112,7 @@ CASES: tuple[GoldenCase, ...] = (
     GoldenCase(
         "sessile-refsph",
         "the sessile-mid case with the `refsph` preset (h = 1.5 dx, five dummy layers, the measured-angle force "
-        "of Eq. 19 read by the fixed-curvature sensor); state after 300 steps",
+        "of Eq. 19 read by the fixed-curvature sensor, the line updated every 10 steps: D42); state after 300 steps",
         _scene("sessile", "refsph", name="golden-sessile-refsph", box_x=5e-3, box_y=2.5e-3, nx=40),
         steps=300),
 )
