@@ -26,7 +26,7 @@ POINTS = (("equal B", 141.42, 1.0), ("D37 rule", 0.0, 1.0), ("", 55.0, 1.0), (""
 def case_scene(c_g, cfl, nx):
     sc = builtin_scene("fig9").replace(box_x=10e-3, box_y=5e-3, nx=nx, check_every=1, stop_at_rest=False)   # measured at 10 x 5 mm
     return apply_overrides(sc, [f"numerics.c_g={c_g!r}", f"numerics.cfl_c={cfl!r}", f"numerics.cfl_s={0.5 * cfl!r}",
-                                f"numerics.cfl_mu={0.125 * cfl!r}"])
+                                f"numerics.cfl_mu={0.125 * cfl!r}", "contact.update_every=1"])   # measured before D42
 
 
 def table(path):
