@@ -634,23 +634,30 @@ def is_evaluation_stage(stage) -> bool:
     return stage.at == "x^{n+1}"
 
 
-def describe(stages) -> list[str]:
-    """One entry per stage: name [implementation] (equation)."""
-    return [f"{s.name} [{s.implementation}] ({s.equation})" for s in stages]
+def describe(stages, every: int = 1) -> list[str]:
+    """One entry per stage: name [implementation] (equation), the contact-line stages with their cadence (D42)."""
+    def cadence(s):
+        return f", every {every} steps" if every > 1 and s.name in CONTACT_LINE_STAGES else ""
+    return [f"{s.name} [{s.implementation}] ({s.equation}{cadence(s)})" for s in stages]
 
 
 def stage_table(scene, markdown: bool = False) -> str:
     """The step of `scene` as the solver runs it (`build_step`): one row per stage with its equation, the
     function that runs it and its output arrays (shape, unit)."""
     stages = build_step(scene, scene.boundary == "box")
+    every = getattr(scene.method.contact, "update_every", 1) if scene.typed_contact else 1
+
+    def cadence(s):
+        return f" (every {every} steps, D42)" if every > 1 and s.name in CONTACT_LINE_STAGES else ""
     if not markdown:
-        return "\n".join(f"{k + 1:>2}. {s.name:<20} {s.implementation:<42} {s.equation}" for k, s in enumerate(stages))
+        return "\n".join(f"{k + 1:>2}. {s.name:<20} {s.implementation:<42} {s.equation}{cadence(s)}"
+                         for k, s in enumerate(stages))
     rows = ["| # | stage | equation | runs | outputs |", "|---|---|---|---|---|"]
     for k, s in enumerate(stages):
         outs = ", ".join(f"`{a.name}` {a.shape_text()} [{a.unit}]" for a in s.arrays
                          if a.name not in ("pair_i", "pair_j")) or "-"
         fn = s.implementation.split("(")[0]
-        rows.append(f"| {k + 1} | `{s.name}` | {s.equation} | `pipeline.run_{fn}` | {outs} |")
+        rows.append(f"| {k + 1} | `{s.name}` | {s.equation}{cadence(s)} | `pipeline.run_{fn}` | {outs} |")
     return "\n".join(rows)
 
 

@@ -195,7 +195,7 @@ class Simulation:
         self.held_stages = pipeline.held_step(self.stages)
         self.contact_update = True
         self.sensor_theta = None                   # the measured-angle sensor's last reading (D20, D42)
-        self.active_stages = pipeline.describe(self.stages)
+        self.active_stages = pipeline.describe(self.stages, self.contact_every)
 
     def _initial_dummy_number_density(self, pos_f):
         """n0_w = sum_j W_wj over the initial fluid lattice and all dummies (the summation wall's reference)."""

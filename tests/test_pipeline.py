@@ -105,6 +105,7 @@ def test_the_contact_line_is_updated_every_k_steps_and_held_in_between():
     k = 4
     sim = Simulation(apply_overrides(builtin_scene("sessile", "refsph").replace(**REF_SMALL), [f"contact.update_every={k}"]))
     assert sim.contact_every == k and names(sim.held_stages) == [n for n in names(sim.stages) if n not in LINE]
+    assert [a.endswith(f", every {k} steps)") for a in sim.active_stages] == [n in LINE for n in names(sim.stages)]
     updates = 0
     for _ in range(3 * k + 2):
         n0, contacts, colour, theta = sim.step_count, sim.contacts, sim.wall_colour.copy(), sim.sensor_theta
