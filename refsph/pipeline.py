@@ -630,25 +630,35 @@ def held_step(stages: tuple) -> tuple:
     return tuple(st for st in stages if st.name not in CONTACT_LINE_STAGES)
 
 
+def contact_every(scene, has_walls: bool) -> int:
+    """Steps between two contact-line updates (D42): contact.update_every where the dummies are typed, else 1."""
+    return int(getattr(scene.method.contact, "update_every", 1)) if scene.typed_contact and has_walls else 1
+
+
+def _cadence(stage, every: int) -> str:
+    """'every N steps' for a contact-line stage updated every N > 1 steps (D42), else ''."""
+    return f"every {every} steps" if every > 1 and stage.name in CONTACT_LINE_STAGES else ""
+
+
 def is_evaluation_stage(stage) -> bool:
     return stage.at == "x^{n+1}"
 
 
 def describe(stages, every: int = 1) -> list[str]:
     """One entry per stage: name [implementation] (equation), the contact-line stages with their cadence (D42)."""
-    def cadence(s):
-        return f", every {every} steps" if every > 1 and s.name in CONTACT_LINE_STAGES else ""
-    return [f"{s.name} [{s.implementation}] ({s.equation}{cadence(s)})" for s in stages]
+    return [f"{s.name} [{s.implementation}] ({', '.join(filter(None, (s.equation, _cadence(s, every))))})"
+            for s in stages]
 
 
 def stage_table(scene, markdown: bool = False) -> str:
     """The step of `scene` as the solver runs it (`build_step`): one row per stage with its equation, the
     function that runs it and its output arrays (shape, unit)."""
-    stages = build_step(scene, scene.boundary == "box")
-    every = getattr(scene.method.contact, "update_every", 1) if scene.typed_contact else 1
+    has_walls = scene.boundary == "box"
+    stages = build_step(scene, has_walls)
+    every = contact_every(scene, has_walls)
 
     def cadence(s):
-        return f" (every {every} steps, D42)" if every > 1 and s.name in CONTACT_LINE_STAGES else ""
+        return f" ({_cadence(s, every)}, D42)" if _cadence(s, every) else ""
     if not markdown:
         return "\n".join(f"{k + 1:>2}. {s.name:<20} {s.implementation:<42} {s.equation}{cadence(s)}"
                          for k, s in enumerate(stages))

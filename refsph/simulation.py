@@ -191,7 +191,7 @@ class Simulation:
         self.evaluation_stages = pipeline.evaluation_stages(s, walls is not None)
         # D42: the contact line (triple points, typing, the sensor's angle) is updated every `contact_every` steps
         # and held in between (`held_stages`); an evaluation outside a step (frozen-state studies) updates it
-        self.contact_every = int(getattr(s.method.contact, "update_every", 1)) if self.contact_on else 1
+        self.contact_every = pipeline.contact_every(s, walls is not None)
         self.held_stages = pipeline.held_step(self.stages)
         self.contact_update = True
         self.sensor_theta = None                   # the measured-angle sensor's last reading (D20, D42)

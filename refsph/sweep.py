@@ -299,25 +299,24 @@ def check_task_folder(t) -> None:
     resumed as its own).  Old files that lack a newer field are read with that field's default."""
     from .checkpoint import CheckpointError, read_checkpoint
     from .scene import Scene, SceneError
-    want = t.scene.to_dict()
-    found = []
     s = _read_json(t.folder / "summary.json")
     if s is not None and "scene" in s:
-        found.append(("summary.json", s["scene"]))
+        name, d = "summary.json", s["scene"]
     elif (t.folder / "checkpoint.npz").exists():
         try:
-            found.append(("checkpoint.npz", read_checkpoint(t.folder / "checkpoint.npz")[1]["scene"]))
+            name, d = "checkpoint.npz", read_checkpoint(t.folder / "checkpoint.npz")[1]["scene"]
         except CheckpointError:
             return                                   # resuming reports an unreadable checkpoint itself
-    for name, d in found:
-        try:
-            have = Scene.from_dict(d).to_dict()
-        except (SceneError, TypeError, KeyError) as e:
-            have = {"unreadable": str(e)}
-        diff = _first_difference(have, want)
-        if diff is not None:
-            raise SweepError(f"{t.folder / name}: a run of another scene than the task's ({diff}; the refsph defaults "
-                             f"changed since it ran): move the folder away, or pin the old value in the sweep file")
+    else:
+        return
+    try:
+        have = Scene.from_dict(d).to_dict()
+    except (SceneError, TypeError, KeyError) as e:
+        have = {"unreadable": str(e)}
+    diff = _first_difference(have, t.scene.to_dict())
+    if diff is not None:
+        raise SweepError(f"{t.folder / name}: a run of another scene than the task's ({diff}; the refsph defaults "
+                         f"changed since it ran): move the folder away, or pin the old value in the sweep file")
 
 
 def run_task(spec: dict) -> dict:
